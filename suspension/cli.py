@@ -5,16 +5,20 @@
 :mod:`suspension.config`) with command-line overrides; ``derive --check``
 checks the generated code. Errors in the input print one line and exit with
 status 2; output files are written under temporary names and moved into place
-only when complete.
+only when complete. Output paths are checked before anything is computed: a
+file the package did not write is replaced only with ``--overwrite``. Every
+failure ends in one line on stderr: status 2 for bad input, unusable outputs and
+operating-system errors (disk full, permission denied), 130 for Ctrl-C, which
+says how far a Monte Carlo run got and how to resume it.
 """
 
 from __future__ import annotations
 
 import argparse
-import os
+import shlex
+import signal
 import subprocess
 import sys
-import uuid
 from pathlib import Path
 from typing import Any
 
@@ -24,8 +28,10 @@ import suspension
 from suspension import config as cfg
 from suspension.errors import ConfigError, SuspensionError
 from suspension.netcdf import write_netcdf
+from suspension.outputs import atomic_write, check_output_file
 
 EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130
 
 
 class _Parser(argparse.ArgumentParser):
@@ -41,6 +47,16 @@ def _kv(text: str) -> tuple[str, float]:
         return name.strip(), float(value)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r}: {value!r} is not a number") from None
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: it must be an integer >= 1")
+    return value
 
 
 def _scenario(args: argparse.Namespace) -> cfg.Scenario:
@@ -68,20 +84,47 @@ def _scenario(args: argparse.Namespace) -> cfg.Scenario:
     return cfg.parse(data)
 
 
-def _tmp(path: Path) -> Path:
-    return path.with_name(f".{path.name}.{uuid.uuid4().hex[:8]}.tmp")
+def _outputs(args: argparse.Namespace) -> Path:
+    """Check ``--out`` (and the figure beside it with ``--plot``) before computing."""
+    out = check_output_file(args.out, overwrite=args.overwrite)
+    if getattr(args, "plot", False):
+        for png in _figure_paths(args, out):
+            _check_figure_path(png, args.overwrite)
+    return out
+
+
+def _figure_paths(args: argparse.Namespace, out: Path) -> list[Path]:
+    paths = [out.with_suffix(".png")]
+    if args.command == "sensitivity":
+        paths.append(out.with_name(out.stem + "_frequency.png"))
+    return paths
+
+
+def _check_figure_path(png: Path, overwrite: bool) -> None:
+    """A PNG carries no owner mark: replace one only if it is a PNG (or overwrite)."""
+    import os
+    import stat
+
+    check_output_file(png, overwrite=True, what="figure")
+    if png.exists() and not overwrite:
+        st = os.lstat(png)
+        with open(png, "rb") as f:
+            is_png = stat.S_ISREG(st.st_mode) and f.read(8) == b"\x89PNG\r\n\x1a\n"
+        if not is_png:
+            raise suspension.errors.OutputError(
+                f"figure {png} holds a file that is not a figure; choose another --out or "
+                "pass --overwrite")
 
 
 def _write_figure(fig, out: Path) -> Path:
     png = out.with_suffix(".png")
-    tmp = _tmp(png)
     try:
-        fig.savefig(tmp, dpi=150, bbox_inches="tight", format="png")
-        os.replace(tmp, png)
+        return atomic_write(png, lambda tmp: fig.savefig(tmp, dpi=150, bbox_inches="tight",
+                                                         format="png"))
     finally:
-        if tmp.exists():
-            tmp.unlink()
-    return png
+        from suspension import plots
+
+        plots._pyplot().close(fig)
 
 
 def _done(written: list[Path], what: str) -> None:
@@ -94,7 +137,8 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     from suspension.study import run_paper_study
 
     progress = False if args.no_progress else None
-    s = run_paper_study(args.out, n_samples=args.samples, seed=args.seed, progress=progress)
+    s = run_paper_study(args.out, n_samples=args.samples, seed=args.seed, progress=progress,
+                        overwrite=args.overwrite)
     print(f"paper study done in {s.elapsed_s:.1f} s: {len(s.files)} files in {s.out}/ "
           f"(report: {s.out / 'report.md'}); Figs. 7-8 reading matching the paper: "
           f"{s.matching_reading}")
@@ -119,13 +163,13 @@ def _cmd_model(args: argparse.Namespace) -> int:
 
 def _cmd_modes(args: argparse.Namespace) -> int:
     sc = _scenario(args)
+    out = _outputs(args)
     m = suspension.modes(sc.params(), backend=sc.backend)
     print(f"{'mode':>4}  {'f (Hz)':>9}  label")
     for j in range(7):
         print(f"{j + 1:>4}  {m.freqs_hz[j]:9.4f}  {m.labels[j]}")
-    out = Path(args.out)
     written = [out]
-    write_netcdf(m.to_xarray(), out)
+    write_netcdf(m.to_xarray(), out, overwrite=args.overwrite)
     if args.plot:
         from suspension import plots
 
@@ -144,13 +188,13 @@ def _cmd_modes(args: argparse.Namespace) -> int:
 
 def _cmd_transient(args: argparse.Namespace) -> int:
     sc = _scenario(args)
+    out = _outputs(args)
     t = sc.times()
     r = suspension.transient(sc.params(), t, U0=sc.U0, dU0=sc.dU0, loads=sc.loads or None,
                              z0=sc.road or None, part=sc.part, derivatives=True,
                              backend=sc.backend)
-    out = Path(args.out)
     written = [out]
-    write_netcdf(r.to_xarray(), out)
+    write_netcdf(r.to_xarray(), out, overwrite=args.overwrite, recover=True)
     peak = np.abs(r.U).max(axis=0)
     print("peak |U|:", ", ".join(f"{n} {v:.4g}" for n, v in zip(suspension.DOF_NAMES, peak)))
     if args.plot:
@@ -163,12 +207,12 @@ def _cmd_transient(args: argparse.Namespace) -> int:
 
 def _cmd_frf(args: argparse.Namespace) -> int:
     sc = _scenario(args)
+    out = _outputs(args)
     load, road = sc.frf_inputs()
     r = suspension.frf(sc.params(), sc.freqs(), load=load or None, road=road, output=sc.output,
                        backend=sc.backend)
-    out = Path(args.out)
     written = [out]
-    write_netcdf(r.to_xarray(), out)
+    write_netcdf(r.to_xarray(), out, overwrite=args.overwrite)
     mag = r.magnitude
     for k, name in enumerate(suspension.DOF_NAMES):
         i = int(np.argmax(mag[:, k]))
@@ -204,13 +248,15 @@ def _cmd_mc(args: argparse.Namespace) -> int:
                                                 part=sc.part, conv_window=sc.conv_window_s)
     else:
         analysis = suspension.ModalAnalysis()
-    out = Path(args.out)
+    out = _outputs(args)
     r = suspension.monte_carlo(
         model, analysis, sc.samples, sc.seed, sampler=sc.sampler, batch_size=sc.batch_size,
         backend=sc.backend, keep_responses=sc.keep_responses, confidence=sc.confidence,
         stop_rtol=sc.stop_rtol, output=out, resume=args.resume,
         progress=False if args.no_progress else None, scheduler=args.scheduler,
-        address=args.address, n_workers=args.workers)
+        address=args.address, n_workers=args.workers, overwrite=args.overwrite,
+        checkpoint_s=args.checkpoint_s,
+        log=lambda line: print(f"suspension mc: {line}", file=sys.stderr))
     written = [out]
     if args.plot:
         from suspension import plots
@@ -234,6 +280,7 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
     from suspension.sensitivity import sobol_indices
 
     sc = _scenario(args)
+    out = _outputs(args)
     model = sc.model(default_paper_delta=0.05)
     load, road = sc.frf_inputs()
     q = Quantities(list(sc.quantities), freqs_hz=sc.freqs(), load=load or None, road=road,
@@ -257,8 +304,7 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
         print("elasticities (p/y) dy/dp:")
         for name in loc.quantities:
             print(f"  {name}: " + ", ".join(f"{p} {e:+.3f}" for p, e in loc.ranking(name)[:4]))
-    out = Path(args.out)
-    write_netcdf(ds, out)
+    write_netcdf(ds, out, overwrite=args.overwrite, recover=True)
     written = [out]
     if args.plot:
         from suspension import plots
@@ -279,6 +325,7 @@ def _cmd_comfort(args: argparse.Namespace) -> int:
     from suspension.comfort import REACTIONS, reaction, ride_comfort
 
     sc = _scenario(args)
+    out = _outputs(args)
     nominal = ride_comfort(sc.params(), sc.road_class, sc.speed_mps, seat_xy_m=sc.seat_xy_m)
     print(f"ISO 8608 class {sc.road_class} at {sc.speed_mps:g} m/s, seat at "
           f"({sc.seat_xy_m[0]:g}, {sc.seat_xy_m[1]:g}) m: a_w = {float(nominal.a_w):.4f} m/s^2 "
@@ -304,8 +351,7 @@ def _cmd_comfort(args: argparse.Namespace) -> int:
                     attrs={"road_class": sc.road_class, "speed_mps": sc.speed_mps,
                            "seat_xy_m": list(sc.seat_xy_m), "seed": sc.seed,
                            "weighting": "ISO 2631-1 Wk (ISO 8041 parameters)"})
-    out = Path(args.out)
-    write_netcdf(ds, out)
+    write_netcdf(ds, out, overwrite=args.overwrite, recover=True)
     written = [out]
     if args.plot:
         from suspension import plots
@@ -344,7 +390,11 @@ def _common(p: argparse.ArgumentParser, out_default: str) -> None:
     p.add_argument("--param", metavar="NAME=VALUE", type=_kv, action="append",
                    help="override a parameter, SI units (e.g. K_dd=150000 for N/m); repeatable")
     p.add_argument("--out", default=out_default, metavar="FILE",
-                   help=f"NetCDF output file (default {out_default})")
+                   help=f"NetCDF output file (default {out_default}); a file that suspension "
+                        "did not write is not replaced without --overwrite")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace a file at --out that suspension did not write (never a "
+                        "directory, device or link)")
     p.add_argument("--plot", action="store_true", help="also write a PNG figure beside --out")
 
 
@@ -364,7 +414,11 @@ def build_parser() -> argparse.ArgumentParser:
                        "convergence), Fig. 4 (parameter histograms), Figs. 5-8 (FRF bands), "
                        "into DIR with report.md, PNG/PDF figures and NetCDF results.")
     p.add_argument("--out", default="paper-study", metavar="DIR",
-                   help="output directory (default ./paper-study; replaced when complete)")
+                   help="output directory (default ./paper-study): new, empty, or a previous "
+                        "study's (whose files are replaced)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="write into a directory that also holds other files; they are never "
+                        "touched")
     p.add_argument("--samples", type=int, default=1000, metavar="N",
                    help="Monte Carlo samples per study, N_MS (default 1000, as the paper)")
     p.add_argument("--seed", type=int, default=1, metavar="S", help="random seed (default 1)")
@@ -413,13 +467,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--n-freqs", type=int, metavar="N")
     p.add_argument("--output", choices=["displacement", "velocity", "acceleration"])
     p.add_argument("--resume", action="store_true",
-                   help="continue from OUT.partial.nc left by an interrupted run")
+                   help="continue the interrupted run in OUT.partial.nc, or extend the finished "
+                        "run in OUT to more --samples (same settings)")
+    p.add_argument("--checkpoint-s", type=float, default=30.0, metavar="SECONDS",
+                   help="minimum seconds between checkpoints to OUT.partial.nc (default 30; "
+                        "0: after every block of 250 samples)")
     p.add_argument("--scheduler", choices=["local", "dask"], default="local",
                    help="evaluate locally (default) or on Dask")
     p.add_argument("--address", metavar="tcp://HOST:PORT",
                    help="Dask scheduler to connect to (default: a LocalCluster here)")
-    p.add_argument("--workers", type=int, metavar="N",
-                   help="worker processes of the LocalCluster (default: one per core)")
+    p.add_argument("--workers", type=_positive_int, metavar="N",
+                   help="worker processes of the LocalCluster (default: one per core; only "
+                        "with --scheduler dask)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_mc)
 
@@ -437,7 +496,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--n-freqs", type=int, metavar="N")
     p.add_argument("--scheduler", choices=["local", "dask"], default="local")
     p.add_argument("--address", metavar="tcp://HOST:PORT")
-    p.add_argument("--workers", type=int, metavar="N")
+    p.add_argument("--workers", type=_positive_int, metavar="N")
     p.set_defaults(func=_cmd_sensitivity)
 
     p = sub.add_parser("comfort", help="ISO 2631-1 ride comfort on an ISO 8608 road",
@@ -460,13 +519,57 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _terminate(signum, frame):  # SIGTERM: stop as Ctrl-C does (checkpoint, one line)
+    raise KeyboardInterrupt
+
+
+def _interrupted(args: argparse.Namespace, argv: list[str], exc: KeyboardInterrupt) -> str:
+    from suspension.montecarlo import RunInterrupted
+
+    if isinstance(exc, RunInterrupted):
+        if exc.checkpoint is None:
+            return f"interrupted after {exc.n_done} of {exc.n_total} samples; nothing was saved"
+        again = argv if "--resume" in argv else [*argv, "--resume"]
+        return (f"interrupted after {exc.n_done} of {exc.n_total} samples; checkpoint "
+                f"{exc.checkpoint}; resume with: {shlex.join(['suspension', *again])}")
+    if args.command == "paper":
+        return (f"interrupted; the files finished so far stay in {args.out} (listed in its "
+                "manifest); run again to replace them")
+    return "interrupted; nothing was written"
+
+
 def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser().parse_args(argv)
+    previous = None
+    with _suppress_value_error():
+        previous = signal.signal(signal.SIGTERM, _terminate)
     try:
         return args.func(args)
     except SuspensionError as exc:
         print(f"suspension {args.command}: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
+    except OSError as exc:  # disk full, permission denied, ... : one line, never a traceback
+        where = f" {exc.filename}" if getattr(exc, "filename", None) else ""
+        print(f"suspension {args.command}: error:{where} {exc.strerror or exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except MemoryError:
+        print(f"suspension {args.command}: error: out of memory; lower --samples or the "
+              "batch size", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt as exc:
+        print(f"suspension {args.command}: {_interrupted(args, argv, exc)}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _suppress_value_error():
+    import contextlib
+
+    # signal.signal only works in the main thread (tests may call main elsewhere)
+    return contextlib.suppress(ValueError)
 
 
 if __name__ == "__main__":  # pragma: no cover

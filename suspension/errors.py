@@ -31,3 +31,19 @@ class DispersionError(ParameterError):
 
 class ConfigError(SuspensionError, ValueError):
     """A scenario file is missing, malformed or holds an invalid value."""
+
+
+class OutputError(SuspensionError, OSError):
+    """An output location cannot be used: it holds something the package did not
+    write, it is not a regular file or directory, it cannot be written, or the disk
+    is full. Raised before any computation whenever the problem can be seen then."""
+
+
+class CheckpointError(InputError):
+    """A checkpoint or finished result cannot be resumed: corrupt, truncated, of
+    another format version, or written by a run with other settings."""
+
+
+class ResourceError(SuspensionError, MemoryError):
+    """A run would need more memory (or disk) than is available; raised before
+    anything is allocated, with the estimate in the message."""

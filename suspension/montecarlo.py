@@ -15,14 +15,17 @@ percentiles exact rather than histogram estimates; see
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
+import hashlib
 import json
+import math
 import os
 import subprocess
 import sys
 import time
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -31,9 +34,17 @@ import numpy as np
 
 import suspension
 from suspension.analyses import Analysis, FrequencyAnalysis, ModalAnalysis, TransientAnalysis
-from suspension.errors import InputError
+from suspension.errors import CheckpointError, InputError, ResourceError
 from suspension.model import BACKENDS, _check_backend
 from suspension.netcdf import write_netcdf
+from suspension.outputs import (
+    available_memory_bytes,
+    check_free_space,
+    check_output_file,
+    output_lock,
+    remove_stale_temporaries,
+    size_text,
+)
 from suspension.statistics import StreamingStats, _histogram, histogram_edges
 from suspension.stochastic import (
     BLOCK,
@@ -181,7 +192,7 @@ class MonteCarloResult:
         P, C = ds["mean"].dims
         raw = None
         if "H_real" in ds:
-            raw = ds["H_real"].values + 1j * ds["H_imag"].values
+            raw = _complex(ds["H_real"].values, ds["H_imag"].values)
         return cls(
             kind=kind, point_dim=P, points=ds[P].values, component_dim=C,
             components=tuple(str(c) for c in ds[C].values),
@@ -241,18 +252,18 @@ def _evaluate(spec: RunSpec, first: int, last: int):
 
 
 def _split(spec: RunSpec, first: int, last: int, evaluated) -> list[BlockResult]:
-    """Per-block partial statistics; the batch's histogram rides on its first block
-    (integer counts add exactly, so this does not change the merged result)."""
+    """Per-block partial statistics, histogram counts included: whatever the batch,
+    the state after block k holds exactly the samples of blocks 0..k (so that a
+    checkpoint or an early stop between the blocks of a batch is consistent)."""
     start, values, response, raw, energies = evaluated
     out = []
-    hist = None
-    if spec.bins and not spec.keep and spec.lo is not None:
-        hist = _histogram(response, spec.lo, spec.hi, spec.bins)
+    counting = spec.bins and not spec.keep and spec.lo is not None
     for b in range(first, last):
         lo_i, hi_i = b * BLOCK - start, min((b + 1) * BLOCK, spec.n_total) - start
         x = response[lo_i:hi_i]
         stats = StreamingStats.from_block(x)
-        stats.hist, stats.lo, stats.hi = (hist if b == first else None), spec.lo, spec.hi
+        stats.hist = _histogram(x, spec.lo, spec.hi, spec.bins) if counting else None
+        stats.lo, stats.hi = spec.lo, spec.hi
         out.append(BlockResult(
             index=b, stats=stats, energies=energies[lo_i:hi_i].copy(),
             values=values[lo_i:hi_i].copy(),
@@ -277,10 +288,57 @@ def _local_blocks(spec: RunSpec, batches: Iterable[tuple[int, int]]) -> Iterator
 # The engine
 # ---------------------------------------------------------------------------
 
+#: Version of the checkpoint / engine-state format; a file of another version is refused.
+CHECKPOINT_FORMAT = 2
+#: The group of a finished result that holds the engine's state (for extension).
+STATE_GROUP = "engine_state"
+
+
+class RunInterrupted(KeyboardInterrupt):
+    """A run was interrupted (Ctrl-C); what it finished is in its checkpoint.
+
+    Attributes: ``n_done``, ``n_total`` and ``checkpoint`` (path or None).
+    """
+
+    def __init__(self, n_done: int, n_total: int, checkpoint: Path | None) -> None:
+        where = f"; checkpoint {checkpoint}" if checkpoint is not None and n_done else ""
+        super().__init__(f"interrupted after {n_done} of {n_total} samples{where}")
+        self.n_done, self.n_total, self.checkpoint = n_done, n_total, checkpoint
+
+
 def _check_int(name: str, value: Any, minimum: int) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
         raise InputError(f"{name} is {value!r}; it must be an integer >= {minimum}")
     return int(value)
+
+
+def _check_real(name: str, value: Any, allowed: str, ok) -> float:
+    """A real number (not a bool, not a string) that satisfies ``ok``."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer,
+                                                                     np.floating)):
+        raise InputError(f"{name} is {value!r}; it must be a number {allowed}")
+    v = float(value)
+    if not math.isfinite(v) or not ok(v):
+        raise InputError(f"{name} is {value!r}; it must be {allowed}")
+    return v
+
+
+def _levels(percentiles: Any, confidence: float) -> np.ndarray:
+    """The percentile levels to report: the requested ones and the band's two.
+
+    Rounded to 10 decimals, so that 50 (1 - 0.95) = 2.5000000000000004 is 2.5.
+    """
+    if isinstance(percentiles, (str, bytes)) or not isinstance(percentiles, Iterable):
+        raise InputError(f"percentiles is {percentiles!r}; it must be a sequence of numbers "
+                         "in [0, 100]")
+    chosen = [_check_real("percentiles", q, "in [0, 100]", lambda v: 0.0 <= v <= 100.0)
+              for q in percentiles]
+    band = [50.0 * (1 - confidence), 50.0 * (1 + confidence)]
+    return np.asarray(sorted({round(q, 10) for q in chosen + band}))
+
+
+def _band_level(levels: np.ndarray, q: float) -> int:
+    return int(np.argmin(np.abs(levels - round(q, 10))))
 
 
 def monte_carlo(
@@ -303,6 +361,9 @@ def monte_carlo(
     scheduler: str = "local",
     address: str | None = None,
     n_workers: int | None = None,
+    overwrite: bool = False,
+    memory_limit_bytes: int | None = None,
+    log: Callable[[str], Any] | None = None,
 ) -> MonteCarloResult:
     """Propagate the parameter uncertainty of ``model`` through ``analysis``.
 
@@ -333,27 +394,118 @@ def monte_carlo(
     stop_rtol : float, optional
         Stop early once conv(N) has settled: its relative spread over the last
         tenth of the samples (at least one block) is below ``stop_rtol``.
-        Checked at block boundaries, so the stopping point is batch-independent.
+        Checked after every block, so the stopping point and every statistic
+        equal those of a plain run of the samples kept, whatever the batch size.
+        Only with ``sampler="mc"`` (a truncated design is no longer a design).
     output : path, optional
         Write the result to this NetCDF file (atomically), and checkpoints to
-        ``<output>.partial.nc`` while running.
+        ``<output>.partial.nc`` while running. The path is checked before any
+        computation; a run holds a lock on it.
     resume : bool
-        Continue from ``<output>.partial.nc`` if it exists (same run settings);
-        the result equals an uninterrupted run's.
+        Continue the interrupted run of ``<output>.partial.nc`` to a result
+        bit-identical to an uninterrupted run's; or, when ``output`` holds the
+        finished run of the same settings, return it (nothing is recomputed), or
+        extend it to a larger ``n_samples`` (sampler "mc"), bit-identical to a
+        fresh run of that size. Other settings are refused, naming what differs.
     checkpoint_s : float
-        Minimum seconds between checkpoints.
+        Minimum seconds between checkpoints (written only between blocks).
     progress : bool, optional
         Show a progress bar; default: only when stderr is a terminal.
     scheduler : {"local", "dask"}
         Where blocks are evaluated (``"dask"`` needs the ``dask`` extra).
     address, n_workers
-        For ``scheduler="dask"``: a scheduler address ``tcp://HOST:PORT``, or the
-        number of worker processes of a ``LocalCluster`` on this machine.
+        For ``scheduler="dask"`` only: a scheduler address ``tcp://HOST:PORT``,
+        or the number of worker processes of a ``LocalCluster`` on this machine.
+    overwrite : bool
+        Replace a file at ``output`` that this package did not write, or discard
+        an interrupted run's checkpoint and start over.
+    memory_limit_bytes : int, optional
+        Refuse a run whose estimated memory exceeds this (default: the memory
+        available now), before anything is allocated.
+    log : callable, optional
+        Called with one line of text on resuming, extending, early stopping.
 
     Returns
     -------
     MonteCarloResult
+
+    Raises
+    ------
+    InputError, BackendError
+        A bad argument (nothing is computed or written).
+    OutputError
+        ``output`` cannot be used (checked first), or the final write failed
+        (the result is then saved to a recovery path the message names).
+    CheckpointError
+        An interrupted run's checkpoint is in the way (``resume`` or
+        ``overwrite`` says what to do with it), corrupt, or of other settings.
+    ResourceError
+        The run would not fit in memory or on disk.
+    RunInterrupted
+        Ctrl-C; the samples finished so far are checkpointed.
+
+    Examples
+    --------
+    >>> import numpy as np, suspension as s
+    >>> r = s.monte_carlo(s.ProbabilisticModel.paper(0.05),
+    ...                   s.FrequencyAnalysis(np.geomspace(0.5, 20, 50)), 300, seed=1)
+    >>> r.mean.shape, r.n_samples, r.percentile_levels[[1, -2]].tolist()
+    ((50, 7), 300, [2.5, 97.5])
     """
+    say = log if log is not None else (lambda text: None)
+    spec, levels, confidence, per_batch = _check_run(
+        model, analysis, n_samples, seed, sampler, batch_size, backend, keep_responses,
+        confidence, percentiles, bins, stop_rtol, resume, output, checkpoint_s, scheduler,
+        address, n_workers)
+    n_total = spec.n_total
+    need = _memory_estimate(spec, per_batch)
+    limit = available_memory_bytes() if memory_limit_bytes is None else _check_int(
+        "memory_limit_bytes", memory_limit_bytes, 1)
+    if need > limit:
+        raise ResourceError(
+            f"this run needs about {size_text(need)} of memory ({n_total} samples x "
+            f"{len(analysis.points)} points x {len(analysis.components)} components"
+            f"{', responses kept' if spec.keep else ''}), more than the {size_text(limit)} "
+            "available; lower n_samples or batch_size, or do not keep the responses")
+    run = dict(stop_rtol=stop_rtol, checkpoint_s=float(checkpoint_s), progress=progress,
+               scheduler=scheduler, address=address, n_workers=n_workers,
+               per_batch=per_batch, say=say)
+    t_start = time.perf_counter()
+    if output is None:
+        state = _execute(spec, _State.empty(n_total, len(model.variables)), None, "", **run)
+        return _finish(spec, state, levels, confidence, t_start, run, resumed_from=0)
+
+    output = check_output_file(output, overwrite=overwrite)
+    # Only the kind of path is checked here: an existing checkpoint is never
+    # replaced without resume (which verifies it) or overwrite (see _starting_state).
+    checkpoint = check_output_file(output.with_name(output.name + ".partial.nc"),
+                                   overwrite=True, what="checkpoint")
+    fingerprint = _fingerprint(spec)
+    with output_lock(output):
+        remove_stale_temporaries(output.parent, [output.name, checkpoint.name])
+        start = _starting_state(spec, fingerprint, output, checkpoint, resume, overwrite, say)
+        if isinstance(start, MonteCarloResult):
+            return start
+        state = start
+        # A checkpoint and the final file may coexist with a checkpoint's
+        # temporary copy: refuse a run whose files cannot fit.
+        check_free_space(output, 3 * _file_estimate(spec), "output")
+        resumed_from = state.n_done
+        if spec.lo is None and state.lo is not None:
+            spec = dataclasses.replace(spec, lo=state.lo, hi=state.hi)
+        state = _execute(spec, state, checkpoint, fingerprint, **run)
+        result = _finish(spec, state, levels, confidence, t_start, run, resumed_from)
+        write_netcdf(result.to_xarray(), output, overwrite=True, recover=True,
+                     groups={STATE_GROUP: state.to_dataset(fingerprint, samples=False)})
+        with contextlib.suppress(FileNotFoundError):
+            checkpoint.unlink()
+    return result
+
+
+def _check_run(model, analysis, n_samples, seed, sampler, batch_size, backend, keep_responses,
+               confidence, percentiles, bins, stop_rtol, resume, output, checkpoint_s,
+               scheduler, address, n_workers):
+    """Validate every argument of :func:`monte_carlo`; nothing is computed here."""
     if not isinstance(model, ProbabilisticModel):
         raise TypeError(f"model is a {type(model).__name__}; it must be a ProbabilisticModel")
     if not isinstance(analysis, (TransientAnalysis, FrequencyAnalysis, ModalAnalysis)):
@@ -365,32 +517,121 @@ def monte_carlo(
     batch_size = _check_int("batch_size", batch_size, 1)
     _check_backend(backend)
     bins = _check_int("bins", bins, 1)
-    if not (0.0 < float(confidence) < 1.0):
-        raise InputError(f"confidence is {confidence!r}; it must lie in (0, 1)")
-    levels = np.asarray(sorted({*map(float, percentiles),
-                                50.0 * (1 - confidence), 50.0 * (1 + confidence)}))
-    if np.any((levels < 0) | (levels > 100)):
-        raise InputError(f"percentiles must lie in [0, 100]; got {list(percentiles)}")
-    if stop_rtol is not None and not (stop_rtol > 0):
-        raise InputError(f"stop_rtol is {stop_rtol!r}; it must be positive")
+    if not isinstance(keep_responses, (bool, np.bool_)):
+        raise InputError(f"keep_responses is {keep_responses!r}; it must be True or False")
+    confidence = _check_real("confidence", confidence, "in (0, 1)", lambda v: 0.0 < v < 1.0)
+    levels = _levels(percentiles, confidence)
+    if stop_rtol is not None:
+        _check_real("stop_rtol", stop_rtol, "> 0", lambda v: v > 0)
+        if sampler != "mc":
+            raise InputError(f"stop_rtol needs sampler='mc'; a {sampler!r} design cut short "
+                             "is no longer that design")
+    _check_real("checkpoint_s", checkpoint_s, ">= 0 (seconds)", lambda v: v >= 0)
     if scheduler not in ("local", "dask"):
         raise InputError(f"scheduler is {scheduler!r}; it must be 'local' or 'dask'")
+    if scheduler == "dask" and address is not None:
+        from suspension.distributed import check_address
+
+        check_address(address)  # before the first block is computed: no hang, no waste
+    if scheduler == "local" and (address is not None or n_workers is not None):
+        raise InputError("address and n_workers are for scheduler='dask'; the local "
+                         "scheduler uses the threads of this process (SUSPENSION_THREADS)")
+    if n_workers is not None:
+        _check_int("n_workers", n_workers, 1)
     if resume and output is None:
         raise InputError("resume=True needs output, the file whose checkpoint to resume")
-    output = None if output is None else Path(output)
-    checkpoint = None if output is None else output.with_name(output.name + ".partial.nc")
-
-    n_blocks = -(-n_total // BLOCK)
-    per_batch = max(1, batch_size // BLOCK)
     spec = RunSpec(model, analysis, seed, sampler, n_total, backend, bins, bool(keep_responses))
-    fingerprint = _fingerprint(spec)
-    t_start = time.perf_counter()
+    return spec, levels, confidence, max(1, batch_size // BLOCK)
 
-    state = _State.empty(n_total, len(model.variables))
-    if resume and checkpoint is not None and checkpoint.exists():
-        state = _State.load(checkpoint, fingerprint)
-        spec = dataclasses.replace(spec, lo=state.lo, hi=state.hi)
 
+def _memory_estimate(spec: RunSpec, per_batch: int) -> int:
+    """Bytes a run holds at its peak: samples, statistics, one batch in flight
+    (responses, complex FRFs and solver temporaries: measured about 3x the
+    responses), kept responses with their concatenation and percentile copy."""
+    a = spec.analysis
+    pc = len(a.points) * len(a.components) * 8
+    n = spec.n_total
+    b = min(per_batch * BLOCK, n)
+    total = 2 * n * (len(spec.model.variables) + 1) * 8
+    total += pc * (8 + spec.bins + 2)
+    total += 5 * b * pc + 32_000_000
+    if spec.keep:
+        total += 3 * n * pc + (4 * n * pc if a.kind == "frf" else 0)
+    return int(total)
+
+
+def _file_estimate(spec: RunSpec) -> int:
+    """Bytes of the final file: samples, statistics, histogram, kept responses."""
+    a = spec.analysis
+    pc = len(a.points) * len(a.components) * 8
+    n = spec.n_total
+    total = n * (len(spec.model.variables) + 2) * 8 + pc * (20 + spec.bins + 2) + (1 << 20)
+    if spec.keep:
+        total += n * pc * (3 if a.kind == "frf" else 1)
+    return int(total)
+
+
+def _starting_state(spec, fingerprint, output, checkpoint, resume, overwrite, say):
+    """Where a run with an output starts: fresh, from its checkpoint, from (or as)
+    the finished run in ``output``; or a refusal that says why."""
+    n_total, d = spec.n_total, len(spec.model.variables)
+    if checkpoint.exists():
+        if resume:
+            state = _State.load(checkpoint, fingerprint)
+            say(f"resuming {output} from {state.n_done} of {n_total} samples "
+                f"(checkpoint {checkpoint})")
+            return state
+        if not overwrite:
+            raise CheckpointError(
+                f"{checkpoint} holds an interrupted run of {output} ({_progress_of(checkpoint)}); "
+                "pass resume=True (--resume) to continue it, or overwrite=True (--overwrite) to "
+                "discard it and start over")
+        say(f"discarding the interrupted run in {checkpoint}; starting over")
+    elif resume:
+        if output.exists():
+            old_fp, state = _State.load_finished(output)
+            old, new = json.loads(old_fp), json.loads(fingerprint)
+            if old == new:
+                say(f"{output} already holds this finished run ({state.n_done} samples); "
+                    "nothing to compute")
+                return MonteCarloResult.from_netcdf(output)
+            differ = sorted(k for k in set(old) | set(new)
+                            if k != "n_total" and old.get(k) != new.get(k))
+            if differ:
+                raise CheckpointError(
+                    f"{output} holds a finished run with other settings ({', '.join(differ)} "
+                    "differ); resume continues or extends only the same run: choose another "
+                    "output, or run without resume to replace it")
+            if new["n_total"] < old["n_total"]:
+                raise CheckpointError(
+                    f"{output} holds a finished run of {old['n_total']} samples; resume can "
+                    f"extend it, not shrink it to {n_total}")
+            if spec.sampler != "mc":
+                raise CheckpointError(
+                    f"{output} was sampled with a {spec.sampler!r} design of {old['n_total']} "
+                    "points, which cannot be extended; only sampler='mc' runs can")
+            say(f"extending {output} from {state.n_done} to {n_total} samples")
+            return state.grown(n_total)
+        say(f"nothing to resume at {output}; starting a new run")
+    return _State.empty(n_total, d)
+
+
+def _progress_of(checkpoint: Path) -> str:
+    try:
+        import h5py
+
+        with h5py.File(checkpoint, "r") as f:
+            return f"{int(f.attrs['n_done'])} samples done"
+    except Exception as exc:  # the message must not fail on a corrupt file
+        return f"unreadable: {exc}"
+
+
+def _execute(spec: RunSpec, state: _State, checkpoint: Path | None, fingerprint: str, *,
+             stop_rtol, checkpoint_s, progress, scheduler, address, n_workers, per_batch,
+             say) -> _State:
+    """Evaluate and merge blocks from ``state`` on; checkpoint between blocks."""
+    n_total = spec.n_total
+    n_blocks = -(-n_total // BLOCK)
     bar = _progress(progress, n_total, state.n_done)
     try:
         if state.blocks_done == 0:
@@ -403,6 +644,7 @@ def monte_carlo(
             stopped = state.add(first, stop_rtol)
             bar.update(first.energies.size)
         else:
+            spec = dataclasses.replace(spec, lo=state.lo, hi=state.hi)
             stopped = state.stopped(stop_rtol)
         last_checkpoint = time.perf_counter()
         batches = [(b, min(b + per_batch, n_blocks))
@@ -414,38 +656,56 @@ def monte_carlo(
                 for block in source:
                     stopped = state.add(block, stop_rtol)
                     bar.update(block.energies.size)
+                    if stopped:
+                        break
                     if checkpoint is not None and (
                         time.perf_counter() - last_checkpoint >= checkpoint_s
                     ):
                         state.save(checkpoint, fingerprint)
                         last_checkpoint = time.perf_counter()
-                    if stopped:
-                        break
             finally:
                 close = getattr(source, "close", None)
                 if close is not None:
                     close()
+    except KeyboardInterrupt:
+        saved = _save_on_the_way_out(state, checkpoint, fingerprint)
+        raise RunInterrupted(state.n_done, n_total, saved) from None
     except BaseException:
-        if checkpoint is not None and state.blocks_done > 0:
-            state.save(checkpoint, fingerprint)
+        _save_on_the_way_out(state, checkpoint, fingerprint)
         raise
     finally:
         bar.close()
+    if state.n_done < n_total:
+        say(f"stopped early at {state.n_done} of {n_total} samples: conv(N) settled within "
+            f"stop_rtol = {stop_rtol:g}")
+    return state
 
-    nominal, _ = analysis.evaluate(model.mean, backend=backend)
-    result = state.result(spec, levels, float(confidence), nominal[0], {
-        "seed": seed, "sampler": sampler, "n_requested": n_total, "block": BLOCK,
-        "backend": backend, "scheduler": scheduler,
+
+def _save_on_the_way_out(state: _State, checkpoint: Path | None, fingerprint: str):
+    """Checkpoint what was merged (every block in it whole); None if nothing was."""
+    if checkpoint is None or state.blocks_done == 0:
+        return None
+    try:
+        state.save(checkpoint, fingerprint)
+    except Exception:  # the original error matters more; the last checkpoint stays
+        return checkpoint if checkpoint.exists() else None
+    return checkpoint
+
+
+def _finish(spec, state, levels, confidence, t_start, run, resumed_from) -> MonteCarloResult:
+    model, analysis = spec.model, spec.analysis
+    stop_rtol = run["stop_rtol"]
+    nominal, _ = analysis.evaluate(model.mean, backend=spec.backend)
+    return state.result(spec, levels, confidence, nominal[0], {
+        "seed": spec.seed, "sampler": spec.sampler, "n_requested": spec.n_total,
+        "block": BLOCK, "backend": spec.backend, "scheduler": run["scheduler"],
         "suspension_version": suspension.__version__, "commit": commit_id(),
         "elapsed_s": round(time.perf_counter() - t_start, 3),
         "stop_rtol": "none" if stop_rtol is None else stop_rtol,
+        "stopped_early": "yes" if state.n_done < spec.n_total else "no",
+        "resumed_from": int(resumed_from),
         **model.attrs(), **{f"analysis_{k}": v for k, v in analysis.describe().items()},
     })
-    if output is not None:
-        result.to_netcdf(output)
-        if checkpoint.exists():
-            checkpoint.unlink()
-    return result
 
 
 def _fingerprint(spec: RunSpec) -> str:
@@ -475,6 +735,25 @@ def _progress(progress: bool | None, total: int, initial: int):
                 file=sys.stderr, dynamic_ncols=True)
 
 
+def _digest(fingerprint: str, meta: dict, arrays: dict[str, np.ndarray]) -> str:
+    """SHA-256 over the run's settings, the counters and every array's bytes."""
+    h = hashlib.sha256()
+    h.update(fingerprint.encode())
+    h.update(json.dumps(meta, sort_keys=True).encode())
+    for name in sorted(arrays):
+        a = np.ascontiguousarray(arrays[name])
+        h.update(f"{name}|{a.dtype.str}|{a.shape}".encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
+def _complex(real: np.ndarray, imag: np.ndarray) -> np.ndarray:
+    """Rebuild a complex array bit for bit (``real + 1j*imag`` would turn -0.0 to 0.0)."""
+    out = np.empty(real.shape, dtype=np.result_type(real.dtype, np.complex64))
+    out.real, out.imag = real, imag
+    return out
+
+
 @dataclass
 class _State:
     """Accumulated state of a run; also what a checkpoint holds."""
@@ -494,6 +773,16 @@ class _State:
     @classmethod
     def empty(cls, n_total: int, d: int) -> _State:
         return cls(n_total, np.empty(n_total), np.empty((n_total, d)))
+
+    def grown(self, n_total: int) -> _State:
+        """The same state in arrays sized for ``n_total`` samples (extension)."""
+        bigger = _State.empty(n_total, self.values.shape[1])
+        bigger.energies[:self.n_done] = self.energies[:self.n_done]
+        bigger.values[:self.n_done] = self.values[:self.n_done]
+        for name in ("stats", "responses", "raw", "blocks_done", "n_done", "lo", "hi",
+                     "energy_sum"):
+            setattr(bigger, name, getattr(self, name))
+        return bigger
 
     def add(self, block: BlockResult, stop_rtol: float | None) -> bool:
         if block.index != self.blocks_done:
@@ -534,8 +823,8 @@ class _State:
             responses = None
             pct = s.percentiles(levels)
             method = f"histogram, bins={spec.bins}"
-        low = pct[np.searchsorted(levels, 50.0 * (1 - confidence))]
-        high = pct[np.searchsorted(levels, 50.0 * (1 + confidence))]
+        low = pct[_band_level(levels, 50.0 * (1 - confidence))]
+        high = pct[_band_level(levels, 50.0 * (1 + confidence))]
         raw = np.concatenate(self.raw, axis=0) if self.raw else None
         a = spec.analysis
         return MonteCarloResult(
@@ -551,58 +840,138 @@ class _State:
         )
 
     # -- checkpoints ------------------------------------------------------
-    def save(self, path: Path, fingerprint: str) -> None:
+    def _arrays(self) -> dict[str, np.ndarray]:
+        s = self.stats
+        arrays = {"energies": self.energies[:self.n_done], "values": self.values[:self.n_done],
+                  "mean": s.mean, "m2": s.m2, "min": s.min, "max": s.max,
+                  "lo": self.lo, "hi": self.hi}
+        if s.hist is not None:
+            arrays["hist"] = s.hist
+        if self.responses:
+            arrays["responses"] = np.concatenate(self.responses, axis=0)
+        if self.raw:
+            arrays["raw"] = np.concatenate(self.raw, axis=0)
+        return arrays
+
+    def _meta(self) -> dict:
+        return {"format": CHECKPOINT_FORMAT, "blocks_done": self.blocks_done,
+                "n_done": self.n_done, "count": self.stats.n}
+
+    def to_dataset(self, fingerprint: str, samples: bool = True):
+        """The state as a dataset with a checksum; ``samples=False`` leaves out the
+        per-sample arrays that a finished result holds anyway (its main group)."""
         import xarray as xr
 
-        s = self.stats
-        data = {
-            "energies": (("sample",), self.energies[:self.n_done]),
-            "values": (("sample", "parameter"), self.values[:self.n_done]),
-            "mean": (("p", "c"), s.mean), "m2": (("p", "c"), s.m2),
-            "min": (("p", "c"), s.min), "max": (("p", "c"), s.max),
-            "lo": (("p", "c"), self.lo), "hi": (("p", "c"), self.hi),
-        }
-        if s.hist is not None:
-            data["hist"] = (("p", "c", "bin"), s.hist)
-        if self.responses:
-            data["responses"] = (("sample", "p", "c"), np.concatenate(self.responses, axis=0))
-        if self.raw:
-            r = np.concatenate(self.raw, axis=0)
-            data["raw_real"], data["raw_imag"] = (("sample", "p", "c"), r.real), (("sample", "p", "c"), r.imag)
-        ds = xr.Dataset(data, attrs={"fingerprint": fingerprint, "blocks_done": self.blocks_done,
-                                     "n_done": self.n_done, "count": s.n})
-        write_netcdf(ds, path)
+        arrays = self._arrays()
+        meta = self._meta()
+        per_sample = {"energies": ("sample",), "values": ("sample", "parameter"),
+                      "responses": ("sample", "p", "c")}
+        data = {}
+        for name, a in arrays.items():
+            if name in ("energies", "values", "responses", "raw") and not samples:
+                continue
+            if name == "raw":
+                data["raw_real"] = (("sample", "p", "c"), a.real)
+                data["raw_imag"] = (("sample", "p", "c"), a.imag)
+            elif name == "hist":
+                data[name] = (("p", "c", "bin"), a)
+            else:
+                data[name] = (per_sample.get(name, ("p", "c")), a)
+        return xr.Dataset(data, attrs={**meta, "fingerprint": fingerprint,
+                                       "sha256": _digest(fingerprint, meta, arrays)})
+
+    def save(self, path: Path, fingerprint: str) -> None:
+        write_netcdf(self.to_dataset(fingerprint), path, overwrite=True)
 
     @classmethod
-    def load(cls, path: Path, fingerprint: str) -> _State:
+    def load(cls, path: Path, fingerprint: str | None) -> _State:
+        """Read and verify a checkpoint; refuse one of other settings."""
+        state, found = cls._read(path, None)
+        if fingerprint is not None and found != fingerprint:
+            old, new = json.loads(found), json.loads(fingerprint)
+            differ = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
+            raise CheckpointError(
+                f"checkpoint {path} was written by a run with other settings "
+                f"({', '.join(differ)} differ); run with the same settings to resume, or "
+                "pass overwrite=True (--overwrite) to discard it and start over")
+        return state
+
+    @classmethod
+    def load_finished(cls, path: Path) -> tuple[str, _State]:
+        """The fingerprint and state of a finished result (its engine-state group)."""
+        state, found = cls._read(path, STATE_GROUP)
+        return found, state
+
+    @classmethod
+    def _read(cls, path: Path, group: str | None) -> tuple[_State, str]:
         import xarray as xr
 
-        with xr.open_dataset(path, engine="h5netcdf") as ds:
-            ds = ds.load()
-        if ds.attrs.get("fingerprint") != fingerprint:
-            raise InputError(
-                f"checkpoint {path} was written by a run with other settings; "
-                "delete it or run with the same settings to resume"
-            )
-        n_done = int(ds.attrs["n_done"])
+        def refuse(why: str) -> CheckpointError:
+            return CheckpointError(
+                f"{'checkpoint ' if group is None else ''}{path} {why}; it cannot be resumed: "
+                f"delete it (rm '{path}') or pass overwrite=True (--overwrite) to start over")
+
+        try:
+            with xr.open_dataset(path, engine="h5netcdf", group=group) as ds:
+                ds = ds.load()
+            main = None
+            if group is not None:
+                with xr.open_dataset(path, engine="h5netcdf") as m:
+                    main = m.load()
+        except Exception as exc:  # truncated, not HDF5, no such group, ...
+            detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            if group is not None and "group" in detail.lower():
+                raise refuse("holds no engine state (written by to_netcdf or an older "
+                             "version)") from None
+            raise refuse(f"is corrupt or truncated ({detail})") from None
+        try:
+            if int(ds.attrs.get("format", 1)) != CHECKPOINT_FORMAT:
+                raise refuse(f"has format {ds.attrs.get('format', 1)}, this version reads "
+                             f"format {CHECKPOINT_FORMAT}")
+            fingerprint = str(ds.attrs["fingerprint"])
+            n_done = int(ds.attrs["n_done"])
+            meta = {"format": CHECKPOINT_FORMAT, "blocks_done": int(ds.attrs["blocks_done"]),
+                    "n_done": n_done, "count": int(ds.attrs["count"])}
+            src = ds if main is None else main
+            names = {"energies": "energies", "values": "values", "responses": "responses",
+                     "raw_real": "raw_real", "raw_imag": "raw_imag"}
+            if main is not None:
+                names = {"energies": "energy", "values": "samples", "responses": "response",
+                         "raw_real": "H_real", "raw_imag": "H_imag"}
+            arrays = {k: ds[k].values for k in ("mean", "m2", "min", "max", "lo", "hi")}
+            if "hist" in ds:
+                arrays["hist"] = ds["hist"].values
+            arrays["energies"] = src[names["energies"]].values
+            arrays["values"] = src[names["values"]].values
+            if names["responses"] in src:
+                arrays["responses"] = src[names["responses"]].values
+            if names["raw_real"] in src:
+                arrays["raw"] = _complex(src[names["raw_real"]].values,
+                                         src[names["raw_imag"]].values)
+            ok = _digest(fingerprint, meta, arrays) == str(ds.attrs["sha256"])
+        except CheckpointError:
+            raise
+        except Exception as exc:
+            raise refuse(f"is incomplete ({type(exc).__name__}: {exc})") from None
+        if not ok:
+            raise refuse("fails its checksum (its bytes changed after it was written)")
         spec = json.loads(fingerprint)
-        state = cls.empty(int(spec["n_total"]), ds["values"].shape[1])
-        state.energies[:n_done] = ds["energies"].values
+        state = cls.empty(int(spec["n_total"]), arrays["values"].shape[1])
+        state.energies[:n_done] = arrays["energies"]
         for b0 in range(0, n_done, BLOCK):  # block by block, as the run summed them
             state.energy_sum += float(state.energies[b0:min(b0 + BLOCK, n_done)].sum())
-        state.values[:n_done] = ds["values"].values
+        state.values[:n_done] = arrays["values"]
         state.stats = StreamingStats(
-            int(ds.attrs["count"]), ds["mean"].values, ds["m2"].values, ds["min"].values,
-            ds["max"].values, ds["hist"].values if "hist" in ds else None,
-            ds["lo"].values, ds["hi"].values)
-        if "responses" in ds:
-            state.responses = [ds["responses"].values]
-        if "raw_real" in ds:
-            state.raw = [ds["raw_real"].values + 1j * ds["raw_imag"].values]
-        state.blocks_done = int(ds.attrs["blocks_done"])
+            meta["count"], arrays["mean"], arrays["m2"], arrays["min"], arrays["max"],
+            arrays.get("hist"), arrays["lo"], arrays["hi"])
+        if "responses" in arrays:
+            state.responses = [arrays["responses"]]
+        if "raw" in arrays:
+            state.raw = [arrays["raw"]]
+        state.blocks_done = meta["blocks_done"]
         state.n_done = n_done
-        state.lo, state.hi = ds["lo"].values, ds["hi"].values
-        return state
+        state.lo, state.hi = arrays["lo"], arrays["hi"]
+        return state, fingerprint
 
 
 def _dask_blocks(spec, batches, address, n_workers):
@@ -611,5 +980,5 @@ def _dask_blocks(spec, batches, address, n_workers):
     return dask_blocks(spec, batches, address, n_workers)
 
 
-__all__ = ["BACKENDS", "BlockResult", "MonteCarloResult", "RunSpec", "conv_curve",
-           "evaluate_blocks", "monte_carlo"]
+__all__ = ["BACKENDS", "BlockResult", "MonteCarloResult", "RunInterrupted", "RunSpec",
+           "conv_curve", "evaluate_blocks", "monte_carlo"]

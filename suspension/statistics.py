@@ -63,8 +63,8 @@ class StreamingStats:
         # batch (None counts as empty).
         if self.hist is None or other.hist is None:
             hist = self.hist if other.hist is None else other.hist
-        else:
-            hist = self.hist + other.hist
+        else:  # per-block counts may be small integers: accumulate in int64
+            hist = self.hist.astype(np.int64, copy=False) + other.hist
         return StreamingStats(n, mean, m2, np.minimum(self.min, other.min),
                               np.maximum(self.max, other.max), hist, self.lo, self.hi)
 
@@ -81,15 +81,16 @@ class StreamingStats:
         """Histogram estimate of percentiles ``q`` (0..100): shape ``(len(q), ...)``."""
         if self.hist is None:
             raise ValueError("no histogram was accumulated")
-        bins = self.hist.shape[-1] - 2
+        hist = self.hist.astype(np.int64, copy=False)
+        bins = hist.shape[-1] - 2
         width = (self.hi - self.lo) / bins
-        cum = np.cumsum(self.hist, axis=-1)
+        cum = np.cumsum(hist, axis=-1)
         out = []
         for qk in np.atleast_1d(q):
             rank = qk / 100.0 * self.n
             idx = np.argmax(cum >= max(rank, 1e-12), axis=-1)
             below = np.take_along_axis(cum, idx[..., None], axis=-1)[..., 0]
-            count = np.take_along_axis(self.hist, idx[..., None], axis=-1)[..., 0]
+            count = np.take_along_axis(hist, idx[..., None], axis=-1)[..., 0]
             frac = np.where(count > 0, (rank - (below - count)) / np.maximum(count, 1), 0.0)
             inner_left = self.lo + (idx - 1) * width
             left = np.where(idx == 0, self.min, np.where(idx == bins + 1, self.hi, inner_left))
@@ -104,7 +105,9 @@ def _histogram(x: np.ndarray, lo: np.ndarray, hi: np.ndarray, bins: int,
                chunk: int = 256) -> np.ndarray:
     """Counts per point: bin 0 below ``lo``, 1..bins inside, bins+1 at or above ``hi``.
 
-    Counted ``chunk`` samples at a time, so the temporaries stay in cache.
+    Counted ``chunk`` samples at a time, so the temporaries stay in cache; in the
+    smallest unsigned integer type that holds ``len(x)`` (a block's counts fit in
+    one byte, which keeps per-block histograms small on the wire).
     """
     pts = int(np.prod(x.shape[1:]))
     offsets = (np.arange(pts) * (bins + 2))[None, :]
@@ -116,4 +119,5 @@ def _histogram(x: np.ndarray, lo: np.ndarray, hi: np.ndarray, bins: int,
         np.clip(idx + 1, 0, bins + 1, out=idx)
         flat = idx.astype(np.int64).reshape(part.shape[0], pts) + offsets
         counts += np.bincount(flat.ravel(), minlength=pts * (bins + 2))
-    return counts.reshape(x.shape[1:] + (bins + 2,))
+    dtype = np.min_scalar_type(x.shape[0])
+    return counts.astype(dtype).reshape(x.shape[1:] + (bins + 2,))

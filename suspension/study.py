@@ -1,16 +1,17 @@
 """The paper's whole computational study (Sec. 4, Figs. 2-8) as one function.
 
 :func:`run_paper_study` writes figures (PNG and PDF), NetCDF results and
-``report.md`` into a directory. Everything is written into a temporary
-directory beside the target and moved into place only when complete.
+``report.md`` into a directory: a new or empty one, or one that holds only a
+previous study's files (listed in its manifest, see
+:class:`suspension.outputs.OutputDirectory`). The directory is checked before
+anything is computed; each file is written atomically, so an interrupted run
+keeps the files it finished, listed in the manifest as the package's.
 """
 
 from __future__ import annotations
 
 import os
-import shutil
 import time
-import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,9 +25,10 @@ from suspension.errors import InputError
 from suspension.frf import PAPER_LOAD
 from suspension.modal import modes
 from suspension.montecarlo import MonteCarloResult, monte_carlo
-from suspension.netcdf import write_netcdf
+from suspension.netcdf import netcdf_writer
+from suspension.outputs import OutputDirectory, check_free_space
 from suspension.parameters import Parameters
-from suspension.stochastic import DELTA_MAX, ProbabilisticModel
+from suspension.stochastic import DELTA_MAX, ProbabilisticModel, check_seed
 from suspension.transient import transient
 
 CORNERS = ("dd", "di", "td", "ti")
@@ -36,6 +38,16 @@ FREQS_HZ = np.geomspace(0.1, 30.0, 800)
 BAND_HZ = (4.0, 20.0)
 PEAK_HZ = (0.6, 1.4)
 T_END_S, DT_S = 5.0, 1e-3
+
+_FIGURES = ("fig2_multibody", "fig3_convergence", "fig4_histograms", "fig5_frf_front",
+            "fig6_frf_plate", "fig7a_frf_front", "fig8a_frf_plate", "fig7b_frf_front",
+            "fig8b_frf_plate", "sensitivity_bars", "sensitivity_vs_frequency")
+_RESULTS = ("fig2_release.nc", "frf_delta_0.05.nc", "frf_high_damping_uncertainty_a.nc",
+            "frf_high_damping_uncertainty_b.nc", "transient_release_delta_0.05.nc",
+            "sobol_indices.nc")
+#: Every file the study may write, relative to its directory.
+STUDY_FILES = ("report.md", *(f"figures/{f}.{ext}" for f in _FIGURES for ext in ("png", "pdf")),
+               *(f"results/{r}" for r in _RESULTS))
 
 
 @dataclass(frozen=True)
@@ -86,13 +98,14 @@ def _peak_row(r: MonteCarloResult, name: str) -> str:
 
 def run_paper_study(out: str | os.PathLike = "paper-study", n_samples: int = 1000,
                     seed: int = 1, progress: bool | None = None,
-                    log=print) -> StudySummary:
+                    log=print, overwrite: bool = False) -> StudySummary:
     """Reproduce the paper's study into ``out``.
 
     Parameters
     ----------
     out : path
-        Output directory (replaced when the run completes).
+        Output directory: new, empty, or holding only a previous study's files
+        (which are replaced). Checked before anything is computed.
     n_samples : int
         ``N_MS`` of every Monte Carlo study (the paper: 1000).
     seed : int
@@ -101,29 +114,51 @@ def run_paper_study(out: str | os.PathLike = "paper-study", n_samples: int = 100
         Progress bars (default: when stderr is a terminal).
     log : callable
         Where to report the steps (``print`` by default).
+    overwrite : bool
+        Write into a directory that also holds files the package did not write;
+        those are never touched (one at a path the study writes is refused).
+
+    Raises
+    ------
+    OutputError
+        ``out`` is a file, cannot be written, or holds files the package did
+        not write (without ``overwrite``).
     """
     if isinstance(n_samples, bool) or not isinstance(n_samples, int) or n_samples < 2:
         raise InputError(f"samples is {n_samples!r}; it must be an integer >= 2")
+    seed = check_seed(seed)
     t_start = time.perf_counter()
-    out = Path(out)
-    work = out.parent / f".{out.name}.{uuid.uuid4().hex[:8]}.partial"
-    (work / "figures").mkdir(parents=True)
-    (work / "results").mkdir()
+    target = OutputDirectory(out, STUDY_FILES, {"n_samples": n_samples, "seed": seed},
+                             overwrite=overwrite)
+    # Figures and reports are small; the NetCDF results hold the samples.
+    check_free_space(target.path, 60_000_000 + 6 * n_samples * 18 * 8, "output directory")
+    target.open()
     try:
-        summary = _study(work, n_samples, seed, progress, log, t_start)
-        if out.exists():
-            shutil.rmtree(out)
-        os.replace(work, out)
+        summary = _study(target, n_samples, seed, progress, log, t_start)
     except BaseException:
-        shutil.rmtree(work, ignore_errors=True)
+        target.abort()
         raise
-    files = tuple(sorted(p for p in out.rglob("*") if p.is_file()))
-    return StudySummary(out=out, elapsed_s=time.perf_counter() - t_start,
+    target.close()
+    files = tuple(sorted(target.path / rel for rel in target.written))
+    return StudySummary(out=target.path, elapsed_s=time.perf_counter() - t_start,
                         matching_reading=summary, files=files)
 
 
-def _study(work: Path, n: int, seed: int, progress, log, t_start: float) -> str:
-    fig_dir, res_dir = work / "figures", work / "results"
+def _figure(target: OutputDirectory, fig, stem: str) -> None:
+    """Save ``fig`` as ``stem``.png and .pdf in the study directory, atomically."""
+    try:
+        for ext in ("png", "pdf"):
+            target.write(f"figures/{stem}.{ext}", lambda tmp, ext=ext: fig.savefig(
+                tmp, format=ext, dpi=150, bbox_inches="tight"))
+    finally:
+        plots._pyplot().close(fig)
+
+
+def _netcdf(target: OutputDirectory, ds, name: str) -> None:
+    target.write(f"results/{name}", netcdf_writer(ds))
+
+
+def _study(target: OutputDirectory, n: int, seed: int, progress, log, t_start: float) -> str:
     lines: list[str] = []
     timings: dict[str, float] = {}
 
@@ -152,7 +187,7 @@ def _study(work: Path, n: int, seed: int, progress, log, t_start: float) -> str:
         theirs = None
     lines += ["## Fig. 2: release from U(0) = 0 against an independent multibody model", ""]
     if theirs is not None:
-        plots.save(plots.transient_comparison(t, ours.U, theirs), fig_dir / "fig2_multibody")
+        _figure(target, plots.transient_comparison(t, ours.U, theirs), "fig2_multibody")
         peak = np.abs(ours.U).max(axis=0)
         diff = np.abs(ours.U - theirs).max(axis=0)
         lines += ["Tire damping zero, 5 s, output every 1 ms. The multibody model (Exudyn: "
@@ -164,7 +199,7 @@ def _study(work: Path, n: int, seed: int, progress, log, t_start: float) -> str:
             lines.append(f"| {plots.DOF_WORDS[name]} | {peak[k]:.4e} {plots.DOF_UNITS[name]} | "
                          f"{diff[k]:.3e} | {pct} |")
         lines += ["", "![Fig. 2](figures/fig2_multibody.png)", ""]
-        _save_release(res_dir / "fig2_release.nc", t, ours.U, theirs)
+        _netcdf(target, _release_dataset(t, ours.U, theirs), "fig2_release.nc")
     else:
         lines += ["Exudyn is not installed (`pip install 'suspension[multibody]'`); "
                   "Fig. 2 was skipped.", ""]
@@ -176,14 +211,14 @@ def _study(work: Path, n: int, seed: int, progress, log, t_start: float) -> str:
     base = ProbabilisticModel.paper(0.05)
     log(f"FRF study, delta = 0.05, {n} samples")
     r5 = monte_carlo(base, freq, n, seed, keep_responses=True, progress=progress)
-    r5.to_netcdf(res_dir / "frf_delta_0.05.nc", responses=False)
+    _netcdf(target, r5.to_xarray(responses=False), "frf_delta_0.05.nc")
     readings = damping_readings(0.05)
     high = {}
     for k, (label, model) in enumerate(readings.items()):
         log(f"FRF study, {label}, {n} samples")
         high[label] = monte_carlo(model, freq, n, seed, keep_responses=True, progress=progress)
-        high[label].to_netcdf(res_dir / f"frf_high_damping_uncertainty_{'ab'[k]}.nc",
-                              responses=False)
+        _netcdf(target, high[label].to_xarray(responses=False),
+                f"frf_high_damping_uncertainty_{'ab'[k]}.nc")
     timings["FRF studies (3 x Monte Carlo)"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
@@ -191,17 +226,17 @@ def _study(work: Path, n: int, seed: int, progress, log, t_start: float) -> str:
         rp, {v: 0.05 for v in base.variables if not v.startswith("Rn")})
     log(f"transient release study, delta = 0.05, {n} samples")
     rt = monte_carlo(release_model, TransientAnalysis(t), n, seed, progress=progress)
-    rt.to_netcdf(res_dir / "transient_release_delta_0.05.nc")
+    _netcdf(target, rt.to_xarray(), "transient_release_delta_0.05.nc")
     timings["transient study (Monte Carlo)"] = time.perf_counter() - t0
 
     # -- Fig. 3 and 4 ----------------------------------------------------------------
-    plots.save(plots.convergence(
+    _figure(target, plots.convergence(
         {"transient release, delta = 0.05": rt.conv, "FRF, delta = 0.05": r5.conv},
         {"transient release, delta = 0.05": "conv(N) (m s^0.5)",
-         "FRF, delta = 0.05": "conv(N) (m Hz^0.5 / N)"}), fig_dir / "fig3_convergence")
-    plots.save(plots.parameter_histograms(r5.samples, r5.variables, base,
-                                          ["K_dd", "Kn_dd", "Rn_dd", "R_dd"]),
-               fig_dir / "fig4_histograms")
+         "FRF, delta = 0.05": "conv(N) (m Hz^0.5 / N)"}), "fig3_convergence")
+    _figure(target, plots.parameter_histograms(r5.samples, r5.variables, base,
+                                               ["K_dd", "Kn_dd", "Rn_dd", "R_dd"]),
+            "fig4_histograms")
 
     def settle(conv):
         half = conv[conv.size // 2:]
@@ -219,17 +254,17 @@ def _study(work: Path, n: int, seed: int, progress, log, t_start: float) -> str:
               "![Fig. 4](figures/fig4_histograms.png)", ""]
 
     # -- Figs. 5-8 -------------------------------------------------------------------
-    plots.save(plots.frf_band(r5, ["u_dd", "u_di"],
-                              "Fig. 5: front wheels, delta = 0.05, unit forces on the right "
-                              "front and right rear masses"), fig_dir / "fig5_frf_front")
-    plots.save(plots.frf_band(r5, ["u_ss"], "Fig. 6: plate heave, delta = 0.05"),
-               fig_dir / "fig6_frf_plate")
+    _figure(target, plots.frf_band(r5, ["u_dd", "u_di"],
+                                   "Fig. 5: front wheels, delta = 0.05, unit forces on the "
+                                   "right front and right rear masses"), "fig5_frf_front")
+    _figure(target, plots.frf_band(r5, ["u_ss"], "Fig. 6: plate heave, delta = 0.05"),
+            "fig6_frf_plate")
     for k, (label, r) in enumerate(high.items()):
         tag = "ab"[k]
-        plots.save(plots.frf_band(r, ["u_dd"], f"Fig. 7{tag}: right front wheel, delta = "
-                                  f"1/sqrt(3) on {label}"), fig_dir / f"fig7{tag}_frf_front")
-        plots.save(plots.frf_band(r, ["u_ss"], f"Fig. 8{tag}: plate heave, delta = 1/sqrt(3) "
-                                  f"on {label}"), fig_dir / f"fig8{tag}_frf_plate")
+        _figure(target, plots.frf_band(r, ["u_dd"], f"Fig. 7{tag}: right front wheel, delta = "
+                                       f"1/sqrt(3) on {label}"), f"fig7{tag}_frf_front")
+        _figure(target, plots.frf_band(r, ["u_ss"], f"Fig. 8{tag}: plate heave, delta = "
+                                       f"1/sqrt(3) on {label}"), f"fig8{tag}_frf_plate")
 
     lines += ["## Figs. 5-6: FRFs, delta = 0.05 on all 16 variables", "",
               "Unit forces on the right front and right rear masses (the paper's load case); "
@@ -281,7 +316,7 @@ def _study(work: Path, n: int, seed: int, progress, log, t_start: float) -> str:
 
     t0 = time.perf_counter()
     log("sensitivity: Sobol' indices (N = 1024) and AD elasticities")
-    lines += _sensitivity_section(fig_dir, res_dir, seed)
+    lines += _sensitivity_section(target, seed)
     timings["sensitivity (Sobol', 18432 runs; AD)"] = time.perf_counter() - t0
 
     elapsed = time.perf_counter() - t_start
@@ -293,7 +328,8 @@ def _study(work: Path, n: int, seed: int, progress, log, t_start: float) -> str:
             *[f"| {k} | {v:.2f} |" for k, v in timings.items()], "",
             "Files: `figures/` (PNG and PDF), `results/` (NetCDF, statistics per frequency "
             "or time and DOF, sampled parameters, conv(N)).", ""]
-    (work / "report.md").write_text("\n".join(head + lines) + "\n")
+    text = "\n".join(head + lines) + "\n"
+    target.write("report.md", lambda tmp: Path(tmp).write_text(text))
     return verdict
 
 
@@ -302,7 +338,7 @@ SENSITIVITY_QUANTITIES = ("peak:u_dd", "rms:u_dd", "peak:u_ss", "rms:u_ss", "fre
                           "peak_frequency:u_ss")
 
 
-def _sensitivity_section(fig_dir: Path, res_dir: Path, seed: int,
+def _sensitivity_section(target: OutputDirectory, seed: int,
                          n_base: int = 1024) -> list[str]:
     """Which parameters are "risky": the paper's open question (its Sec. 5)."""
     from suspension.local_sensitivity import local_sensitivity
@@ -314,10 +350,10 @@ def _sensitivity_section(fig_dir: Path, res_dir: Path, seed: int,
                    freqs_hz=np.geomspace(0.1, 30.0, 400), band_hz=BAND_HZ)
     r = sobol_indices(model, q, n_base=n_base, seed=seed, bootstrap=200)
 
-    write_netcdf(r.to_xarray(), res_dir / "sobol_indices.nc")
-    plots.save(plots.sobol_bars(r, SENSITIVITY_QUANTITIES[:4]), fig_dir / "sensitivity_bars")
-    plots.save(plots.sobol_vs_frequency(r, ["frf:u_dd", "frf:u_ss"]),
-               fig_dir / "sensitivity_vs_frequency")
+    _netcdf(target, r.to_xarray(), "sobol_indices.nc")
+    _figure(target, plots.sobol_bars(r, SENSITIVITY_QUANTITIES[:4]), "sensitivity_bars")
+    _figure(target, plots.sobol_vs_frequency(r, ["frf:u_dd", "frf:u_ss"]),
+            "sensitivity_vs_frequency")
     loc = local_sensitivity(Parameters.paper(), ["peak:u_dd", "peak:u_ss", "frequency:1",
                                                  "peak_frequency:u_ss"])
     lines = ["## Which parameters are risky? Sensitivity analysis (beyond the paper)", "",
@@ -372,12 +408,10 @@ def _sensitivity_section(fig_dir: Path, res_dir: Path, seed: int,
     return lines
 
 
-def _save_release(path: Path, t: np.ndarray, ours: np.ndarray, theirs: np.ndarray) -> None:
+def _release_dataset(t: np.ndarray, ours: np.ndarray, theirs: np.ndarray):
     import xarray as xr
 
-
-    ds = xr.Dataset({"U_model": (("time", "dof"), ours), "U_exudyn": (("time", "dof"), theirs)},
+    return xr.Dataset({"U_model": (("time", "dof"), ours), "U_exudyn": (("time", "dof"), theirs)},
                     coords={"time": t, "dof": list(DOF_NAMES)},
                     attrs={"case": "release from U(0)=0, tire damping zero",
                            "suspension_version": suspension.__version__})
-    write_netcdf(ds, path)

@@ -1,13 +1,18 @@
-"""The Dask backend: same bits as the local run, and a worker killed mid-run loses nothing."""
+"""The Dask backend: same bits as the local run, a worker killed mid-run loses nothing,
+and an address that is not a Dask scheduler is refused quickly."""
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import os
 import signal
 import socket
+import struct
 import subprocess
 import sys
+import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -16,10 +21,12 @@ import pytest
 distributed = pytest.importorskip("distributed")
 
 from suspension import FrequencyAnalysis, ProbabilisticModel, monte_carlo  # noqa: E402
-from suspension.distributed import SchedulerError  # noqa: E402
+from suspension.distributed import SchedulerError, check_address, connect, session  # noqa: E402
+from suspension.errors import InputError  # noqa: E402
 from suspension.stochastic import BLOCK  # noqa: E402
 
 mc_module = importlib.import_module("suspension.montecarlo")
+dist_module = importlib.import_module("suspension.distributed")
 FREQS = np.geomspace(0.2, 25.0, 60)
 FIELDS = ("mean", "std", "min", "max", "percentiles", "conv", "samples", "energies")
 
@@ -142,3 +149,164 @@ def test_sobol_indices_on_dask_equal_local(cluster):
     for name in q.names:
         np.testing.assert_array_equal(remote.indices[name].ST, local.indices[name].ST)
         np.testing.assert_array_equal(remote.indices[name].S1_conf, local.indices[name].S1_conf)
+
+
+# --- addresses that are not a Dask scheduler ---------------------------------------------
+
+#: Probe timeout in these tests, and the bound on how long a refusal may take.
+PROBE_S = 1.0
+BOUND_S = 5.0
+
+
+@contextlib.contextmanager
+def _tcp_server(handle):
+    """A 127.0.0.1 server calling ``handle(conn)`` on each accepted connection, in a
+    thread; yields its tcp:// address. Connections stay open until the server stops."""
+    listener = socket.socket()
+    listener.bind(("127.0.0.1", 0))
+    listener.listen()
+    listener.settimeout(0.05)  # so the loop sees the stop event
+    stop, conns = threading.Event(), []
+
+    def serve():
+        while not stop.is_set():
+            try:
+                conn, _ = listener.accept()
+            except TimeoutError:
+                continue
+            except OSError:
+                return
+            conns.append(conn)
+            with contextlib.suppress(OSError):
+                handle(conn)
+
+    thread = threading.Thread(target=serve, daemon=True)
+    thread.start()
+    try:
+        yield f"tcp://127.0.0.1:{listener.getsockname()[1]}"
+    finally:
+        stop.set()
+        thread.join(BOUND_S)
+        listener.close()
+        for conn in conns:
+            conn.close()
+    assert not thread.is_alive()
+
+
+def _refused(address, match, timeout_s=PROBE_S):
+    """Connecting to ``address`` raises SchedulerError matching ``match``, within BOUND_S."""
+    start = time.monotonic()
+    with pytest.raises(SchedulerError, match=match) as info:
+        connect(address, None, timeout_s=timeout_s)
+    elapsed = time.monotonic() - start
+    assert elapsed < BOUND_S, f"took {elapsed:.1f} s"
+    return info.value, elapsed
+
+
+def test_real_scheduler_passes_the_probe_and_is_left_working(cluster):
+    for _ in range(3):  # each probe reads the handshake and hangs up unanswered
+        check_address(cluster.scheduler_address, timeout_s=PROBE_S)
+    with session(cluster.scheduler_address, None, timeout_s=PROBE_S) as client:
+        assert client.submit(sum, [1, 2], pure=False).result() == 3
+
+
+def test_silent_server_is_refused_within_the_timeout():
+    with _tcp_server(lambda conn: None) as address:
+        error, elapsed = _refused(address, f"{address} is not a Dask scheduler: no Dask handshake")
+    assert elapsed >= PROBE_S * 0.9  # it did wait for the handshake, just not for ever
+    assert "1 s" in str(error)
+
+
+def test_silent_server_through_monte_carlo_uses_the_module_timeout(monkeypatch, tmp_path):
+    monkeypatch.setattr(dist_module, "CONNECT_TIMEOUT_S", PROBE_S)
+    with _tcp_server(lambda conn: None) as address:
+        start = time.monotonic()
+        with pytest.raises(SchedulerError, match=f"{address} is not a Dask scheduler"):
+            monte_carlo(ProbabilisticModel.paper(0.05), FrequencyAnalysis(FREQS), 3 * BLOCK,
+                        seed=3, batch_size=BLOCK, scheduler="dask", address=address,
+                        output=tmp_path / "r.nc")
+        assert time.monotonic() - start < BOUND_S
+    assert not (tmp_path / "r.nc").exists()
+
+
+def _frame(body: bytes) -> bytes:
+    """``body`` as the one frame of a Dask TCP message (length, prelude, frame)."""
+    payload = struct.pack("<QQ", 1, len(body)) + body
+    return struct.pack("<Q", len(payload)) + payload
+
+
+def _reset(conn):
+    conn.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0))
+    conn.close()
+
+
+def _truncated(conn):
+    conn.sendall(struct.pack("<Q", 100) + b"abc")
+    conn.close()
+
+
+GARBAGE = {
+    "http": lambda conn: conn.sendall(b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n"),
+    "huge-length": lambda conn: conn.sendall(b"\xff" * 8 + os.urandom(256)),
+    "zero-length": lambda conn: conn.sendall(b"\x00" * 8),
+    "ssh-banner": lambda conn: conn.sendall(b"SSH-2.0-OpenSSH_9.2p1\r\n"),
+    "too-many-frames": lambda conn: conn.sendall(struct.pack("<QQ", 24, 2**40) + b"\0" * 16),
+    "frame-past-end": lambda conn: conn.sendall(struct.pack("<QQQ", 24, 1, 2**60) + b"\0" * 8),
+    "not-msgpack": lambda conn: conn.sendall(_frame(b"\xc1" * 8)),  # 0xc1: never used
+    "msgpack-list": lambda conn: conn.sendall(_frame(b"\x93\x01\x02\x03")),
+    "truncated": _truncated,
+    "closed": lambda conn: conn.close(),
+    "reset": _reset,
+}
+
+
+@pytest.mark.parametrize("kind", sorted(GARBAGE))
+def test_garbage_server_is_refused_quickly_without_allocating(kind):
+    with _tcp_server(GARBAGE[kind]) as address:
+        error, elapsed = _refused(address, f"{address} is not a Dask scheduler")
+    # None of these needs the timeout: each is refused on what it sent, or on the close.
+    assert elapsed < PROBE_S * 0.9, f"{kind}: {elapsed:.2f} s, {error}"
+
+
+def test_plausible_length_then_silence_is_refused_at_the_timeout():
+    with _tcp_server(lambda conn: conn.sendall(struct.pack("<Q", 58))) as address:
+        _refused(address, f"{address} is not a Dask scheduler: no Dask handshake")
+
+
+def test_closed_port_cannot_be_reached():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    address = f"tcp://127.0.0.1:{port}"
+    error, elapsed = _refused(address, f"cannot reach the Dask scheduler at {address}")
+    assert "refused" in str(error).lower()
+
+
+def test_worker_address_is_refused_by_the_client():
+    with distributed.LocalCluster(n_workers=1, processes=False, protocol="tcp",
+                                  dashboard_address=":0") as c:
+        worker = next(iter(c.scheduler_info["workers"]))
+        check_address(worker, timeout_s=PROBE_S)  # a worker sends the same handshake
+        _refused(worker, f"cannot reach the Dask scheduler at {worker}: .*worker")
+
+
+@pytest.mark.parametrize("address", [
+    "localhost:8786", "tcp://host:notaport", "tcp://host:0", "tcp://host:65536",
+    "tcp://host:-1", "tcp://host:+86", "tcp://host", "tcp://:8786", "tcp://::1:8786",
+    "tcp://[::1]8786", "http://host:8787", "", 8786, b"tcp://host:8786",
+])
+def test_malformed_address_says_what_is_allowed(address):
+    allowed = r"tcp://HOST:PORT with PORT an integer in 1\.\.65535"
+    with pytest.raises(SchedulerError, match=allowed):
+        connect(address, None, timeout_s=PROBE_S)
+
+
+def test_pass_through_protocols_are_not_probed():
+    for address in ("tls://127.0.0.1:1", "inproc://127.0.0.1/1/1", "ucx://127.0.0.1:1"):
+        check_address(address, timeout_s=PROBE_S)  # form only; the client decides
+
+
+@pytest.mark.parametrize("timeout_s", [0, -1.0, float("nan"), float("inf"), True, "10"])
+def test_bad_timeout_is_an_input_error(timeout_s):
+    with pytest.raises(InputError, match="timeout_s is .* finite number of seconds > 0"):
+        connect("tcp://127.0.0.1:1", None, timeout_s=timeout_s)

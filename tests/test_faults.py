@@ -1,0 +1,496 @@
+"""Faults a real run meets: SIGKILL at random moments, corrupt and truncated
+checkpoints, full disks, permissions, two writers, Ctrl-C, a wrong Dask endpoint.
+
+Every case must end in the package's error (one line from the CLI, exit 2, or
+130 for an interruption), never a traceback, a wrong result or a lost file; and
+every resumed run must equal an uninterrupted one bit for bit.
+"""
+
+from __future__ import annotations
+
+import errno
+import os
+import random
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import suspension
+from suspension import InputError
+from suspension.analyses import FrequencyAnalysis
+from suspension.errors import CheckpointError, OutputError, ResourceError
+from suspension.montecarlo import MonteCarloResult, RunInterrupted, _State, monte_carlo
+from suspension.stochastic import BLOCK, ProbabilisticModel
+
+FREQS = np.geomspace(0.5, 20.0, 30)
+FIELDS = ("samples", "mean", "std", "min", "max", "percentiles", "band_low", "band_high",
+          "conv", "energies", "responses", "raw")
+SCENARIO = """
+[frequency]
+f_min_hz = 0.5
+f_max_hz = 20.0
+n = 30
+[dispersions]
+paper = 0.1
+[monte_carlo]
+analysis = "frf"
+samples = {samples}
+seed = 7
+batch_size = 250
+keep_responses = {keep}
+"""
+
+
+def _assert_same(a: MonteCarloResult, b: MonteCarloResult) -> None:
+    for name in FIELDS:
+        x, y = getattr(a, name), getattr(b, name)
+        if x is None or y is None:
+            assert x is None and y is None, name
+        else:
+            np.testing.assert_array_equal(x, y, err_msg=name)
+
+
+def _cli(*args, cwd, env=None, **kw):
+    return subprocess.Popen([sys.executable, "-m", "suspension", *args], cwd=cwd,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=env, **kw)
+
+
+def _wait_for_checkpoint(partial: Path, p, timeout_s: float = 60.0) -> None:
+    """Until the running process ``p`` has written (or rewritten) its checkpoint."""
+    start = partial.stat().st_mtime_ns if partial.exists() else 0
+    t0 = time.monotonic()
+    while p.poll() is None and time.monotonic() - t0 < timeout_s and (
+            not partial.exists() or partial.stat().st_mtime_ns == start):
+        time.sleep(0.005)
+
+
+def _clean_run(samples: int, keep: bool) -> MonteCarloResult:
+    return monte_carlo(ProbabilisticModel.paper(0.1), FrequencyAnalysis(FREQS), samples,
+                       seed=7, batch_size=250, keep_responses=keep)
+
+
+# -- SIGKILL at random moments, then resume -------------------------------------
+
+def test_sigkill_at_random_moments_then_resume_is_bit_identical(tmp_path):
+    """At least 20 SIGKILLs of a real `suspension mc` run (checkpoint after every
+    block, responses kept so that checkpoint writes take a good share of the time),
+    each followed by `--resume`; the run that finally completes equals an
+    uninterrupted one bit for bit, every checkpoint left behind is readable, and no
+    temporary or lock file survives the end."""
+    samples, keep = 40 * BLOCK, True
+    (tmp_path / "s.toml").write_text(SCENARIO.format(samples=samples, keep="true"))
+    clean = _clean_run(samples, keep)
+    rng = random.Random(20261212)
+    out, partial = tmp_path / "run.nc", tmp_path / "run.nc.partial.nc"
+    kills = completed = mid_write = 0
+    args = ["mc", "--config", "s.toml", "--out", "run.nc", "--no-progress",
+            "--checkpoint-s", "0"]
+    deadline = time.monotonic() + 240
+    while kills < 20 and time.monotonic() < deadline:
+        p = _cli(*args, "--resume", cwd=tmp_path)
+        # Kill once the run is computing (its checkpoint moves), at a random moment.
+        _wait_for_checkpoint(partial, p)
+        time.sleep(rng.uniform(0.0, 0.25))
+        if p.poll() is None:
+            p.send_signal(signal.SIGKILL)
+            p.wait()
+            kills += 1
+            mid_write += any(f.name.startswith(".run.nc.partial.nc.") for f in tmp_path.iterdir())
+            if partial.exists():  # whatever moment the kill hit, the checkpoint is whole
+                _State.load(partial, None)
+        else:
+            _, err = p.communicate()
+            assert p.returncode == 0, err
+            completed += 1
+            _assert_same(MonteCarloResult.from_netcdf(out), clean)
+            out.unlink()
+        p.communicate()
+    assert kills >= 20 and mid_write >= 1, (kills, mid_write)
+    print(f"{kills} kills, {mid_write} during a checkpoint write, {completed} runs completed")
+    p = _cli(*args, "--resume", cwd=tmp_path)
+    _, err = p.communicate(timeout=240)
+    assert p.returncode == 0, err
+    _assert_same(MonteCarloResult.from_netcdf(out), clean)
+    assert sorted(f.name for f in tmp_path.iterdir()) == ["run.nc", "s.toml"]
+
+
+def test_sigterm_and_ctrl_c_print_one_line_and_exit_130(tmp_path):
+    (tmp_path / "s.toml").write_text(SCENARIO.format(samples=400 * BLOCK, keep="false"))
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        p = _cli("mc", "--config", "s.toml", "--out", f"run{sig}.nc", "--no-progress",
+                 "--checkpoint-s", "0", cwd=tmp_path)
+        partial = tmp_path / f"run{sig}.nc.partial.nc"
+        _wait_for_checkpoint(partial, p)
+        p.send_signal(sig)
+        _, err = p.communicate(timeout=60)
+        assert p.returncode == 130
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and "Traceback" not in err
+        assert "interrupted after" in lines[0] and "resume with: suspension mc" in lines[0]
+        assert f"of {400 * BLOCK} samples" in lines[0] and "--resume" in lines[0]
+        done = int(lines[0].split("interrupted after ")[1].split()[0])
+        assert done > 0 and done % BLOCK == 0
+        assert _State.load(partial, None).n_done == done
+
+
+# -- corrupt and truncated checkpoints ---------------------------------------------
+
+@pytest.fixture
+def interrupted(tmp_path, monkeypatch):
+    """An output path whose run was interrupted after 4 blocks (checkpoint kept): the
+    first block is evaluated on its own (it sets the histogram edges), then three
+    batches of one block, then the fourth batch dies."""
+    import suspension.montecarlo as mc
+
+    real = mc.evaluate_blocks
+    calls = {"n": 0}
+
+    def dying(spec, first, last):
+        calls["n"] += 1
+        if calls["n"] == 4:
+            raise KeyboardInterrupt
+        return real(spec, first, last)
+
+    monkeypatch.setattr(mc, "evaluate_blocks", dying)
+    out = tmp_path / "run.nc"
+    with pytest.raises(RunInterrupted) as info:
+        monte_carlo(ProbabilisticModel.paper(0.1), FrequencyAnalysis(FREQS), 8 * BLOCK, seed=7,
+                    batch_size=250, output=out, checkpoint_s=1e9, keep_responses=True)
+    monkeypatch.setattr(mc, "evaluate_blocks", real)
+    assert info.value.n_done == 4 * BLOCK and info.value.checkpoint == out.with_name(
+        "run.nc.partial.nc")
+    return out
+
+
+def _resume(out):
+    return monte_carlo(ProbabilisticModel.paper(0.1), FrequencyAnalysis(FREQS), 8 * BLOCK,
+                       seed=7, batch_size=250, output=out, resume=True, keep_responses=True)
+
+
+def _array_offsets(path: Path) -> list[tuple[int, int]]:
+    import h5py
+
+    spans = []
+    with h5py.File(path, "r") as f:
+        for name in ("values", "energies", "mean", "m2", "responses", "max"):
+            off = f[name].id.get_offset()
+            if off is not None:
+                spans.append((off, f[name].id.get_storage_size()))
+    return spans
+
+
+def test_bytes_flipped_inside_the_arrays_are_refused(interrupted):
+    partial = interrupted.with_name("run.nc.partial.nc")
+    pristine = partial.read_bytes()
+    rng = np.random.default_rng(3)
+    for off, size in _array_offsets(partial):
+        data = bytearray(pristine)
+        k = off + int(rng.integers(size))
+        data[k] ^= 0x40
+        partial.write_bytes(bytes(data))
+        with pytest.raises(CheckpointError, match=r"fails its checksum.*rm .*run\.nc\.partial"):
+            _resume(interrupted)
+    partial.write_bytes(pristine)
+    _assert_same(_resume(interrupted), monte_carlo(
+        ProbabilisticModel.paper(0.1), FrequencyAnalysis(FREQS), 8 * BLOCK, seed=7,
+        batch_size=250, keep_responses=True))
+
+
+@pytest.mark.parametrize("keep", [0, 100, 2000, 0.5])
+def test_truncated_checkpoints_are_refused(interrupted, keep):
+    partial = interrupted.with_name("run.nc.partial.nc")
+    data = partial.read_bytes()
+    n = int(len(data) * keep) if isinstance(keep, float) else keep
+    partial.write_bytes(data[:n])
+    with pytest.raises(CheckpointError, match=r"corrupt or truncated|incomplete|checksum"):
+        _resume(interrupted)
+    assert partial.exists()  # refused, not deleted: it is the user's to decide
+
+
+def test_garbage_checkpoint_and_overwrite_starts_over(interrupted):
+    partial = interrupted.with_name("run.nc.partial.nc")
+    partial.write_bytes(os.urandom(5000))
+    with pytest.raises(CheckpointError, match="corrupt or truncated"):
+        _resume(interrupted)
+    with pytest.raises(CheckpointError, match="holds an interrupted run"):
+        monte_carlo(ProbabilisticModel.paper(0.1), FrequencyAnalysis(FREQS), 8 * BLOCK,
+                    seed=7, batch_size=250, output=interrupted, keep_responses=True)
+    r = monte_carlo(ProbabilisticModel.paper(0.1), FrequencyAnalysis(FREQS), 8 * BLOCK,
+                    seed=7, batch_size=250, output=interrupted, keep_responses=True,
+                    overwrite=True)
+    assert r.n_samples == 8 * BLOCK and not partial.exists()
+
+
+# -- resume means one thing -----------------------------------------------------------
+
+def test_resume_continues_extends_and_refuses(tmp_path):
+    model, a = ProbabilisticModel.paper(0.1), FrequencyAnalysis(FREQS)
+    out = tmp_path / "run.nc"
+    lines: list[str] = []
+    first = monte_carlo(model, a, 4 * BLOCK, seed=7, output=out)
+    again = monte_carlo(model, a, 4 * BLOCK, seed=7, output=out, resume=True, log=lines.append)
+    assert "already holds this finished run (1000 samples); nothing to compute" in lines[-1]
+    _assert_same(again, first)
+    longer = monte_carlo(model, a, 7 * BLOCK + 30, seed=7, output=out, resume=True,
+                         log=lines.append)
+    assert "extending" in lines[-1] and "from 1000 to 1780" in lines[-1]
+    _assert_same(longer, monte_carlo(model, a, 7 * BLOCK + 30, seed=7))
+    with pytest.raises(CheckpointError, match=r"other settings \(seed differ\)"):
+        monte_carlo(model, a, 7 * BLOCK + 30, seed=8, output=out, resume=True)
+    with pytest.raises(CheckpointError, match="not shrink"):
+        monte_carlo(model, a, 2 * BLOCK, seed=7, output=out, resume=True)
+    lhs = tmp_path / "lhs.nc"
+    monte_carlo(model, a, 2 * BLOCK, seed=7, sampler="lhs", output=lhs)
+    with pytest.raises(CheckpointError, match="cannot be extended"):
+        monte_carlo(model, a, 3 * BLOCK, seed=7, sampler="lhs", output=lhs, resume=True)
+    plain = tmp_path / "plain.nc"
+    first.to_netcdf(plain)
+    with pytest.raises(CheckpointError, match="no engine state"):
+        monte_carlo(model, a, 4 * BLOCK, seed=7, output=plain, resume=True)
+
+
+def test_resume_says_from_how_many_samples(interrupted):
+    lines: list[str] = []
+    monte_carlo(ProbabilisticModel.paper(0.1), FrequencyAnalysis(FREQS), 8 * BLOCK, seed=7,
+                batch_size=250, output=interrupted, resume=True, keep_responses=True,
+                log=lines.append)
+    assert lines == [f"resuming {interrupted} from 1000 of 2000 samples "
+                     f"(checkpoint {interrupted}.partial.nc)"]
+
+
+# -- early stopping ------------------------------------------------------------------
+
+def test_early_stop_equals_a_plain_run_of_the_samples_kept():
+    model, a = ProbabilisticModel.paper(0.05), FrequencyAnalysis(FREQS)
+    lines: list[str] = []
+    runs = [monte_carlo(model, a, 40 * BLOCK, seed=1, stop_rtol=2e-3, batch_size=b,
+                        log=lines.append) for b in (250, 1000, 5000, 10000)]
+    n = runs[0].n_samples
+    assert 2 * BLOCK <= n < 40 * BLOCK
+    assert lines[0] == f"stopped early at {n} of {40 * BLOCK} samples: conv(N) settled " \
+                       "within stop_rtol = 0.002"
+    plain = monte_carlo(model, a, n, seed=1)
+    for r in runs:
+        assert r.attrs["stopped_early"] == "yes"
+        _assert_same(r, plain)
+    with pytest.raises(InputError, match="stop_rtol needs sampler='mc'"):
+        monte_carlo(model, a, 40 * BLOCK, seed=1, stop_rtol=2e-3, sampler="lhs")
+
+
+def test_checkpoint_between_the_blocks_of_a_batch_is_consistent(tmp_path, monkeypatch):
+    """A checkpoint written after the first block of a 4-block batch holds the
+    histogram counts of that block only (it once held the whole batch's)."""
+    import suspension.montecarlo as mc
+
+    saved = []
+    real_save = mc._State.save
+
+    def spy(self, path, fingerprint):
+        real_save(self, path, fingerprint)
+        saved.append(_State.load(path, None))
+        if len(saved) == 2:
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(mc._State, "save", spy)
+    with pytest.raises(RunInterrupted):
+        monte_carlo(ProbabilisticModel.paper(0.1), FrequencyAnalysis(FREQS), 12 * BLOCK,
+                    seed=7, batch_size=1000, output=tmp_path / "r.nc", checkpoint_s=0.0)
+    for state in saved:
+        assert int(state.stats.hist.sum(axis=-1).max()) == state.n_done == state.stats.n
+
+
+# -- outputs: what is there is not ours to destroy ----------------------------------------
+
+def test_foreign_files_devices_and_directories_are_never_replaced(tmp_path):
+    model, a = ProbabilisticModel.paper(0.05), FrequencyAnalysis(FREQS)
+    thesis = tmp_path / "thesis.nc"
+    thesis.write_text("four years of work")
+    with pytest.raises(OutputError, match="did not write"):
+        monte_carlo(model, a, BLOCK, seed=1, output=thesis)
+    assert thesis.read_text() == "four years of work"
+    for path, why in [(Path("/dev/full"), "not a regular file"), (tmp_path, "is a directory"),
+                      (thesis / "x.nc", "[Nn]ot a directory"), ("", "non-empty")]:
+        with pytest.raises(OutputError, match=why):
+            monte_carlo(model, a, BLOCK, seed=1, output=path, overwrite=True)
+    link = tmp_path / "link.nc"
+    link.symlink_to(thesis)
+    with pytest.raises(OutputError, match="symbolic link"):
+        monte_carlo(model, a, BLOCK, seed=1, output=link, overwrite=True)
+    monte_carlo(model, a, BLOCK, seed=1, output=thesis, overwrite=True)  # asked for
+    assert suspension.outputs.is_own_result(thesis)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["link.nc", "thesis.nc"]
+
+
+def test_two_concurrent_writers_on_one_output(tmp_path):
+    """The second run is refused at once, naming the lock's holder; the first finishes
+    and its checkpoint is untouched."""
+    (tmp_path / "s.toml").write_text(SCENARIO.format(samples=2000 * BLOCK, keep="false"))
+    args = ["mc", "--config", "s.toml", "--out", "run.nc", "--no-progress", "--checkpoint-s", "0"]
+    first = _cli(*args, cwd=tmp_path)
+    partial = tmp_path / "run.nc.partial.nc"
+    _wait_for_checkpoint(partial, first)
+    second = _cli(*args, "--resume", cwd=tmp_path)
+    _, err = second.communicate(timeout=60)
+    assert second.returncode == 2 and len(err.strip().splitlines()) == 1
+    assert f"another run is writing output {tmp_path / 'run.nc'}" in err or \
+        "another run is writing output run.nc" in err
+    assert f"process {first.pid}" in err
+    assert first.poll() is None  # still running, undisturbed
+    first.send_signal(signal.SIGINT)
+    _, err = first.communicate(timeout=60)
+    assert first.returncode == 130, err
+    assert _State.load(partial, None).n_done > 0
+
+
+def test_disk_full_keeps_the_finished_result_at_a_recovery_path(tmp_path, monkeypatch):
+    """An injected ENOSPC at the final write: the result goes to the temporary
+    directory, the error names it, the checkpoint of the run stays for resume, and
+    no temporary file is left beside the output."""
+    import suspension.outputs as outputs
+
+    real = outputs.atomic_write
+    out = tmp_path / "out" / "run.nc"
+
+    def full(path, writer):
+        if Path(path).parent == out.parent and Path(path).name == "run.nc":
+            raise OutputError(f"cannot write {path}: {os.strerror(errno.ENOSPC)}")
+        return real(path, writer)
+
+    monkeypatch.setattr(outputs, "atomic_write", full)
+    rec_dir = tmp_path / "recovery"
+    rec_dir.mkdir()
+    monkeypatch.setenv("TMPDIR", str(rec_dir))
+    import tempfile
+
+    monkeypatch.setattr(tempfile, "tempdir", None)
+    with pytest.raises(OutputError, match="No space left on device; the finished result was "
+                                          "saved to") as info:
+        monte_carlo(ProbabilisticModel.paper(0.1), FrequencyAnalysis(FREQS), 2 * BLOCK, seed=7,
+                    output=out)
+    rec = info.value.recovery_path
+    assert rec.parent == rec_dir and rec.exists()
+    _assert_same(MonteCarloResult.from_netcdf(rec), _clean_run(2 * BLOCK, False))
+    assert sorted(p.name for p in out.parent.iterdir()) == []
+
+
+def test_disk_full_is_refused_before_computing(tmp_path, monkeypatch):
+    import suspension.outputs as outputs
+
+    monkeypatch.setattr(outputs, "free_bytes", lambda path: 10_000)
+    with pytest.raises(ResourceError, match=r"needs about .* but its file system has 10 kB"):
+        monte_carlo(ProbabilisticModel.paper(0.1), FrequencyAnalysis(FREQS), 2 * BLOCK,
+                    seed=7, output=tmp_path / "r.nc")
+    assert list(tmp_path.iterdir()) == []
+
+
+def _tmpfs(tmp_path: Path, size: str):
+    mnt = tmp_path / "small"
+    mnt.mkdir()
+    r = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(mnt)],
+                       capture_output=True)
+    if r.returncode != 0:
+        return None
+    return mnt
+
+
+def test_real_full_disk_under_the_cli(tmp_path):
+    """On a 200 kB tmpfs (where mounting is permitted): one line, exit 2, nothing
+    half-written left; with a larger disk, the run completes."""
+    mnt = _tmpfs(tmp_path, "200k")
+    if mnt is None:
+        pytest.skip("mounting a tmpfs is not permitted here; ENOSPC is injected above")
+    try:
+        (tmp_path / "s.toml").write_text(SCENARIO.format(samples=8 * BLOCK, keep="true"))
+        p = _cli("mc", "--config", str(tmp_path / "s.toml"), "--out", str(mnt / "run.nc"),
+                 "--no-progress", cwd=tmp_path)
+        _, err = p.communicate(timeout=120)
+        assert p.returncode == 2, err
+        assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+        assert "needs about" in err and "free" in err
+        assert list(mnt.iterdir()) == []
+    finally:
+        subprocess.run(["umount", str(mnt)], capture_output=True)
+
+
+def test_permission_denied_is_one_line_before_computing(tmp_path):
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    os.chmod(ro, 0o500)
+    try:
+        (tmp_path / "s.toml").write_text(SCENARIO.format(samples=BLOCK, keep="false"))
+        cmd = [sys.executable, "-m", "suspension", "frf", "--out", str(ro / "x.nc")]
+        if os.geteuid() == 0:  # root writes anywhere: run the check as nobody
+            cmd = ["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups", *cmd]
+        env = {**os.environ, "HOME": str(tmp_path), "MPLCONFIGDIR": str(tmp_path)}
+        r = subprocess.run(cmd, capture_output=True, text=True, cwd="/", env=env, timeout=120)
+        if os.geteuid() == 0 and "setpriv" in r.stderr and r.returncode != 2:
+            pytest.skip(f"cannot drop privileges here: {r.stderr.strip()}")
+        assert r.returncode == 2, r.stderr
+        assert r.stderr.count("\n") == 1 and "Permission denied" in r.stderr
+    finally:
+        os.chmod(ro, 0o700)
+
+
+# -- memory ---------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("kwargs, what", [
+    ({"n_samples": 10**9, "keep_responses": True}, "responses kept"),
+    ({"n_samples": 10**12}, "1000000000000 samples"),
+])
+def test_runs_that_cannot_fit_are_refused_before_allocating(tmp_path, kwargs, what):
+    with pytest.raises(ResourceError, match=rf"needs about .* of memory .*{what}.*available"):
+        monte_carlo(ProbabilisticModel.paper(0.1), FrequencyAnalysis(FREQS), seed=1,
+                    output=tmp_path / "r.nc", **kwargs)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_memory_limit_is_honoured():
+    model, a = ProbabilisticModel.paper(0.1), FrequencyAnalysis(FREQS)
+    with pytest.raises(ResourceError, match=r"more than the 1 MB available"):
+        monte_carlo(model, a, BLOCK, seed=1, memory_limit_bytes=1_000_000)
+    assert monte_carlo(model, a, BLOCK, seed=1, memory_limit_bytes=10**9).n_samples == BLOCK
+
+
+# -- a Dask endpoint that is not one ----------------------------------------------------------
+
+def test_non_dask_endpoint_is_refused_quickly_before_computing(tmp_path, monkeypatch):
+    pytest.importorskip("distributed")
+    import suspension.distributed as dist
+
+    monkeypatch.setattr(dist, "CONNECT_TIMEOUT_S", 1.0)
+    srv = socket.create_server(("127.0.0.1", 0))
+    port = srv.getsockname()[1]
+    stop = threading.Event()
+
+    def http():
+        srv.settimeout(0.2)
+        while not stop.is_set():
+            try:
+                conn, _ = srv.accept()
+            except OSError:
+                continue
+            conn.sendall(b"HTTP/1.1 200 OK\r\nContent-Length: 0\r\n\r\n")
+            conn.close()
+
+    th = threading.Thread(target=http, daemon=True)
+    th.start()
+    try:
+        t0 = time.monotonic()
+        with pytest.raises(dist.SchedulerError, match=rf"tcp://127.0.0.1:{port}"):
+            monte_carlo(ProbabilisticModel.paper(0.1), FrequencyAnalysis(FREQS), 4 * BLOCK,
+                        seed=1, scheduler="dask", address=f"tcp://127.0.0.1:{port}",
+                        output=tmp_path / "r.nc")
+        assert time.monotonic() - t0 < 5
+    finally:
+        stop.set()
+        th.join()
+        srv.close()
+    assert list(tmp_path.iterdir()) == []
