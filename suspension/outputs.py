@@ -131,13 +131,14 @@ def check_output_file(path: Any, overwrite: bool = False, what: str = "output") 
     >>> d = pathlib.Path(tempfile.mkdtemp())
     >>> (d / "thesis.nc").write_text("my data")
     7
-    >>> check_output_file(d / "thesis.nc")
+    >>> check_output_file(d / "thesis.nc")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
     suspension.errors.OutputError: ...thesis.nc holds a file that suspension did not write...
     """
+    raw = path
     path = as_path(path, what)
-    if path.name in ("", ".", "..") or os.fspath(path).endswith(os.sep):
+    if path.name in ("", ".", "..") or os.fspath(raw).endswith(os.sep):
         raise OutputError(f"{what} {path} names a directory; give a file name such as result.nc")
     try:
         st = os.lstat(path)

@@ -25,7 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.stats import norm
 
-from suspension.errors import InputError
+from suspension.errors import InputError, ResourceError
+from suspension.outputs import available_memory_bytes, size_text
 from suspension.quantities import Quantities
 from suspension.stochastic import ProbabilisticModel, check_seed
 
@@ -169,6 +170,7 @@ def sobol_indices(
     scheduler: str = "local",
     address: str | None = None,
     n_workers: int | None = None,
+    memory_limit_bytes: int | None = None,
 ) -> SobolResult:
     """Sobol' indices of ``model``'s uncertain variables for ``quantities``.
 
@@ -192,6 +194,9 @@ def sobol_indices(
     backend, scheduler, address, n_workers
         As in :func:`suspension.monte_carlo`; ``scheduler="dask"`` spreads the
         batches over a Dask cluster (only design rows and quantities travel).
+    memory_limit_bytes : int, optional
+        Refuse (``ResourceError``, before allocating) a study whose estimated
+        memory exceeds this; default: the memory available now.
 
     Returns
     -------
@@ -212,6 +217,14 @@ def sobol_indices(
     d = len(names)
     if d < 1:
         raise InputError("the model has no uncertain variable (every delta is 0)")
+    need = _memory_estimate(quantities, int(n_base), d, int(bootstrap), int(batch_size))
+    limit = available_memory_bytes() if memory_limit_bytes is None else int(memory_limit_bytes)
+    if need > limit:
+        raise ResourceError(
+            f"these Sobol' indices need about {size_text(need)} of memory (n_base = {n_base}, "
+            f"{n_base * (d + 2)} runs, {len(quantities.freqs_hz)} frequencies, bootstrap = "
+            f"{bootstrap}), more than the {size_text(limit)} available; lower n_base, the "
+            "frequency grid or bootstrap")
     values = model.quantile(saltelli_uniforms(d, int(n_base), seed))
     rows = [values[s:s + batch_size] for s in range(0, values.shape[0], batch_size)]
     if scheduler == "local":
@@ -234,3 +247,17 @@ def sobol_indices(
         out[name] = Indices(ix.S1, ix.S1_conf, ix.ST, ix.ST_conf, quantities.coords(name))
     return SobolResult(variables=names, indices=out, n_base=int(n_base),
                        confidence=float(confidence), seed=seed)
+
+
+def _memory_estimate(q: Quantities, n: int, d: int, bootstrap: int, batch: int) -> int:
+    """Bytes at the peak: the design, every quantity's outputs (gathered and
+    concatenated), the estimator's per-row contributions and bootstrap sums for
+    the widest quantity, and one batch of FRFs in flight."""
+    rows = n * (d + 2)
+    widths = [len(q.freqs_hz) if q.is_curve(name) else 1 for name in q.names]
+    p = max(widths)
+    total = 3 * rows * d * 8 + 2 * rows * sum(widths) * 8
+    total += 3 * rows * p * 8 + n * (2 + 2 * d) * p * 8
+    total += (bootstrap + 1) * (n + (2 + 2 * d) * p) * 8
+    total += 5 * min(batch, rows) * len(q.freqs_hz) * 7 * 16 + 32_000_000
+    return int(total)

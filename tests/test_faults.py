@@ -494,3 +494,15 @@ def test_non_dask_endpoint_is_refused_quickly_before_computing(tmp_path, monkeyp
         th.join()
         srv.close()
     assert list(tmp_path.iterdir()) == []
+
+
+def test_sobol_study_that_cannot_fit_is_refused_before_allocating():
+    from suspension.quantities import Quantities
+    from suspension.sensitivity import sobol_indices
+
+    q = Quantities(["peak:u_dd", "frf:u_dd"], freqs_hz=np.geomspace(0.1, 30, 400))
+    with pytest.raises(ResourceError, match=r"Sobol' indices need about .* \(n_base = 10000000"):
+        sobol_indices(ProbabilisticModel.paper(0.05), q, n_base=10**7, seed=1)
+    with pytest.raises(ResourceError, match=r"more than the 1 MB available"):
+        sobol_indices(ProbabilisticModel.paper(0.05), q, n_base=64, seed=1,
+                      memory_limit_bytes=1_000_000)
