@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import errno
 import functools
 import hashlib
 import json
@@ -105,6 +106,10 @@ class MonteCarloResult:
         The response of the mean model.
     responses : ndarray (N, P, C) or None
         The responses, when kept; ``raw`` holds complex ``H`` for FRF studies.
+        A run with an ``output`` keeps them on disk, block by block, so that
+        their size is bounded by disk, not memory: ``responses`` is then a
+        read-only ``numpy.memmap`` of the output file and ``raw`` is None (the
+        file holds ``H_real`` and ``H_imag``; :meth:`from_netcdf` reads them).
     attrs : dict of str
         Seed, sampler, dispersions, package version, commit, timing, ...
     """
@@ -458,7 +463,7 @@ def monte_carlo(
         confidence, percentiles, bins, stop_rtol, resume, output, checkpoint_s, scheduler,
         address, n_workers)
     n_total = spec.n_total
-    need = _memory_estimate(spec, per_batch)
+    need = _memory_estimate(spec, per_batch, to_disk=output is not None)
     limit = available_memory_bytes() if memory_limit_bytes is None else _check_int(
         "memory_limit_bytes", memory_limit_bytes, 1)
     if need > limit:
@@ -466,7 +471,8 @@ def monte_carlo(
             f"this run needs about {size_text(need)} of memory ({n_total} samples x "
             f"{len(analysis.points)} points x {len(analysis.components)} components"
             f"{', responses kept' if spec.keep else ''}), more than the {size_text(limit)} "
-            "available; lower n_samples or batch_size, or do not keep the responses")
+            "available; lower n_samples or batch_size, or do not keep the responses"
+            f"{' (or give an output: kept responses then go to disk)' if spec.keep else ''}")
     run = dict(stop_rtol=stop_rtol, checkpoint_s=float(checkpoint_s), progress=progress,
                scheduler=scheduler, address=address, n_workers=n_workers,
                per_batch=per_batch, say=say)
@@ -491,14 +497,29 @@ def monte_carlo(
         # temporary copy: refuse a run whose files cannot fit.
         check_free_space(output, 3 * _file_estimate(spec), "output")
         resumed_from = state.n_done
-        if spec.lo is None and state.lo is not None:
-            spec = dataclasses.replace(spec, lo=state.lo, hi=state.hi)
+        P, C = len(analysis.points), len(analysis.components)
+        spool = None
+        if spec.keep:  # responses go to disk block by block, not to memory
+            spool = _Spool(output, n_total, P, C, complex_raw=analysis.kind == "frf")
+            if state.n_done == 0:
+                spool.remove()
+                spool = _Spool(output, n_total, P, C, complex_raw=analysis.kind == "frf")
+            state.attach_spool(spool, output)
         state = _execute(spec, state, checkpoint, fingerprint, **run)
         result = _finish(spec, state, levels, confidence, t_start, run, resumed_from)
+        if spool is not None:  # all merged: a resume from here only writes the file
+            state.save(checkpoint, fingerprint)
+        dims = ("sample", analysis.point_dim, analysis.component_dim)
         write_netcdf(result.to_xarray(), output, overwrite=True, recover=True,
-                     groups={STATE_GROUP: state.to_dataset(fingerprint, samples=False)})
+                     groups={STATE_GROUP: state.to_dataset(fingerprint, samples=False)},
+                     after=None if spool is None else
+                     (lambda tmp: spool.copy_into(tmp, state.n_done, dims)))
         with contextlib.suppress(FileNotFoundError):
             checkpoint.unlink()
+        if spool is not None:
+            spool.remove()
+            result = dataclasses.replace(
+                result, responses=_responses_memmap(output, state.n_done, P, C))
     return result
 
 
@@ -544,10 +565,11 @@ def _check_run(model, analysis, n_samples, seed, sampler, batch_size, backend, k
     return spec, levels, confidence, max(1, batch_size // BLOCK)
 
 
-def _memory_estimate(spec: RunSpec, per_batch: int) -> int:
+def _memory_estimate(spec: RunSpec, per_batch: int, to_disk: bool) -> int:
     """Bytes a run holds at its peak: samples, statistics, one batch in flight
     (responses, complex FRFs and solver temporaries: measured about 3x the
-    responses), kept responses with their concatenation and percentile copy."""
+    responses), kept responses with their concatenation and percentile copy
+    (unless they go to disk: runs with an output)."""
     a = spec.analysis
     pc = len(a.points) * len(a.components) * 8
     n = spec.n_total
@@ -555,7 +577,7 @@ def _memory_estimate(spec: RunSpec, per_batch: int) -> int:
     total = 2 * n * (len(spec.model.variables) + 1) * 8
     total += pc * (8 + spec.bins + 2)
     total += 5 * b * pc + 32_000_000
-    if spec.keep:
+    if spec.keep and not to_disk:
         total += 3 * n * pc + (4 * n * pc if a.kind == "frf" else 0)
     return int(total)
 
@@ -769,6 +791,8 @@ class _State:
     lo: np.ndarray | None = None
     hi: np.ndarray | None = None
     energy_sum: float = 0.0  # sum of energies[:n_done], kept for the stopping rule
+    spool: _Spool | None = None  # kept responses on disk (runs with an output)
+    digests: list = field(default_factory=list)  # SHA-256 of each block in the spool
 
     @classmethod
     def empty(cls, n_total: int, d: int) -> _State:
@@ -780,9 +804,30 @@ class _State:
         bigger.energies[:self.n_done] = self.energies[:self.n_done]
         bigger.values[:self.n_done] = self.values[:self.n_done]
         for name in ("stats", "responses", "raw", "blocks_done", "n_done", "lo", "hi",
-                     "energy_sum"):
+                     "energy_sum", "spool", "digests"):
             setattr(bigger, name, getattr(self, name))
+        if bigger.spool is not None:
+            bigger.spool.resize(n_total)
         return bigger
+
+    def attach_spool(self, spool: _Spool, where: Path) -> None:
+        """Keep responses in ``spool`` from now on; move there those held in memory
+        (a finished file being extended) and check those already there (resume)."""
+        if self.responses:
+            held = np.concatenate(self.responses, axis=0)
+            raw = np.concatenate(self.raw, axis=0) if self.raw else None
+            found = [spool.write(b0, held[b0:b0 + BLOCK], None if raw is None else
+                                 raw[b0:b0 + BLOCK]) for b0 in range(0, self.n_done, BLOCK)]
+            bad = next((b for b, (x, y) in enumerate(zip(found, self.digests)) if x != y),
+                       None if len(found) == len(self.digests) else len(found))
+        else:
+            bad = spool.verify(self.digests, self.n_done)
+        if bad is not None:
+            raise CheckpointError(
+                f"the responses kept for {where} fail their checksum at block {bad} "
+                f"({spool.paths[0]}); they cannot be resumed: pass overwrite=True "
+                "(--overwrite) to start over")
+        self.responses, self.raw, self.spool = [], [], spool
 
     def add(self, block: BlockResult, stop_rtol: float | None) -> bool:
         if block.index != self.blocks_done:
@@ -793,10 +838,13 @@ class _State:
         self.energy_sum += float(block.energies.sum())
         self.values[self.n_done:self.n_done + b] = block.values
         self.stats = block.stats if self.stats is None else self.stats.merge(block.stats)
-        if block.responses is not None:
-            self.responses.append(block.responses)
-        if block.raw is not None:
-            self.raw.append(block.raw)
+        if self.spool is not None and block.responses is not None:
+            self.digests.append(self.spool.write(self.n_done, block.responses, block.raw))
+        else:
+            if block.responses is not None:
+                self.responses.append(block.responses)
+            if block.raw is not None:
+                self.raw.append(block.raw)
         self.n_done += b
         self.blocks_done += 1
         return self.stopped(stop_rtol)
@@ -815,7 +863,11 @@ class _State:
     def result(self, spec: RunSpec, levels, confidence, nominal, attrs) -> MonteCarloResult:
         n = self.n_done
         s = self.stats
-        if spec.keep:
+        if spec.keep and self.spool is not None:
+            responses = None  # on disk: the caller maps them from the finished file
+            pct = self.spool.percentiles(n, levels)
+            method = "exact"
+        elif spec.keep:
             responses = np.concatenate(self.responses, axis=0)
             pct = np.percentile(responses, levels, axis=0)
             method = "exact"
@@ -855,7 +907,8 @@ class _State:
 
     def _meta(self) -> dict:
         return {"format": CHECKPOINT_FORMAT, "blocks_done": self.blocks_done,
-                "n_done": self.n_done, "count": self.stats.n}
+                "n_done": self.n_done, "count": self.stats.n,
+                "block_digests": ",".join(self.digests)}
 
     def to_dataset(self, fingerprint: str, samples: bool = True):
         """The state as a dataset with a checksum; ``samples=False`` leaves out the
@@ -931,7 +984,9 @@ class _State:
             fingerprint = str(ds.attrs["fingerprint"])
             n_done = int(ds.attrs["n_done"])
             meta = {"format": CHECKPOINT_FORMAT, "blocks_done": int(ds.attrs["blocks_done"]),
-                    "n_done": n_done, "count": int(ds.attrs["count"])}
+                    "n_done": n_done, "count": int(ds.attrs["count"]),
+                    "block_digests": str(ds.attrs.get("block_digests", ""))}
+            digests = [d for d in meta["block_digests"].split(",") if d]
             src = ds if main is None else main
             names = {"energies": "energies", "values": "values", "responses": "responses",
                      "raw_real": "raw_real", "raw_imag": "raw_imag"}
@@ -943,11 +998,14 @@ class _State:
                 arrays["hist"] = ds["hist"].values
             arrays["energies"] = src[names["energies"]].values
             arrays["values"] = src[names["values"]].values
+            held = {}  # responses checked block by block against their digests instead
             if names["responses"] in src:
-                arrays["responses"] = src[names["responses"]].values
+                held["responses"] = src[names["responses"]].values
             if names["raw_real"] in src:
-                arrays["raw"] = _complex(src[names["raw_real"]].values,
-                                         src[names["raw_imag"]].values)
+                held["raw"] = _complex(src[names["raw_real"]].values,
+                                       src[names["raw_imag"]].values)
+            if not digests:
+                arrays.update(held)
             ok = _digest(fingerprint, meta, arrays) == str(ds.attrs["sha256"])
         except CheckpointError:
             raise
@@ -964,14 +1022,135 @@ class _State:
         state.stats = StreamingStats(
             meta["count"], arrays["mean"], arrays["m2"], arrays["min"], arrays["max"],
             arrays.get("hist"), arrays["lo"], arrays["hi"])
-        if "responses" in arrays:
-            state.responses = [arrays["responses"]]
-        if "raw" in arrays:
-            state.raw = [arrays["raw"]]
+        if "responses" in held:
+            state.responses = [held["responses"]]
+        if "raw" in held:
+            state.raw = [held["raw"]]
+        state.digests = digests
         state.blocks_done = meta["blocks_done"]
         state.n_done = n_done
         state.lo, state.hi = arrays["lo"], arrays["hi"]
         return state, fingerprint
+
+
+class _Spool:
+    """The responses of a run with an output, on disk block by block (sample-major raw
+    float64, plus complex128 for FRFs), so that keeping them is bounded by disk.
+
+    Written in place with plain file writes (no memory map, so nothing of it stays
+    resident): a block is a fixed byte range, so a run killed mid-write damages
+    that block only, and the block's SHA-256 (recorded in the atomic checkpoint)
+    tells a whole block from a damaged one on resume.
+    """
+
+    #: Memory for one pass of the exact percentiles (a group of points, all samples).
+    PERCENTILE_BYTES = 256_000_000
+
+    def __init__(self, base: Path, n_total: int, P: int, C: int, complex_raw: bool) -> None:
+        self.paths = [base.with_name(f".{base.name}.responses.bin")]
+        if complex_raw:
+            self.paths.append(base.with_name(f".{base.name}.H.bin"))
+        self.shape = (P, C)
+        self.complex_raw = complex_raw
+        self.dtypes = [np.dtype("<f8")] + ([np.dtype("<c16")] if complex_raw else [])
+        self.resize(n_total)
+
+    def _row(self, dt: np.dtype) -> int:
+        return int(np.prod(self.shape)) * dt.itemsize
+
+    def resize(self, n_total: int) -> None:
+        """Room for ``n_total`` samples (files grow sparse; what is there stays)."""
+        for path, dt in zip(self.paths, self.dtypes):
+            with open(path, "ab") as f:
+                if f.tell() < n_total * self._row(dt):
+                    f.truncate(n_total * self._row(dt))
+        self.n_total = n_total
+
+    def write(self, start: int, responses: np.ndarray, raw: np.ndarray | None) -> str:
+        for path, dt, x in zip(self.paths, self.dtypes, (responses, raw)):
+            data = np.ascontiguousarray(x, dtype=dt).tobytes()
+            fd = os.open(path, os.O_WRONLY)
+            try:
+                written = os.pwrite(fd, data, start * self._row(dt))
+            finally:
+                os.close(fd)
+            if written != len(data):
+                raise OSError(errno.ENOSPC, f"short write to {path}")
+        return self.digest(start, start + responses.shape[0])
+
+    def read(self, k: int, start: int, stop: int) -> np.ndarray:
+        """Samples ``start..stop-1`` of file ``k`` (0: responses, 1: complex FRFs)."""
+        dt = self.dtypes[k]
+        with open(self.paths[k], "rb") as f:
+            f.seek(start * self._row(dt))
+            out = np.fromfile(f, dtype=dt, count=(stop - start) * int(np.prod(self.shape)))
+        if out.size != (stop - start) * int(np.prod(self.shape)):
+            out = np.resize(out, (stop - start) * int(np.prod(self.shape)))  # truncated: bad
+        return out.reshape((stop - start, *self.shape))
+
+    def digest(self, start: int, stop: int) -> str:
+        h = hashlib.sha256()
+        for k in range(len(self.paths)):
+            h.update(self.read(k, start, stop).tobytes())
+        return h.hexdigest()
+
+    def verify(self, digests: Sequence[str], n_done: int) -> int | None:
+        """Index of the first block whose bytes differ from its digest, or None."""
+        for b, d in enumerate(digests):
+            if self.digest(b * BLOCK, min((b + 1) * BLOCK, n_done)) != d:
+                return b
+        return None
+
+    def percentiles(self, n: int, levels: np.ndarray) -> np.ndarray:
+        """Exact percentiles over the first ``n`` samples, for a group of points at a
+        time read block by block (per point, the same numbers as one
+        ``np.percentile`` over everything), within :attr:`PERCENTILE_BYTES`."""
+        P, C = self.shape
+        group = int(max(1, min(P, self.PERCENTILE_BYTES // max(1, 2 * n * C * 8))))
+        out = np.empty((levels.size, P, C))
+        for p0 in range(0, P, group):
+            p1 = min(P, p0 + group)
+            cols = np.empty((n, p1 - p0, C))
+            for s0 in range(0, n, BLOCK):
+                s1 = min(s0 + BLOCK, n)
+                cols[s0:s1] = self.read(0, s0, s1)[:, p0:p1]
+            out[:, p0:p1] = np.percentile(cols, levels, axis=0)
+        return out
+
+    def copy_into(self, path: Path, n: int, dims: tuple[str, str, str]) -> None:
+        """Append the responses to the NetCDF file ``path`` as contiguous variables
+        (``response``, and ``H_real``, ``H_imag`` for FRFs), block by block."""
+        import h5netcdf
+
+        with h5netcdf.File(path, "a") as f:
+            names = ["response"] + (["H_real", "H_imag"] if self.complex_raw else [])
+            out = {k: f.create_variable(k, dims, "f8", chunks=None) for k in names}
+            for s0 in range(0, n, BLOCK):
+                s1 = min(s0 + BLOCK, n)
+                out["response"][s0:s1] = self.read(0, s0, s1)
+                if self.complex_raw:
+                    h = self.read(1, s0, s1)
+                    out["H_real"][s0:s1] = h.real
+                    out["H_imag"][s0:s1] = h.imag
+
+    def remove(self) -> None:
+        for p in self.paths:
+            with contextlib.suppress(FileNotFoundError):
+                p.unlink()
+
+
+def _responses_memmap(path: Path, n: int, P: int, C: int) -> np.ndarray | None:
+    """The ``response`` variable of a finished file as a read-only memory map."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        if "response" not in f:
+            return None
+        d = f["response"]
+        offset = d.id.get_offset()
+        if offset is None or d.dtype != np.dtype("<f8") or d.shape != (n, P, C):
+            return None
+    return np.memmap(path, dtype="<f8", mode="r", offset=offset, shape=(n, P, C))
 
 
 def _dask_blocks(spec, batches, address, n_workers):

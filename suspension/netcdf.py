@@ -17,7 +17,7 @@ from suspension.outputs import (
 
 
 def write_netcdf(ds, path: str | os.PathLike, overwrite: bool = False,
-                 groups: dict | None = None, recover: bool = False) -> Path:
+                 groups: dict | None = None, recover: bool = False, after=None) -> Path:
     """Write an ``xarray.Dataset`` to ``path`` (h5netcdf), atomically.
 
     The path is checked first (:func:`suspension.outputs.check_output_file`: a
@@ -28,15 +28,16 @@ def write_netcdf(ds, path: str | os.PathLike, overwrite: bool = False,
     no half-written file. The file is marked ``created_by = "suspension"``.
 
     ``groups`` maps NetCDF group names to further datasets written into the same
-    file. With ``recover=True`` (a result that took long to compute), a failed
+    file; ``after(tmp_path)`` may add more (variables streamed from disk). With ``recover=True`` (a result that took long to compute), a failed
     write saves the file to a recovery path that the ``OutputError`` names.
     """
     path = check_output_file(path, overwrite=overwrite)
 
-    return (write_or_recover if recover else atomic_write)(path, netcdf_writer(ds, groups))
+    return (write_or_recover if recover else atomic_write)(path, netcdf_writer(ds, groups,
+                                                                                 after))
 
 
-def netcdf_writer(ds, groups: dict | None = None):
+def netcdf_writer(ds, groups: dict | None = None, after=None):
     """A function ``write(tmp_path)`` that writes ``ds`` (and ``groups``) there,
     marked as the package's, after checking the free space: what
     :func:`suspension.outputs.atomic_write` and output directories call."""
@@ -60,5 +61,7 @@ def netcdf_writer(ds, groups: dict | None = None):
             ds.to_netcdf(tmp, engine="h5netcdf")
             for name, group in groups.items():
                 group.to_netcdf(tmp, mode="a", group=name, engine="h5netcdf")
+            if after is not None:
+                after(tmp)
 
     return write

@@ -51,6 +51,8 @@ keep_responses = {keep}
 def _assert_same(a: MonteCarloResult, b: MonteCarloResult) -> None:
     for name in FIELDS:
         x, y = getattr(a, name), getattr(b, name)
+        if name == "raw" and (x is None) != (y is None):
+            continue  # a run with an output keeps its complex FRFs in the file only
         if x is None or y is None:
             assert x is None and y is None, name
         else:
@@ -180,7 +182,7 @@ def _array_offsets(path: Path) -> list[tuple[int, int]]:
 
     spans = []
     with h5py.File(path, "r") as f:
-        for name in ("values", "energies", "mean", "m2", "responses", "max"):
+        for name in ("values", "energies", "mean", "m2", "max"):
             off = f[name].id.get_offset()
             if off is not None:
                 spans.append((off, f[name].id.get_storage_size()))
@@ -202,6 +204,30 @@ def test_bytes_flipped_inside_the_arrays_are_refused(interrupted):
     _assert_same(_resume(interrupted), monte_carlo(
         ProbabilisticModel.paper(0.1), FrequencyAnalysis(FREQS), 8 * BLOCK, seed=7,
         batch_size=250, keep_responses=True))
+
+
+def test_kept_responses_on_disk_are_verified_block_by_block(interrupted):
+    """The responses of a run with an output are kept on disk beside it, one fixed
+    byte range per block; a flipped byte, or a truncated file, is found on resume."""
+    spool = interrupted.with_name(".run.nc.responses.bin")
+    h = interrupted.with_name(".run.nc.H.bin")
+    assert spool.exists() and h.exists()
+    pristine = spool.read_bytes()
+    row = len(FREQS) * 7 * 8
+    for k, block in [(5, 0), (BLOCK * row + 17, 1), (4 * BLOCK * row - 1, 3)]:
+        data = bytearray(pristine)
+        data[k] ^= 0x01
+        spool.write_bytes(bytes(data))
+        with pytest.raises(CheckpointError, match=rf"fail their checksum at block {block}"):
+            _resume(interrupted)
+    spool.write_bytes(pristine[:BLOCK * row + 10])  # cut inside block 1
+    with pytest.raises(CheckpointError, match="fail their checksum at block 1"):
+        _resume(interrupted)
+    spool.write_bytes(pristine)
+    r = _resume(interrupted)
+    _assert_same(r, _clean_run(8 * BLOCK, True))
+    assert not spool.exists() and not h.exists()
+    assert sorted(p.name for p in interrupted.parent.iterdir()) == ["run.nc"]
 
 
 @pytest.mark.parametrize("keep", [0, 100, 2000, 0.5])
@@ -506,3 +532,18 @@ def test_sobol_study_that_cannot_fit_is_refused_before_allocating():
     with pytest.raises(ResourceError, match=r"more than the 1 MB available"):
         sobol_indices(ProbabilisticModel.paper(0.05), q, n_base=64, seed=1,
                       memory_limit_bytes=1_000_000)
+
+
+def test_kept_responses_go_to_disk_when_there_is_an_output(tmp_path):
+    """In memory, these responses (1000 x 2000 x 7, with complex FRFs) would need
+    about 0.8 GB; with an output they stream to disk, so the same run fits 0.4 GB."""
+    model, a = ProbabilisticModel.paper(0.1), FrequencyAnalysis(np.geomspace(0.5, 20.0, 2000))
+    kw = dict(seed=3, keep_responses=True, batch_size=250, memory_limit_bytes=400_000_000)
+    with pytest.raises(ResourceError, match="give an output: kept responses then go to disk"):
+        monte_carlo(model, a, 4 * BLOCK, **kw)
+    r = monte_carlo(model, a, 4 * BLOCK, output=tmp_path / "r.nc", **kw)
+    assert isinstance(r.responses, np.memmap) and r.responses.shape == (1000, 2000, 7)
+    plain = monte_carlo(model, a, 4 * BLOCK, seed=3, keep_responses=True, batch_size=250)
+    np.testing.assert_array_equal(r.responses, plain.responses)
+    np.testing.assert_array_equal(r.percentiles, plain.percentiles)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r.nc"]

@@ -115,8 +115,15 @@ def test_netcdf_round_trip_with_metadata(tmp_path):
     r = monte_carlo(ProbabilisticModel.paper(0.05), FrequencyAnalysis(FREQS), 300, seed=12,
                     keep_responses=True, output=path)
     back = MonteCarloResult.from_netcdf(path)
-    for name in ("mean", "std", "percentiles", "conv", "samples", "responses", "raw", "points"):
+    for name in ("mean", "std", "percentiles", "conv", "samples", "responses", "points"):
         np.testing.assert_array_equal(getattr(back, name), getattr(r, name))
+    # With an output, kept responses live on disk: a memory map of the file, and the
+    # complex FRFs are read back from it; both equal an in-memory run's.
+    assert isinstance(r.responses, np.memmap) and r.raw is None
+    memory = monte_carlo(ProbabilisticModel.paper(0.05), FrequencyAnalysis(FREQS), 300, seed=12,
+                         keep_responses=True)
+    np.testing.assert_array_equal(back.raw, memory.raw)
+    np.testing.assert_array_equal(back.responses, memory.responses)
     assert back.variables == r.variables and back.components == r.components
     assert back.attrs["seed"] == 12 and back.attrs["sampler"] == "mc"
     assert "K_dd=0.05" in back.attrs["dispersions"]
