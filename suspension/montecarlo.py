@@ -463,16 +463,10 @@ def monte_carlo(
         confidence, percentiles, bins, stop_rtol, resume, output, checkpoint_s, scheduler,
         address, n_workers)
     n_total = spec.n_total
-    need = _memory_estimate(spec, per_batch, to_disk=output is not None)
-    limit = available_memory_bytes() if memory_limit_bytes is None else _check_int(
-        "memory_limit_bytes", memory_limit_bytes, 1)
-    if need > limit:
-        raise ResourceError(
-            f"this run needs about {size_text(need)} of memory ({n_total} samples x "
-            f"{len(analysis.points)} points x {len(analysis.components)} components"
-            f"{', responses kept' if spec.keep else ''}), more than the {size_text(limit)} "
-            "available; lower n_samples or batch_size, or do not keep the responses"
-            f"{' (or give an output: kept responses then go to disk)' if spec.keep else ''}")
+    if memory_limit_bytes is not None:
+        _check_int("memory_limit_bytes", memory_limit_bytes, 1)
+    check_memory(model, analysis, n_total, batch_size, spec.keep, to_disk=output is not None,
+                 memory_limit_bytes=memory_limit_bytes)
     run = dict(stop_rtol=stop_rtol, checkpoint_s=float(checkpoint_s), progress=progress,
                scheduler=scheduler, address=address, n_workers=n_workers,
                per_batch=per_batch, say=say)
@@ -580,6 +574,26 @@ def _memory_estimate(spec: RunSpec, per_batch: int, to_disk: bool) -> int:
     if spec.keep and not to_disk:
         total += 3 * n * pc + (4 * n * pc if a.kind == "frf" else 0)
     return int(total)
+
+
+def check_memory(model: ProbabilisticModel, analysis: Analysis, n_samples: int,
+                 batch_size: int = 1000, keep_responses: bool = False, to_disk: bool = False,
+                 memory_limit_bytes: int | None = None) -> int:
+    """Refuse (:class:`ResourceError`) a run that would not fit in memory; return
+    its estimated peak in bytes. :func:`monte_carlo` calls it before anything is
+    allocated; callers that run several studies call it up front."""
+    spec = RunSpec(model, analysis, 0, "mc", int(n_samples), "numpy", 256, bool(keep_responses))
+    need = _memory_estimate(spec, max(1, int(batch_size) // BLOCK), to_disk)
+    limit = available_memory_bytes() if memory_limit_bytes is None else int(memory_limit_bytes)
+    if need > limit:
+        raise ResourceError(
+            f"this run needs about {size_text(need)} of memory ({n_samples} samples x "
+            f"{len(analysis.points)} points x {len(analysis.components)} components"
+            f"{', responses kept' if keep_responses else ''}), more than the "
+            f"{size_text(limit)} available; lower n_samples or batch_size, or do not keep "
+            "the responses"
+            f"{' (or give an output: kept responses then go to disk)' if keep_responses and not to_disk else ''}")
+    return need
 
 
 def _file_estimate(spec: RunSpec) -> int:
@@ -1160,4 +1174,4 @@ def _dask_blocks(spec, batches, address, n_workers):
 
 
 __all__ = ["BACKENDS", "BlockResult", "MonteCarloResult", "RunInterrupted", "RunSpec",
-           "conv_curve", "evaluate_blocks", "monte_carlo"]
+           "check_memory", "conv_curve", "evaluate_blocks", "monte_carlo"]

@@ -24,7 +24,7 @@ from suspension.analyses import FrequencyAnalysis, TransientAnalysis
 from suspension.errors import InputError
 from suspension.frf import PAPER_LOAD
 from suspension.modal import modes
-from suspension.montecarlo import MonteCarloResult, monte_carlo
+from suspension.montecarlo import MonteCarloResult, check_memory, monte_carlo
 from suspension.netcdf import netcdf_writer
 from suspension.outputs import OutputDirectory, check_free_space
 from suspension.parameters import Parameters
@@ -127,6 +127,9 @@ def run_paper_study(out: str | os.PathLike = "paper-study", n_samples: int = 100
     if isinstance(n_samples, bool) or not isinstance(n_samples, int) or n_samples < 2:
         raise InputError(f"samples is {n_samples!r}; it must be an integer >= 2")
     seed = check_seed(seed)
+    # The largest study keeps every FRF response in memory: refuse it now if it cannot.
+    check_memory(ProbabilisticModel.paper(0.05), FrequencyAnalysis(FREQS_HZ), n_samples,
+                 keep_responses=True)
     t_start = time.perf_counter()
     target = OutputDirectory(out, STUDY_FILES, {"n_samples": n_samples, "seed": seed},
                              overwrite=overwrite)

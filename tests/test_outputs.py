@@ -230,3 +230,11 @@ def test_output_directory_checks_have_no_side_effects(tmp_path):
     target = tmp_path / "new" / "deeper"
     OutputDirectory(target, ["report.md"], {})
     assert not (tmp_path / "new").exists()
+
+
+def test_study_too_large_for_memory_is_refused_before_touching_the_directory(tmp_path):
+    from suspension.errors import ResourceError
+
+    with pytest.raises(ResourceError, match=r"needs about .* of memory \(1000000000 samples"):
+        study.run_paper_study(tmp_path / "s", n_samples=10**9)
+    assert list(tmp_path.iterdir()) == []
