@@ -1,7 +1,7 @@
 """Monte Carlo on Dask (``dask.distributed``): the same study, spread over a cluster.
 
 The client cuts the sample range into batches of whole blocks and submits one
-task per batch: :func:`suspension.montecarlo.evaluate_blocks`, given only the
+task per batch: :func:`suspension.blocks.evaluate_blocks`, given only the
 run's specification (mean parameters, dispersions, analysis settings, seed)
 and the block range. Each worker draws its blocks' samples from their own
 ``SeedSequence`` children, evaluates them with the batched solvers and returns
@@ -38,7 +38,7 @@ import threading
 import time
 from collections.abc import Iterator, Sequence
 
-from suspension.errors import InputError, SuspensionError
+from suspension.errors import InputError, SchedulerError
 
 #: Tasks kept in flight per worker (bounds client and worker memory).
 IN_FLIGHT_PER_WORKER = 2
@@ -59,8 +59,6 @@ _ADDRESS_FORM = ("it must look like tcp://HOST:PORT with PORT an integer in 1..6
                  + ", ".join(f"{p}://" for p in PASS_THROUGH_PROTOCOLS))
 
 
-class SchedulerError(SuspensionError, RuntimeError):
-    """The Dask scheduler could not be reached or was lost during a run."""
 
 
 def _import_distributed():
@@ -377,7 +375,7 @@ def dask_blocks(spec, batches: Sequence[tuple[int, int]], address: str | None = 
 
     ``address``, ``n_workers`` and ``timeout_s`` are as for :func:`connect`.
     """
-    from suspension.montecarlo import evaluate_blocks
+    from suspension.blocks import evaluate_blocks
 
     with session(address, n_workers, timeout_s=timeout_s) as client:
         n_now = len(client.scheduler_info().get("workers", {}))

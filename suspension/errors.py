@@ -47,3 +47,8 @@ class CheckpointError(InputError):
 class ResourceError(SuspensionError, MemoryError):
     """A run would need more memory (or disk) than is available; raised before
     anything is allocated, with the estimate in the message."""
+
+
+class SchedulerError(SuspensionError, RuntimeError):
+    """The Dask scheduler could not be reached, is not a Dask scheduler, or was lost
+    during a run."""

@@ -11,31 +11,38 @@ one Eq. (12) integral and the parameter values per sample are kept, unless
 ``keep_responses=True`` asks for the full responses (which also makes the
 percentiles exact rather than histogram estimates; see
 :mod:`suspension.statistics`).
+
+The pieces live below it: the block evaluation that workers run in
+:mod:`suspension.blocks`, the run's state, checkpoints and kept responses in
+:mod:`suspension.checkpoint`, the result type in :mod:`suspension.mcresult`.
 """
 
 from __future__ import annotations
 
 import contextlib
 import dataclasses
-import errno
-import functools
-import hashlib
 import json
 import math
 import os
-import subprocess
 import sys
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-import suspension
 from suspension.analyses import Analysis, FrequencyAnalysis, ModalAnalysis, TransientAnalysis
+from suspension.blocks import BlockResult, RunSpec, evaluate, evaluate_blocks, split
+from suspension.checkpoint import (
+    STATE_GROUP,
+    ResponseSpool,
+    RunState,
+    responses_memmap,
+)
+from suspension.checkpoint import fingerprint as run_fingerprint
 from suspension.errors import CheckpointError, InputError, ResourceError
+from suspension.mcresult import MonteCarloResult
 from suspension.model import BACKENDS, _check_backend
 from suspension.netcdf import write_netcdf
 from suspension.outputs import (
@@ -46,257 +53,16 @@ from suspension.outputs import (
     remove_stale_temporaries,
     size_text,
 )
-from suspension.statistics import StreamingStats, _histogram, histogram_edges
-from suspension.stochastic import (
-    BLOCK,
-    ProbabilisticModel,
-    check_sampler,
-    check_seed,
-)
+from suspension.provenance import commit_id, package_version
+from suspension.statistics import conv_curve, histogram_edges
+from suspension.stochastic import BLOCK, ProbabilisticModel, check_sampler, check_seed
 
 DEFAULT_PERCENTILES = (1.0, 2.5, 5.0, 25.0, 50.0, 75.0, 95.0, 97.5, 99.0)
-
-
-@dataclass
-class BlockResult:
-    """What one block of samples contributes (all that crosses a network)."""
-
-    index: int
-    stats: StreamingStats
-    energies: np.ndarray
-    values: np.ndarray
-    responses: np.ndarray | None = None
-    raw: np.ndarray | None = None
-
-
-@dataclass(frozen=True)
-class MonteCarloResult:
-    """Statistics of a Monte Carlo study.
-
-    Shapes: ``P`` points (times, frequencies, or one quantity), ``C`` components
-    (DOFs or modes), ``N`` samples used, ``d`` uncertain variables.
-
-    Attributes
-    ----------
-    kind : {"transient", "frf", "modal"}
-    point_dim, component_dim : str
-        Names of the point and component axes (``time``/``frequency``/``quantity``,
-        ``dof``/``mode``).
-    points : ndarray (P,)
-    components : tuple of str (C)
-    variables : tuple of str (d)
-        The uncertain parameters, in the paper's order V1..V16 first.
-    samples : ndarray (N, d)
-        The sampled parameter values.
-    mean, std, min, max : ndarray (P, C)
-        Sample mean, unbiased standard deviation and envelope of the response
-        (``|H|`` for FRF studies).
-    percentile_levels : ndarray (Q,)
-    percentiles : ndarray (Q, P, C)
-    percentile_method : str
-        ``"exact"`` (responses kept) or ``"histogram, bins=..."``.
-    confidence : float
-    band_low, band_high : ndarray (P, C)
-        The central ``confidence`` band: percentiles ``(1 -+ confidence)/2``.
-    conv : ndarray (N,)
-        Eq. (12): ``conv(k) = sqrt(1/k sum_{j<=k} int ||U_j||^2)`` for k = 1..N.
-    energies : ndarray (N,)
-        The per-sample integrals inside Eq. (12).
-    nominal : ndarray (P, C)
-        The response of the mean model.
-    responses : ndarray (N, P, C) or None
-        The responses, when kept; ``raw`` holds complex ``H`` for FRF studies.
-        A run with an ``output`` keeps them on disk, block by block, so that
-        their size is bounded by disk, not memory: ``responses`` is then a
-        read-only ``numpy.memmap`` of the output file and ``raw`` is None (the
-        file holds ``H_real`` and ``H_imag``; :meth:`from_netcdf` reads them).
-    attrs : dict of str
-        Seed, sampler, dispersions, package version, commit, timing, ...
-    """
-
-    kind: str
-    point_dim: str
-    points: np.ndarray
-    component_dim: str
-    components: tuple[str, ...]
-    variables: tuple[str, ...]
-    samples: np.ndarray
-    mean: np.ndarray
-    std: np.ndarray
-    min: np.ndarray
-    max: np.ndarray
-    percentile_levels: np.ndarray
-    percentiles: np.ndarray
-    percentile_method: str
-    confidence: float
-    band_low: np.ndarray
-    band_high: np.ndarray
-    conv: np.ndarray
-    energies: np.ndarray
-    nominal: np.ndarray
-    responses: np.ndarray | None = None
-    raw: np.ndarray | None = None
-    attrs: dict = field(default_factory=dict)
-
-    @property
-    def n_samples(self) -> int:
-        return int(self.conv.size)
-
-    def to_xarray(self, responses: bool = True):
-        """The result as an ``xarray.Dataset`` (coordinates ``sample``, the point
-        axis, the component axis, ``parameter``, ``percentile``, ``N``); the kept
-        responses are included unless ``responses=False``."""
-        import xarray as xr
-
-        P, C = self.point_dim, self.component_dim
-        data = {
-            "mean": ((P, C), self.mean),
-            "std": ((P, C), self.std),
-            "min": ((P, C), self.min),
-            "max": ((P, C), self.max),
-            "band_low": ((P, C), self.band_low),
-            "band_high": ((P, C), self.band_high),
-            "nominal": ((P, C), self.nominal),
-            "percentiles": (("percentile", P, C), self.percentiles),
-            "conv": (("N",), self.conv, {"long_name": "Eq. (12) convergence function"}),
-            "energy": (("sample",), self.energies),
-            "samples": (("sample", "parameter"), self.samples),
-        }
-        if responses and self.responses is not None:
-            data["response"] = (("sample", P, C), self.responses)
-        if responses and self.raw is not None:
-            data["H_real"] = (("sample", P, C), self.raw.real)
-            data["H_imag"] = (("sample", P, C), self.raw.imag)
-        coords = {
-            P: self.points,
-            C: list(self.components),
-            "parameter": list(self.variables),
-            "percentile": self.percentile_levels,
-            "N": np.arange(1, self.conv.size + 1),
-            "sample": np.arange(self.conv.size),
-        }
-        attrs = {**self.attrs, "kind": self.kind, "percentile_method": self.percentile_method,
-                 "confidence": self.confidence}
-        return xr.Dataset(data, coords=coords, attrs=attrs)
-
-    def to_netcdf(self, path: str | os.PathLike, responses: bool = True) -> Path:
-        """Write NetCDF (h5netcdf) atomically: a temporary file moved into place."""
-        return write_netcdf(self.to_xarray(responses=responses), Path(path))
-
-    @classmethod
-    def from_netcdf(cls, path: str | os.PathLike) -> MonteCarloResult:
-        """Read a result written by :meth:`to_netcdf`; arrays come back identical."""
-        import xarray as xr
-
-        with xr.open_dataset(path, engine="h5netcdf") as ds:
-            ds = ds.load()
-        attrs = dict(ds.attrs)
-        kind = attrs.pop("kind")
-        method = attrs.pop("percentile_method")
-        confidence = float(attrs.pop("confidence"))
-        P, C = ds["mean"].dims
-        raw = None
-        if "H_real" in ds:
-            raw = _complex(ds["H_real"].values, ds["H_imag"].values)
-        return cls(
-            kind=kind, point_dim=P, points=ds[P].values, component_dim=C,
-            components=tuple(str(c) for c in ds[C].values),
-            variables=tuple(str(v) for v in ds["parameter"].values),
-            samples=ds["samples"].values, mean=ds["mean"].values, std=ds["std"].values,
-            min=ds["min"].values, max=ds["max"].values,
-            percentile_levels=ds["percentile"].values, percentiles=ds["percentiles"].values,
-            percentile_method=method, confidence=confidence,
-            band_low=ds["band_low"].values, band_high=ds["band_high"].values,
-            conv=ds["conv"].values, energies=ds["energy"].values, nominal=ds["nominal"].values,
-            responses=ds["response"].values if "response" in ds else None, raw=raw, attrs=attrs,
-        )
-
-
-@functools.cache
-def commit_id() -> str:
-    """The git commit of the package's source tree, or "unknown" (looked up once)."""
-    here = Path(__file__).resolve().parent
-    try:
-        out = subprocess.run(["git", "-C", str(here), "rev-parse", "HEAD"], capture_output=True,
-                             text=True, timeout=5)
-        return out.stdout.strip() if out.returncode == 0 and out.stdout.strip() else "unknown"
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
-
-
-def conv_curve(energies: np.ndarray) -> np.ndarray:
-    """Eq. (12) for N = 1..len(energies) from the per-sample integrals."""
-    return np.sqrt(np.cumsum(energies) / np.arange(1, energies.size + 1))
-
-
-# ---------------------------------------------------------------------------
-# Evaluation of blocks (pure functions: also what a Dask worker runs)
-# ---------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class RunSpec:
-    """Everything a worker needs to evaluate blocks; small and picklable."""
-
-    model: ProbabilisticModel
-    analysis: Analysis
-    seed: int
-    sampler: str
-    n_total: int
-    backend: str
-    bins: int
-    keep: bool
-    lo: np.ndarray | None = None
-    hi: np.ndarray | None = None
-
-
-def _evaluate(spec: RunSpec, first: int, last: int):
-    start, stop = first * BLOCK, min(last * BLOCK, spec.n_total)
-    values = spec.model.sample_values(start, stop, spec.seed, spec.sampler, spec.n_total)
-    response, raw = spec.analysis.evaluate(spec.model.parameters(values), backend=spec.backend)
-    return start, values, response, raw, spec.analysis.energy(response)
-
-
-def _split(spec: RunSpec, first: int, last: int, evaluated) -> list[BlockResult]:
-    """Per-block partial statistics, histogram counts included: whatever the batch,
-    the state after block k holds exactly the samples of blocks 0..k (so that a
-    checkpoint or an early stop between the blocks of a batch is consistent)."""
-    start, values, response, raw, energies = evaluated
-    out = []
-    counting = spec.bins and not spec.keep and spec.lo is not None
-    for b in range(first, last):
-        lo_i, hi_i = b * BLOCK - start, min((b + 1) * BLOCK, spec.n_total) - start
-        x = response[lo_i:hi_i]
-        stats = StreamingStats.from_block(x)
-        stats.hist = _histogram(x, spec.lo, spec.hi, spec.bins) if counting else None
-        stats.lo, stats.hi = spec.lo, spec.hi
-        out.append(BlockResult(
-            index=b, stats=stats, energies=energies[lo_i:hi_i].copy(),
-            values=values[lo_i:hi_i].copy(),
-            responses=x.copy() if spec.keep else None,
-            raw=(raw[lo_i:hi_i].copy() if (spec.keep and raw is not None) else None),
-        ))
-    return out
-
-
-def evaluate_blocks(spec: RunSpec, first: int, last: int) -> list[BlockResult]:
-    """Evaluate blocks ``first..last-1`` in one batched solver call; partial
-    statistics per block (so that merging does not depend on the batching)."""
-    return _split(spec, first, last, _evaluate(spec, first, last))
 
 
 def _local_blocks(spec: RunSpec, batches: Iterable[tuple[int, int]]) -> Iterator[BlockResult]:
     for first, last in batches:
         yield from evaluate_blocks(spec, first, last)
-
-
-# ---------------------------------------------------------------------------
-# The engine
-# ---------------------------------------------------------------------------
-
-#: Version of the checkpoint / engine-state format; a file of another version is refused.
-CHECKPOINT_FORMAT = 2
-#: The group of a finished result that holds the engine's state (for extension).
-STATE_GROUP = "engine_state"
 
 
 class RunInterrupted(KeyboardInterrupt):
@@ -340,10 +106,6 @@ def _levels(percentiles: Any, confidence: float) -> np.ndarray:
               for q in percentiles]
     band = [50.0 * (1 - confidence), 50.0 * (1 + confidence)]
     return np.asarray(sorted({round(q, 10) for q in chosen + band}))
-
-
-def _band_level(levels: np.ndarray, q: float) -> int:
-    return int(np.argmin(np.abs(levels - round(q, 10))))
 
 
 def monte_carlo(
@@ -472,7 +234,7 @@ def monte_carlo(
                per_batch=per_batch, say=say)
     t_start = time.perf_counter()
     if output is None:
-        state = _execute(spec, _State.empty(n_total, len(model.variables)), None, "", **run)
+        state = _execute(spec, RunState.empty(n_total, len(model.variables)), None, "", **run)
         return _finish(spec, state, levels, confidence, t_start, run, resumed_from=0)
 
     output = check_output_file(output, overwrite=overwrite)
@@ -480,7 +242,7 @@ def monte_carlo(
     # replaced without resume (which verifies it) or overwrite (see _starting_state).
     checkpoint = check_output_file(output.with_name(output.name + ".partial.nc"),
                                    overwrite=True, what="checkpoint")
-    fingerprint = _fingerprint(spec)
+    fingerprint = run_fingerprint(spec)
     with output_lock(output):
         remove_stale_temporaries(output.parent, [output.name, checkpoint.name])
         start = _starting_state(spec, fingerprint, output, checkpoint, resume, overwrite, say)
@@ -494,10 +256,10 @@ def monte_carlo(
         P, C = len(analysis.points), len(analysis.components)
         spool = None
         if spec.keep:  # responses go to disk block by block, not to memory
-            spool = _Spool(output, n_total, P, C, complex_raw=analysis.kind == "frf")
+            spool = ResponseSpool(output, n_total, P, C, complex_raw=analysis.kind == "frf")
             if state.n_done == 0:
                 spool.remove()
-                spool = _Spool(output, n_total, P, C, complex_raw=analysis.kind == "frf")
+                spool = ResponseSpool(output, n_total, P, C, complex_raw=analysis.kind == "frf")
             state.attach_spool(spool, output)
         state = _execute(spec, state, checkpoint, fingerprint, **run)
         result = _finish(spec, state, levels, confidence, t_start, run, resumed_from)
@@ -513,7 +275,7 @@ def monte_carlo(
         if spool is not None:
             spool.remove()
             result = dataclasses.replace(
-                result, responses=_responses_memmap(output, state.n_done, P, C))
+                result, responses=responses_memmap(output, state.n_done, P, C))
     return result
 
 
@@ -613,7 +375,7 @@ def _starting_state(spec, fingerprint, output, checkpoint, resume, overwrite, sa
     n_total, d = spec.n_total, len(spec.model.variables)
     if checkpoint.exists():
         if resume:
-            state = _State.load(checkpoint, fingerprint)
+            state = RunState.load(checkpoint, fingerprint)
             say(f"resuming {output} from {state.n_done} of {n_total} samples "
                 f"(checkpoint {checkpoint})")
             return state
@@ -625,7 +387,7 @@ def _starting_state(spec, fingerprint, output, checkpoint, resume, overwrite, sa
         say(f"discarding the interrupted run in {checkpoint}; starting over")
     elif resume:
         if output.exists():
-            old_fp, state = _State.load_finished(output)
+            old_fp, state = RunState.load_finished(output)
             old, new = json.loads(old_fp), json.loads(fingerprint)
             if old == new:
                 say(f"{output} already holds this finished run ({state.n_done} samples); "
@@ -649,7 +411,7 @@ def _starting_state(spec, fingerprint, output, checkpoint, resume, overwrite, sa
             say(f"extending {output} from {state.n_done} to {n_total} samples")
             return state.grown(n_total)
         say(f"nothing to resume at {output}; starting a new run")
-    return _State.empty(n_total, d)
+    return RunState.empty(n_total, d)
 
 
 def _progress_of(checkpoint: Path) -> str:
@@ -662,9 +424,9 @@ def _progress_of(checkpoint: Path) -> str:
         return f"unreadable: {exc}"
 
 
-def _execute(spec: RunSpec, state: _State, checkpoint: Path | None, fingerprint: str, *,
+def _execute(spec: RunSpec, state: RunState, checkpoint: Path | None, fingerprint: str, *,
              stop_rtol, checkpoint_s, progress, scheduler, address, n_workers, per_batch,
-             say) -> _State:
+             say) -> RunState:
     """Evaluate and merge blocks from ``state`` on; checkpoint between blocks."""
     n_total = spec.n_total
     n_blocks = -(-n_total // BLOCK)
@@ -672,10 +434,10 @@ def _execute(spec: RunSpec, state: _State, checkpoint: Path | None, fingerprint:
     try:
         if state.blocks_done == 0:
             # The first block sets the histogram edges for everyone.
-            evaluated = _evaluate(spec, 0, 1)
+            evaluated = evaluate(spec, 0, 1)
             lo, hi = histogram_edges(evaluated[2])
             spec = dataclasses.replace(spec, lo=lo, hi=hi)
-            first = _split(spec, 0, 1, evaluated)[0]
+            first = split(spec, 0, 1, evaluated)[0]
             state.lo, state.hi = lo, hi
             stopped = state.add(first, stop_rtol)
             bar.update(first.energies.size)
@@ -717,7 +479,7 @@ def _execute(spec: RunSpec, state: _State, checkpoint: Path | None, fingerprint:
     return state
 
 
-def _save_on_the_way_out(state: _State, checkpoint: Path | None, fingerprint: str):
+def _save_on_the_way_out(state: RunState, checkpoint: Path | None, fingerprint: str):
     """Checkpoint what was merged (every block in it whole); None if nothing was."""
     if checkpoint is None or state.blocks_done == 0:
         return None
@@ -735,22 +497,13 @@ def _finish(spec, state, levels, confidence, t_start, run, resumed_from) -> Mont
     return state.result(spec, levels, confidence, nominal[0], {
         "seed": spec.seed, "sampler": spec.sampler, "n_requested": spec.n_total,
         "block": BLOCK, "backend": spec.backend, "scheduler": run["scheduler"],
-        "suspension_version": suspension.__version__, "commit": commit_id(),
+        "suspension_version": package_version(), "commit": commit_id(),
         "elapsed_s": round(time.perf_counter() - t_start, 3),
         "stop_rtol": "none" if stop_rtol is None else stop_rtol,
         "stopped_early": "yes" if state.n_done < spec.n_total else "no",
         "resumed_from": int(resumed_from),
         **model.attrs(), **{f"analysis_{k}": v for k, v in analysis.describe().items()},
     })
-
-
-def _fingerprint(spec: RunSpec) -> str:
-    return json.dumps({
-        "seed": spec.seed, "sampler": spec.sampler, "n_total": spec.n_total,
-        "backend": spec.backend, "bins": spec.bins, "keep": spec.keep, "block": BLOCK,
-        "mean": {k: float(v) for k, v in spec.model.mean.to_dict().items()},
-        "dispersions": spec.model.dispersions, "analysis": spec.analysis.describe(),
-    }, sort_keys=True)
 
 
 class _NoBar:
@@ -769,402 +522,6 @@ def _progress(progress: bool | None, total: int, initial: int):
 
     return tqdm(total=total, initial=initial, unit="sample", desc="Monte Carlo",
                 file=sys.stderr, dynamic_ncols=True)
-
-
-def _digest(fingerprint: str, meta: dict, arrays: dict[str, np.ndarray]) -> str:
-    """SHA-256 over the run's settings, the counters and every array's bytes."""
-    h = hashlib.sha256()
-    h.update(fingerprint.encode())
-    h.update(json.dumps(meta, sort_keys=True).encode())
-    for name in sorted(arrays):
-        a = np.ascontiguousarray(arrays[name])
-        h.update(f"{name}|{a.dtype.str}|{a.shape}".encode())
-        h.update(a.tobytes())
-    return h.hexdigest()
-
-
-def _complex(real: np.ndarray, imag: np.ndarray) -> np.ndarray:
-    """Rebuild a complex array bit for bit (``real + 1j*imag`` would turn -0.0 to 0.0)."""
-    out = np.empty(real.shape, dtype=np.result_type(real.dtype, np.complex64))
-    out.real, out.imag = real, imag
-    return out
-
-
-@dataclass
-class _State:
-    """Accumulated state of a run; also what a checkpoint holds."""
-
-    n_total: int
-    energies: np.ndarray
-    values: np.ndarray
-    stats: StreamingStats | None = None
-    responses: list = field(default_factory=list)
-    raw: list = field(default_factory=list)
-    blocks_done: int = 0
-    n_done: int = 0
-    lo: np.ndarray | None = None
-    hi: np.ndarray | None = None
-    energy_sum: float = 0.0  # sum of energies[:n_done], kept for the stopping rule
-    spool: _Spool | None = None  # kept responses on disk (runs with an output)
-    digests: list = field(default_factory=list)  # SHA-256 of each block in the spool
-
-    @classmethod
-    def empty(cls, n_total: int, d: int) -> _State:
-        return cls(n_total, np.empty(n_total), np.empty((n_total, d)))
-
-    def grown(self, n_total: int) -> _State:
-        """The same state in arrays sized for ``n_total`` samples (extension)."""
-        bigger = _State.empty(n_total, self.values.shape[1])
-        bigger.energies[:self.n_done] = self.energies[:self.n_done]
-        bigger.values[:self.n_done] = self.values[:self.n_done]
-        for name in ("stats", "responses", "raw", "blocks_done", "n_done", "lo", "hi",
-                     "energy_sum", "spool", "digests"):
-            setattr(bigger, name, getattr(self, name))
-        if bigger.spool is not None:
-            bigger.spool.resize(n_total)
-        return bigger
-
-    def attach_spool(self, spool: _Spool, where: Path) -> None:
-        """Keep responses in ``spool`` from now on; move there those held in memory
-        (a finished file being extended) and check those already there (resume)."""
-        if self.responses:
-            held = np.concatenate(self.responses, axis=0)
-            raw = np.concatenate(self.raw, axis=0) if self.raw else None
-            found = [spool.write(b0, held[b0:b0 + BLOCK], None if raw is None else
-                                 raw[b0:b0 + BLOCK]) for b0 in range(0, self.n_done, BLOCK)]
-            bad = next((b for b, (x, y) in enumerate(zip(found, self.digests)) if x != y),
-                       None if len(found) == len(self.digests) else len(found))
-        else:
-            bad = spool.verify(self.digests, self.n_done)
-        if bad is not None:
-            raise CheckpointError(
-                f"the responses kept for {where} fail their checksum at block {bad} "
-                f"({spool.paths[0]}); they cannot be resumed: pass overwrite=True "
-                "(--overwrite) to start over")
-        self.responses, self.raw, self.spool = [], [], spool
-
-    def add(self, block: BlockResult, stop_rtol: float | None) -> bool:
-        if block.index != self.blocks_done:
-            raise RuntimeError(f"block {block.index} arrived out of order; "
-                               f"expected {self.blocks_done}")
-        b = block.energies.size
-        self.energies[self.n_done:self.n_done + b] = block.energies
-        self.energy_sum += float(block.energies.sum())
-        self.values[self.n_done:self.n_done + b] = block.values
-        self.stats = block.stats if self.stats is None else self.stats.merge(block.stats)
-        if self.spool is not None and block.responses is not None:
-            self.digests.append(self.spool.write(self.n_done, block.responses, block.raw))
-        else:
-            if block.responses is not None:
-                self.responses.append(block.responses)
-            if block.raw is not None:
-                self.raw.append(block.raw)
-        self.n_done += b
-        self.blocks_done += 1
-        return self.stopped(stop_rtol)
-
-    def stopped(self, stop_rtol: float | None) -> bool:
-        if stop_rtol is None or self.n_done < 2 * BLOCK:
-            return False
-        # conv(k) over the last tenth only, from the running sum: O(window), not O(N)
-        w = max(BLOCK, self.n_done // 10)
-        tail = self.energies[self.n_done - w:self.n_done]
-        before = self.energy_sum - float(tail.sum())
-        k = np.arange(self.n_done - w + 1, self.n_done + 1)
-        window = np.sqrt((before + np.cumsum(tail)) / k)
-        return bool((window.max() - window.min()) <= stop_rtol * abs(window[-1]))
-
-    def result(self, spec: RunSpec, levels, confidence, nominal, attrs) -> MonteCarloResult:
-        n = self.n_done
-        s = self.stats
-        if spec.keep and self.spool is not None:
-            responses = None  # on disk: the caller maps them from the finished file
-            pct = self.spool.percentiles(n, levels)
-            method = "exact"
-        elif spec.keep:
-            responses = np.concatenate(self.responses, axis=0)
-            pct = np.percentile(responses, levels, axis=0)
-            method = "exact"
-        else:
-            responses = None
-            pct = s.percentiles(levels)
-            method = f"histogram, bins={spec.bins}"
-        low = pct[_band_level(levels, 50.0 * (1 - confidence))]
-        high = pct[_band_level(levels, 50.0 * (1 + confidence))]
-        raw = np.concatenate(self.raw, axis=0) if self.raw else None
-        a = spec.analysis
-        return MonteCarloResult(
-            kind=a.kind, point_dim=a.point_dim, points=np.asarray(a.points),
-            component_dim=a.component_dim, components=tuple(a.components),
-            variables=spec.model.variables, samples=self.values[:n].copy(),
-            mean=s.mean, std=s.std, min=s.min, max=s.max,
-            percentile_levels=levels, percentiles=pct, percentile_method=method,
-            confidence=confidence, band_low=low, band_high=high,
-            conv=conv_curve(self.energies[:n]), energies=self.energies[:n].copy(),
-            nominal=nominal, responses=responses, raw=raw,
-            attrs={**attrs, "n_used": n},
-        )
-
-    # -- checkpoints ------------------------------------------------------
-    def _arrays(self) -> dict[str, np.ndarray]:
-        s = self.stats
-        arrays = {"energies": self.energies[:self.n_done], "values": self.values[:self.n_done],
-                  "mean": s.mean, "m2": s.m2, "min": s.min, "max": s.max,
-                  "lo": self.lo, "hi": self.hi}
-        if s.hist is not None:
-            arrays["hist"] = s.hist
-        if self.responses:
-            arrays["responses"] = np.concatenate(self.responses, axis=0)
-        if self.raw:
-            arrays["raw"] = np.concatenate(self.raw, axis=0)
-        return arrays
-
-    def _meta(self) -> dict:
-        return {"format": CHECKPOINT_FORMAT, "blocks_done": self.blocks_done,
-                "n_done": self.n_done, "count": self.stats.n,
-                "block_digests": ",".join(self.digests)}
-
-    def to_dataset(self, fingerprint: str, samples: bool = True):
-        """The state as a dataset with a checksum; ``samples=False`` leaves out the
-        per-sample arrays that a finished result holds anyway (its main group)."""
-        import xarray as xr
-
-        arrays = self._arrays()
-        meta = self._meta()
-        per_sample = {"energies": ("sample",), "values": ("sample", "parameter"),
-                      "responses": ("sample", "p", "c")}
-        data = {}
-        for name, a in arrays.items():
-            if name in ("energies", "values", "responses", "raw") and not samples:
-                continue
-            if name == "raw":
-                data["raw_real"] = (("sample", "p", "c"), a.real)
-                data["raw_imag"] = (("sample", "p", "c"), a.imag)
-            elif name == "hist":
-                data[name] = (("p", "c", "bin"), a)
-            else:
-                data[name] = (per_sample.get(name, ("p", "c")), a)
-        return xr.Dataset(data, attrs={**meta, "fingerprint": fingerprint,
-                                       "sha256": _digest(fingerprint, meta, arrays)})
-
-    def save(self, path: Path, fingerprint: str) -> None:
-        write_netcdf(self.to_dataset(fingerprint), path, overwrite=True)
-
-    @classmethod
-    def load(cls, path: Path, fingerprint: str | None) -> _State:
-        """Read and verify a checkpoint; refuse one of other settings."""
-        state, found = cls._read(path, None)
-        if fingerprint is not None and found != fingerprint:
-            old, new = json.loads(found), json.loads(fingerprint)
-            differ = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
-            raise CheckpointError(
-                f"checkpoint {path} was written by a run with other settings "
-                f"({', '.join(differ)} differ); run with the same settings to resume, or "
-                "pass overwrite=True (--overwrite) to discard it and start over")
-        return state
-
-    @classmethod
-    def load_finished(cls, path: Path) -> tuple[str, _State]:
-        """The fingerprint and state of a finished result (its engine-state group)."""
-        state, found = cls._read(path, STATE_GROUP)
-        return found, state
-
-    @classmethod
-    def _read(cls, path: Path, group: str | None) -> tuple[_State, str]:
-        import xarray as xr
-
-        def refuse(why: str) -> CheckpointError:
-            return CheckpointError(
-                f"{'checkpoint ' if group is None else ''}{path} {why}; it cannot be resumed: "
-                f"delete it (rm '{path}') or pass overwrite=True (--overwrite) to start over")
-
-        try:
-            with xr.open_dataset(path, engine="h5netcdf", group=group) as ds:
-                ds = ds.load()
-            main = None
-            if group is not None:
-                with xr.open_dataset(path, engine="h5netcdf") as m:
-                    main = m.load()
-        except Exception as exc:  # truncated, not HDF5, no such group, ...
-            detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-            if group is not None and "group" in detail.lower():
-                raise refuse("holds no engine state (written by to_netcdf or an older "
-                             "version)") from None
-            raise refuse(f"is corrupt or truncated ({detail})") from None
-        try:
-            if int(ds.attrs.get("format", 1)) != CHECKPOINT_FORMAT:
-                raise refuse(f"has format {ds.attrs.get('format', 1)}, this version reads "
-                             f"format {CHECKPOINT_FORMAT}")
-            fingerprint = str(ds.attrs["fingerprint"])
-            n_done = int(ds.attrs["n_done"])
-            meta = {"format": CHECKPOINT_FORMAT, "blocks_done": int(ds.attrs["blocks_done"]),
-                    "n_done": n_done, "count": int(ds.attrs["count"]),
-                    "block_digests": str(ds.attrs.get("block_digests", ""))}
-            digests = [d for d in meta["block_digests"].split(",") if d]
-            src = ds if main is None else main
-            names = {"energies": "energies", "values": "values", "responses": "responses",
-                     "raw_real": "raw_real", "raw_imag": "raw_imag"}
-            if main is not None:
-                names = {"energies": "energy", "values": "samples", "responses": "response",
-                         "raw_real": "H_real", "raw_imag": "H_imag"}
-            arrays = {k: ds[k].values for k in ("mean", "m2", "min", "max", "lo", "hi")}
-            if "hist" in ds:
-                arrays["hist"] = ds["hist"].values
-            arrays["energies"] = src[names["energies"]].values
-            arrays["values"] = src[names["values"]].values
-            held = {}  # responses checked block by block against their digests instead
-            if names["responses"] in src:
-                held["responses"] = src[names["responses"]].values
-            if names["raw_real"] in src:
-                held["raw"] = _complex(src[names["raw_real"]].values,
-                                       src[names["raw_imag"]].values)
-            if not digests:
-                arrays.update(held)
-            ok = _digest(fingerprint, meta, arrays) == str(ds.attrs["sha256"])
-        except CheckpointError:
-            raise
-        except Exception as exc:
-            raise refuse(f"is incomplete ({type(exc).__name__}: {exc})") from None
-        if not ok:
-            raise refuse("fails its checksum (its bytes changed after it was written)")
-        spec = json.loads(fingerprint)
-        state = cls.empty(int(spec["n_total"]), arrays["values"].shape[1])
-        state.energies[:n_done] = arrays["energies"]
-        for b0 in range(0, n_done, BLOCK):  # block by block, as the run summed them
-            state.energy_sum += float(state.energies[b0:min(b0 + BLOCK, n_done)].sum())
-        state.values[:n_done] = arrays["values"]
-        state.stats = StreamingStats(
-            meta["count"], arrays["mean"], arrays["m2"], arrays["min"], arrays["max"],
-            arrays.get("hist"), arrays["lo"], arrays["hi"])
-        if "responses" in held:
-            state.responses = [held["responses"]]
-        if "raw" in held:
-            state.raw = [held["raw"]]
-        state.digests = digests
-        state.blocks_done = meta["blocks_done"]
-        state.n_done = n_done
-        state.lo, state.hi = arrays["lo"], arrays["hi"]
-        return state, fingerprint
-
-
-class _Spool:
-    """The responses of a run with an output, on disk block by block (sample-major raw
-    float64, plus complex128 for FRFs), so that keeping them is bounded by disk.
-
-    Written in place with plain file writes (no memory map, so nothing of it stays
-    resident): a block is a fixed byte range, so a run killed mid-write damages
-    that block only, and the block's SHA-256 (recorded in the atomic checkpoint)
-    tells a whole block from a damaged one on resume.
-    """
-
-    #: Memory for one pass of the exact percentiles (a group of points, all samples).
-    PERCENTILE_BYTES = 256_000_000
-
-    def __init__(self, base: Path, n_total: int, P: int, C: int, complex_raw: bool) -> None:
-        self.paths = [base.with_name(f".{base.name}.responses.bin")]
-        if complex_raw:
-            self.paths.append(base.with_name(f".{base.name}.H.bin"))
-        self.shape = (P, C)
-        self.complex_raw = complex_raw
-        self.dtypes = [np.dtype("<f8")] + ([np.dtype("<c16")] if complex_raw else [])
-        self.resize(n_total)
-
-    def _row(self, dt: np.dtype) -> int:
-        return int(np.prod(self.shape)) * dt.itemsize
-
-    def resize(self, n_total: int) -> None:
-        """Room for ``n_total`` samples (files grow sparse; what is there stays)."""
-        for path, dt in zip(self.paths, self.dtypes):
-            with open(path, "ab") as f:
-                if f.tell() < n_total * self._row(dt):
-                    f.truncate(n_total * self._row(dt))
-        self.n_total = n_total
-
-    def write(self, start: int, responses: np.ndarray, raw: np.ndarray | None) -> str:
-        for path, dt, x in zip(self.paths, self.dtypes, (responses, raw)):
-            data = np.ascontiguousarray(x, dtype=dt).tobytes()
-            fd = os.open(path, os.O_WRONLY)
-            try:
-                written = os.pwrite(fd, data, start * self._row(dt))
-            finally:
-                os.close(fd)
-            if written != len(data):
-                raise OSError(errno.ENOSPC, f"short write to {path}")
-        return self.digest(start, start + responses.shape[0])
-
-    def read(self, k: int, start: int, stop: int) -> np.ndarray:
-        """Samples ``start..stop-1`` of file ``k`` (0: responses, 1: complex FRFs)."""
-        dt = self.dtypes[k]
-        with open(self.paths[k], "rb") as f:
-            f.seek(start * self._row(dt))
-            out = np.fromfile(f, dtype=dt, count=(stop - start) * int(np.prod(self.shape)))
-        if out.size != (stop - start) * int(np.prod(self.shape)):
-            out = np.resize(out, (stop - start) * int(np.prod(self.shape)))  # truncated: bad
-        return out.reshape((stop - start, *self.shape))
-
-    def digest(self, start: int, stop: int) -> str:
-        h = hashlib.sha256()
-        for k in range(len(self.paths)):
-            h.update(self.read(k, start, stop).tobytes())
-        return h.hexdigest()
-
-    def verify(self, digests: Sequence[str], n_done: int) -> int | None:
-        """Index of the first block whose bytes differ from its digest, or None."""
-        for b, d in enumerate(digests):
-            if self.digest(b * BLOCK, min((b + 1) * BLOCK, n_done)) != d:
-                return b
-        return None
-
-    def percentiles(self, n: int, levels: np.ndarray) -> np.ndarray:
-        """Exact percentiles over the first ``n`` samples, for a group of points at a
-        time read block by block (per point, the same numbers as one
-        ``np.percentile`` over everything), within :attr:`PERCENTILE_BYTES`."""
-        P, C = self.shape
-        group = int(max(1, min(P, self.PERCENTILE_BYTES // max(1, 2 * n * C * 8))))
-        out = np.empty((levels.size, P, C))
-        for p0 in range(0, P, group):
-            p1 = min(P, p0 + group)
-            cols = np.empty((n, p1 - p0, C))
-            for s0 in range(0, n, BLOCK):
-                s1 = min(s0 + BLOCK, n)
-                cols[s0:s1] = self.read(0, s0, s1)[:, p0:p1]
-            out[:, p0:p1] = np.percentile(cols, levels, axis=0)
-        return out
-
-    def copy_into(self, path: Path, n: int, dims: tuple[str, str, str]) -> None:
-        """Append the responses to the NetCDF file ``path`` as contiguous variables
-        (``response``, and ``H_real``, ``H_imag`` for FRFs), block by block."""
-        import h5netcdf
-
-        with h5netcdf.File(path, "a") as f:
-            names = ["response"] + (["H_real", "H_imag"] if self.complex_raw else [])
-            out = {k: f.create_variable(k, dims, "f8", chunks=None) for k in names}
-            for s0 in range(0, n, BLOCK):
-                s1 = min(s0 + BLOCK, n)
-                out["response"][s0:s1] = self.read(0, s0, s1)
-                if self.complex_raw:
-                    h = self.read(1, s0, s1)
-                    out["H_real"][s0:s1] = h.real
-                    out["H_imag"][s0:s1] = h.imag
-
-    def remove(self) -> None:
-        for p in self.paths:
-            with contextlib.suppress(FileNotFoundError):
-                p.unlink()
-
-
-def _responses_memmap(path: Path, n: int, P: int, C: int) -> np.ndarray | None:
-    """The ``response`` variable of a finished file as a read-only memory map."""
-    import h5py
-
-    with h5py.File(path, "r") as f:
-        if "response" not in f:
-            return None
-        d = f["response"]
-        offset = d.id.get_offset()
-        if offset is None or d.dtype != np.dtype("<f8") or d.shape != (n, P, C):
-            return None
-    return np.memmap(path, dtype="<f8", mode="r", offset=offset, shape=(n, P, C))
 
 
 def _dask_blocks(spec, batches, address, n_workers):

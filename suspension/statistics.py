@@ -101,6 +101,11 @@ class StreamingStats:
         return np.stack(out)
 
 
+def conv_curve(energies: np.ndarray) -> np.ndarray:
+    """Eq. (12) for N = 1..len(energies) from the per-sample integrals."""
+    return np.sqrt(np.cumsum(energies) / np.arange(1, energies.size + 1))
+
+
 def _histogram(x: np.ndarray, lo: np.ndarray, hi: np.ndarray, bins: int,
                chunk: int = 256) -> np.ndarray:
     """Counts per point: bin 0 below ``lo``, 1..bins inside, bins+1 at or above ``hi``.

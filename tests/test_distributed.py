@@ -263,7 +263,10 @@ GARBAGE = {
 @pytest.mark.parametrize("kind", sorted(GARBAGE))
 def test_garbage_server_is_refused_quickly_without_allocating(kind):
     with _tcp_server(GARBAGE[kind]) as address:
-        error, elapsed = _refused(address, f"{address} is not a Dask scheduler")
+        # A reset can arrive before the connection is complete: then it cannot be reached.
+        expected = (f"({address} is not a Dask scheduler|cannot reach the Dask scheduler at "
+                    f"{address}: .*reset)" if kind == "reset" else f"{address} is not a Dask scheduler")
+        error, elapsed = _refused(address, expected)
     # None of these needs the timeout: each is refused on what it sent, or on the close.
     assert elapsed < PROBE_S * 0.9, f"{kind}: {elapsed:.2f} s, {error}"
 

@@ -26,7 +26,8 @@ import suspension
 from suspension import InputError
 from suspension.analyses import FrequencyAnalysis
 from suspension.errors import CheckpointError, OutputError, ResourceError
-from suspension.montecarlo import MonteCarloResult, RunInterrupted, _State, monte_carlo
+from suspension.checkpoint import RunState
+from suspension.montecarlo import MonteCarloResult, RunInterrupted, monte_carlo
 from suspension.stochastic import BLOCK, ProbabilisticModel
 
 FREQS = np.geomspace(0.5, 20.0, 30)
@@ -107,7 +108,7 @@ def test_sigkill_at_random_moments_then_resume_is_bit_identical(tmp_path):
             kills += 1
             mid_write += any(f.name.startswith(".run.nc.partial.nc.") for f in tmp_path.iterdir())
             if partial.exists():  # whatever moment the kill hit, the checkpoint is whole
-                _State.load(partial, None)
+                RunState.load(partial, None)
         else:
             _, err = p.communicate()
             assert p.returncode == 0, err
@@ -140,7 +141,7 @@ def test_sigterm_and_ctrl_c_print_one_line_and_exit_130(tmp_path):
         assert f"of {400 * BLOCK} samples" in lines[0] and "--resume" in lines[0]
         done = int(lines[0].split("interrupted after ")[1].split()[0])
         assert done > 0 and done % BLOCK == 0
-        assert _State.load(partial, None).n_done == done
+        assert RunState.load(partial, None).n_done == done
 
 
 # -- corrupt and truncated checkpoints ---------------------------------------------
@@ -314,18 +315,18 @@ def test_early_stop_equals_a_plain_run_of_the_samples_kept():
 def test_checkpoint_between_the_blocks_of_a_batch_is_consistent(tmp_path, monkeypatch):
     """A checkpoint written after the first block of a 4-block batch holds the
     histogram counts of that block only (it once held the whole batch's)."""
-    import suspension.montecarlo as mc
+    import suspension.checkpoint as ck
 
     saved = []
-    real_save = mc._State.save
+    real_save = ck.RunState.save
 
     def spy(self, path, fingerprint):
         real_save(self, path, fingerprint)
-        saved.append(_State.load(path, None))
+        saved.append(RunState.load(path, None))
         if len(saved) == 2:
             raise KeyboardInterrupt
 
-    monkeypatch.setattr(mc._State, "save", spy)
+    monkeypatch.setattr(ck.RunState, "save", spy)
     with pytest.raises(RunInterrupted):
         monte_carlo(ProbabilisticModel.paper(0.1), FrequencyAnalysis(FREQS), 12 * BLOCK,
                     seed=7, batch_size=1000, output=tmp_path / "r.nc", checkpoint_s=0.0)
@@ -373,7 +374,7 @@ def test_two_concurrent_writers_on_one_output(tmp_path):
     first.send_signal(signal.SIGINT)
     _, err = first.communicate(timeout=60)
     assert first.returncode == 130, err
-    assert _State.load(partial, None).n_done > 0
+    assert RunState.load(partial, None).n_done > 0
 
 
 def test_disk_full_keeps_the_finished_result_at_a_recovery_path(tmp_path, monkeypatch):

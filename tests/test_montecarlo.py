@@ -128,7 +128,7 @@ def test_netcdf_round_trip_with_metadata(tmp_path):
     assert back.attrs["seed"] == 12 and back.attrs["sampler"] == "mc"
     assert "K_dd=0.05" in back.attrs["dispersions"]
     assert back.attrs["suspension_version"] == suspension.__version__
-    assert back.attrs["commit"]
+    assert back.attrs["commit"] == suspension.provenance.commit_id()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["study.nc"]
 
 

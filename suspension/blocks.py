@@ -1,0 +1,92 @@
+"""Evaluation of sample blocks: what the local engine and every Dask worker run.
+
+Samples are organised in fixed blocks of :data:`suspension.stochastic.BLOCK`
+samples. Each block's random stream, its evaluation and its partial statistics
+depend only on the block index, so merging them in block order gives the same
+result, to the last bit, whatever the batching and whichever process evaluated
+each block. This module sits below both the engine (:mod:`suspension.montecarlo`)
+and the Dask backend (:mod:`suspension.distributed`) and imports neither, nor
+the package root.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass
+
+import numpy as np
+
+from suspension.analyses import Analysis
+from suspension.statistics import StreamingStats, _histogram
+from suspension.stochastic import BLOCK, ProbabilisticModel
+
+
+@dataclass
+class BlockResult:
+    """What one block of samples contributes (all that crosses a network)."""
+
+    index: int
+    stats: StreamingStats
+    energies: np.ndarray
+    values: np.ndarray
+    responses: np.ndarray | None = None
+    raw: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """Everything a worker needs to evaluate blocks; small and picklable."""
+
+    model: ProbabilisticModel
+    analysis: Analysis
+    seed: int
+    sampler: str
+    n_total: int
+    backend: str
+    bins: int
+    keep: bool
+    lo: np.ndarray | None = None
+    hi: np.ndarray | None = None
+
+
+def evaluate(spec: RunSpec, first: int, last: int):
+    start, stop = first * BLOCK, min(last * BLOCK, spec.n_total)
+    values = spec.model.sample_values(start, stop, spec.seed, spec.sampler, spec.n_total)
+    response, raw = spec.analysis.evaluate(spec.model.parameters(values), backend=spec.backend)
+    return start, values, response, raw, spec.analysis.energy(response)
+
+
+def split(spec: RunSpec, first: int, last: int, evaluated) -> list[BlockResult]:
+    """Per-block partial statistics, histogram counts included: whatever the batch,
+    the state after block k holds exactly the samples of blocks 0..k (so that a
+    checkpoint or an early stop between the blocks of a batch is consistent)."""
+    start, values, response, raw, energies = evaluated
+    out = []
+    counting = spec.bins and not spec.keep and spec.lo is not None
+    for b in range(first, last):
+        lo_i, hi_i = b * BLOCK - start, min((b + 1) * BLOCK, spec.n_total) - start
+        x = response[lo_i:hi_i]
+        stats = StreamingStats.from_block(x)
+        stats.hist = _histogram(x, spec.lo, spec.hi, spec.bins) if counting else None
+        stats.lo, stats.hi = spec.lo, spec.hi
+        out.append(BlockResult(
+            index=b, stats=stats, energies=energies[lo_i:hi_i].copy(),
+            values=values[lo_i:hi_i].copy(),
+            responses=x.copy() if spec.keep else None,
+            raw=(raw[lo_i:hi_i].copy() if (spec.keep and raw is not None) else None),
+        ))
+    return out
+
+
+def evaluate_blocks(spec: RunSpec, first: int, last: int) -> list[BlockResult]:
+    """Evaluate blocks ``first..last-1`` in one batched solver call; partial
+    statistics per block (so that merging does not depend on the batching)."""
+    return split(spec, first, last, evaluate(spec, first, last))
+
+
+def local_blocks(spec: RunSpec, batches: Iterable[tuple[int, int]]) -> Iterator[BlockResult]:
+    for first, last in batches:
+        yield from evaluate_blocks(spec, first, last)
+
+
+__all__ = ["BlockResult", "RunSpec", "evaluate", "evaluate_blocks", "local_blocks", "split"]

@@ -1,0 +1,443 @@
+"""The state of a Monte Carlo run, its checkpoints, and the kept responses on disk.
+
+:class:`RunState` accumulates merged blocks; it is also what a checkpoint
+(``<output>.partial.nc``, written atomically between blocks) and the
+``engine_state`` group of a finished result hold, with a format version and a
+SHA-256 over the arrays and the run's settings, so that a corrupt, truncated or
+foreign file is refused, never resumed. :class:`ResponseSpool` keeps the
+responses of a run with an output on disk, block by block.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import hashlib
+import json
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from suspension.blocks import BlockResult, RunSpec
+from suspension.errors import CheckpointError
+from suspension.mcresult import MonteCarloResult, complex_from_parts
+from suspension.netcdf import write_netcdf
+from suspension.statistics import StreamingStats, conv_curve
+from suspension.stochastic import BLOCK
+
+CHECKPOINT_FORMAT = 2
+#: The group of a finished result that holds the engine's state (for extension).
+STATE_GROUP = "engine_state"
+
+
+def band_level(levels: np.ndarray, q: float) -> int:
+    """Index of percentile level ``q`` among ``levels`` (rounded as they are)."""
+    return int(np.argmin(np.abs(levels - round(q, 10))))
+
+
+def fingerprint(spec: RunSpec) -> str:
+    """The run's settings that a checkpoint must match (JSON)."""
+    return json.dumps({
+        "seed": spec.seed, "sampler": spec.sampler, "n_total": spec.n_total,
+        "backend": spec.backend, "bins": spec.bins, "keep": spec.keep, "block": BLOCK,
+        "mean": {k: float(v) for k, v in spec.model.mean.to_dict().items()},
+        "dispersions": spec.model.dispersions, "analysis": spec.analysis.describe(),
+    }, sort_keys=True)
+
+
+def digest(fingerprint: str, meta: dict, arrays: dict[str, np.ndarray]) -> str:
+    """SHA-256 over the run's settings, the counters and every array's bytes."""
+    h = hashlib.sha256()
+    h.update(fingerprint.encode())
+    h.update(json.dumps(meta, sort_keys=True).encode())
+    for name in sorted(arrays):
+        a = np.ascontiguousarray(arrays[name])
+        h.update(f"{name}|{a.dtype.str}|{a.shape}".encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
+
+
+@dataclass
+class RunState:
+    """Accumulated state of a run; also what a checkpoint holds."""
+
+    n_total: int
+    energies: np.ndarray
+    values: np.ndarray
+    stats: StreamingStats | None = None
+    responses: list = field(default_factory=list)
+    raw: list = field(default_factory=list)
+    blocks_done: int = 0
+    n_done: int = 0
+    lo: np.ndarray | None = None
+    hi: np.ndarray | None = None
+    energy_sum: float = 0.0  # sum of energies[:n_done], kept for the stopping rule
+    spool: ResponseSpool | None = None  # kept responses on disk (runs with an output)
+    digests: list = field(default_factory=list)  # SHA-256 of each block in the spool
+
+    @classmethod
+    def empty(cls, n_total: int, d: int) -> RunState:
+        return cls(n_total, np.empty(n_total), np.empty((n_total, d)))
+
+    def grown(self, n_total: int) -> RunState:
+        """The same state in arrays sized for ``n_total`` samples (extension)."""
+        bigger = RunState.empty(n_total, self.values.shape[1])
+        bigger.energies[:self.n_done] = self.energies[:self.n_done]
+        bigger.values[:self.n_done] = self.values[:self.n_done]
+        for name in ("stats", "responses", "raw", "blocks_done", "n_done", "lo", "hi",
+                     "energy_sum", "spool", "digests"):
+            setattr(bigger, name, getattr(self, name))
+        if bigger.spool is not None:
+            bigger.spool.resize(n_total)
+        return bigger
+
+    def attach_spool(self, spool: ResponseSpool, where: Path) -> None:
+        """Keep responses in ``spool`` from now on; move there those held in memory
+        (a finished file being extended) and check those already there (resume)."""
+        if self.responses:
+            held = np.concatenate(self.responses, axis=0)
+            raw = np.concatenate(self.raw, axis=0) if self.raw else None
+            found = [spool.write(b0, held[b0:b0 + BLOCK], None if raw is None else
+                                 raw[b0:b0 + BLOCK]) for b0 in range(0, self.n_done, BLOCK)]
+            bad = next((b for b, (x, y) in enumerate(zip(found, self.digests)) if x != y),
+                       None if len(found) == len(self.digests) else len(found))
+        else:
+            bad = spool.verify(self.digests, self.n_done)
+        if bad is not None:
+            raise CheckpointError(
+                f"the responses kept for {where} fail their checksum at block {bad} "
+                f"({spool.paths[0]}); they cannot be resumed: pass overwrite=True "
+                "(--overwrite) to start over")
+        self.responses, self.raw, self.spool = [], [], spool
+
+    def add(self, block: BlockResult, stop_rtol: float | None) -> bool:
+        if block.index != self.blocks_done:
+            raise RuntimeError(f"block {block.index} arrived out of order; "
+                               f"expected {self.blocks_done}")
+        b = block.energies.size
+        self.energies[self.n_done:self.n_done + b] = block.energies
+        self.energy_sum += float(block.energies.sum())
+        self.values[self.n_done:self.n_done + b] = block.values
+        self.stats = block.stats if self.stats is None else self.stats.merge(block.stats)
+        if self.spool is not None and block.responses is not None:
+            self.digests.append(self.spool.write(self.n_done, block.responses, block.raw))
+        else:
+            if block.responses is not None:
+                self.responses.append(block.responses)
+            if block.raw is not None:
+                self.raw.append(block.raw)
+        self.n_done += b
+        self.blocks_done += 1
+        return self.stopped(stop_rtol)
+
+    def stopped(self, stop_rtol: float | None) -> bool:
+        if stop_rtol is None or self.n_done < 2 * BLOCK:
+            return False
+        # conv(k) over the last tenth only, from the running sum: O(window), not O(N)
+        w = max(BLOCK, self.n_done // 10)
+        tail = self.energies[self.n_done - w:self.n_done]
+        before = self.energy_sum - float(tail.sum())
+        k = np.arange(self.n_done - w + 1, self.n_done + 1)
+        window = np.sqrt((before + np.cumsum(tail)) / k)
+        return bool((window.max() - window.min()) <= stop_rtol * abs(window[-1]))
+
+    def result(self, spec: RunSpec, levels, confidence, nominal, attrs) -> MonteCarloResult:
+        n = self.n_done
+        s = self.stats
+        if spec.keep and self.spool is not None:
+            responses = None  # on disk: the caller maps them from the finished file
+            pct = self.spool.percentiles(n, levels)
+            method = "exact"
+        elif spec.keep:
+            responses = np.concatenate(self.responses, axis=0)
+            pct = np.percentile(responses, levels, axis=0)
+            method = "exact"
+        else:
+            responses = None
+            pct = s.percentiles(levels)
+            method = f"histogram, bins={spec.bins}"
+        low = pct[band_level(levels, 50.0 * (1 - confidence))]
+        high = pct[band_level(levels, 50.0 * (1 + confidence))]
+        raw = np.concatenate(self.raw, axis=0) if self.raw else None
+        a = spec.analysis
+        return MonteCarloResult(
+            kind=a.kind, point_dim=a.point_dim, points=np.asarray(a.points),
+            component_dim=a.component_dim, components=tuple(a.components),
+            variables=spec.model.variables, samples=self.values[:n].copy(),
+            mean=s.mean, std=s.std, min=s.min, max=s.max,
+            percentile_levels=levels, percentiles=pct, percentile_method=method,
+            confidence=confidence, band_low=low, band_high=high,
+            conv=conv_curve(self.energies[:n]), energies=self.energies[:n].copy(),
+            nominal=nominal, responses=responses, raw=raw,
+            attrs={**attrs, "n_used": n},
+        )
+
+    # -- checkpoints ------------------------------------------------------
+    def _arrays(self) -> dict[str, np.ndarray]:
+        s = self.stats
+        arrays = {"energies": self.energies[:self.n_done], "values": self.values[:self.n_done],
+                  "mean": s.mean, "m2": s.m2, "min": s.min, "max": s.max,
+                  "lo": self.lo, "hi": self.hi}
+        if s.hist is not None:
+            arrays["hist"] = s.hist
+        if self.responses:
+            arrays["responses"] = np.concatenate(self.responses, axis=0)
+        if self.raw:
+            arrays["raw"] = np.concatenate(self.raw, axis=0)
+        return arrays
+
+    def _meta(self) -> dict:
+        return {"format": CHECKPOINT_FORMAT, "blocks_done": self.blocks_done,
+                "n_done": self.n_done, "count": self.stats.n,
+                "block_digests": ",".join(self.digests)}
+
+    def to_dataset(self, fingerprint: str, samples: bool = True):
+        """The state as a dataset with a checksum; ``samples=False`` leaves out the
+        per-sample arrays that a finished result holds anyway (its main group)."""
+        import xarray as xr
+
+        arrays = self._arrays()
+        meta = self._meta()
+        per_sample = {"energies": ("sample",), "values": ("sample", "parameter"),
+                      "responses": ("sample", "p", "c")}
+        data = {}
+        for name, a in arrays.items():
+            if name in ("energies", "values", "responses", "raw") and not samples:
+                continue
+            if name == "raw":
+                data["raw_real"] = (("sample", "p", "c"), a.real)
+                data["raw_imag"] = (("sample", "p", "c"), a.imag)
+            elif name == "hist":
+                data[name] = (("p", "c", "bin"), a)
+            else:
+                data[name] = (per_sample.get(name, ("p", "c")), a)
+        return xr.Dataset(data, attrs={**meta, "fingerprint": fingerprint,
+                                       "sha256": digest(fingerprint, meta, arrays)})
+
+    def save(self, path: Path, fingerprint: str) -> None:
+        write_netcdf(self.to_dataset(fingerprint), path, overwrite=True)
+
+    @classmethod
+    def load(cls, path: Path, fingerprint: str | None) -> RunState:
+        """Read and verify a checkpoint; refuse one of other settings."""
+        state, found = cls._read(path, None)
+        if fingerprint is not None and found != fingerprint:
+            old, new = json.loads(found), json.loads(fingerprint)
+            differ = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
+            raise CheckpointError(
+                f"checkpoint {path} was written by a run with other settings "
+                f"({', '.join(differ)} differ); run with the same settings to resume, or "
+                "pass overwrite=True (--overwrite) to discard it and start over")
+        return state
+
+    @classmethod
+    def load_finished(cls, path: Path) -> tuple[str, RunState]:
+        """The fingerprint and state of a finished result (its engine-state group)."""
+        state, found = cls._read(path, STATE_GROUP)
+        return found, state
+
+    @classmethod
+    def _read(cls, path: Path, group: str | None) -> tuple[RunState, str]:
+        import xarray as xr
+
+        def refuse(why: str) -> CheckpointError:
+            return CheckpointError(
+                f"{'checkpoint ' if group is None else ''}{path} {why}; it cannot be resumed: "
+                f"delete it (rm '{path}') or pass overwrite=True (--overwrite) to start over")
+
+        try:
+            with xr.open_dataset(path, engine="h5netcdf", group=group) as ds:
+                ds = ds.load()
+            main = None
+            if group is not None:
+                with xr.open_dataset(path, engine="h5netcdf") as m:
+                    main = m.load()
+        except Exception as exc:  # truncated, not HDF5, no such group, ...
+            detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            if group is not None and "group" in detail.lower():
+                raise refuse("holds no engine state (written by to_netcdf or an older "
+                             "version)") from None
+            raise refuse(f"is corrupt or truncated ({detail})") from None
+        try:
+            if int(ds.attrs.get("format", 1)) != CHECKPOINT_FORMAT:
+                raise refuse(f"has format {ds.attrs.get('format', 1)}, this version reads "
+                             f"format {CHECKPOINT_FORMAT}")
+            fingerprint = str(ds.attrs["fingerprint"])
+            n_done = int(ds.attrs["n_done"])
+            meta = {"format": CHECKPOINT_FORMAT, "blocks_done": int(ds.attrs["blocks_done"]),
+                    "n_done": n_done, "count": int(ds.attrs["count"]),
+                    "block_digests": str(ds.attrs.get("block_digests", ""))}
+            digests = [d for d in meta["block_digests"].split(",") if d]
+            src = ds if main is None else main
+            names = {"energies": "energies", "values": "values", "responses": "responses",
+                     "raw_real": "raw_real", "raw_imag": "raw_imag"}
+            if main is not None:
+                names = {"energies": "energy", "values": "samples", "responses": "response",
+                         "raw_real": "H_real", "raw_imag": "H_imag"}
+            arrays = {k: ds[k].values for k in ("mean", "m2", "min", "max", "lo", "hi")}
+            if "hist" in ds:
+                arrays["hist"] = ds["hist"].values
+            arrays["energies"] = src[names["energies"]].values
+            arrays["values"] = src[names["values"]].values
+            held = {}  # responses checked block by block against their digests instead
+            if names["responses"] in src:
+                held["responses"] = src[names["responses"]].values
+            if names["raw_real"] in src:
+                held["raw"] = complex_from_parts(src[names["raw_real"]].values,
+                                       src[names["raw_imag"]].values)
+            if not digests:
+                arrays.update(held)
+            ok = digest(fingerprint, meta, arrays) == str(ds.attrs["sha256"])
+        except CheckpointError:
+            raise
+        except Exception as exc:
+            raise refuse(f"is incomplete ({type(exc).__name__}: {exc})") from None
+        if not ok:
+            raise refuse("fails its checksum (its bytes changed after it was written)")
+        spec = json.loads(fingerprint)
+        state = cls.empty(int(spec["n_total"]), arrays["values"].shape[1])
+        state.energies[:n_done] = arrays["energies"]
+        for b0 in range(0, n_done, BLOCK):  # block by block, as the run summed them
+            state.energy_sum += float(state.energies[b0:min(b0 + BLOCK, n_done)].sum())
+        state.values[:n_done] = arrays["values"]
+        state.stats = StreamingStats(
+            meta["count"], arrays["mean"], arrays["m2"], arrays["min"], arrays["max"],
+            arrays.get("hist"), arrays["lo"], arrays["hi"])
+        if "responses" in held:
+            state.responses = [held["responses"]]
+        if "raw" in held:
+            state.raw = [held["raw"]]
+        state.digests = digests
+        state.blocks_done = meta["blocks_done"]
+        state.n_done = n_done
+        state.lo, state.hi = arrays["lo"], arrays["hi"]
+        return state, fingerprint
+
+
+class ResponseSpool:
+    """The responses of a run with an output, on disk block by block (sample-major raw
+    float64, plus complex128 for FRFs), so that keeping them is bounded by disk.
+
+    Written in place with plain file writes (no memory map, so nothing of it stays
+    resident): a block is a fixed byte range, so a run killed mid-write damages
+    that block only, and the block's SHA-256 (recorded in the atomic checkpoint)
+    tells a whole block from a damaged one on resume.
+    """
+
+    #: Memory for one pass of the exact percentiles (a group of points, all samples).
+    PERCENTILE_BYTES = 256_000_000
+
+    def __init__(self, base: Path, n_total: int, P: int, C: int, complex_raw: bool) -> None:
+        self.paths = [base.with_name(f".{base.name}.responses.bin")]
+        if complex_raw:
+            self.paths.append(base.with_name(f".{base.name}.H.bin"))
+        self.shape = (P, C)
+        self.complex_raw = complex_raw
+        self.dtypes = [np.dtype("<f8")] + ([np.dtype("<c16")] if complex_raw else [])
+        self.resize(n_total)
+
+    def _row(self, dt: np.dtype) -> int:
+        return int(np.prod(self.shape)) * dt.itemsize
+
+    def resize(self, n_total: int) -> None:
+        """Room for ``n_total`` samples (files grow sparse; what is there stays)."""
+        for path, dt in zip(self.paths, self.dtypes):
+            with open(path, "ab") as f:
+                if f.tell() < n_total * self._row(dt):
+                    f.truncate(n_total * self._row(dt))
+        self.n_total = n_total
+
+    def write(self, start: int, responses: np.ndarray, raw: np.ndarray | None) -> str:
+        for path, dt, x in zip(self.paths, self.dtypes, (responses, raw)):
+            data = np.ascontiguousarray(x, dtype=dt).tobytes()
+            fd = os.open(path, os.O_WRONLY)
+            try:
+                written = os.pwrite(fd, data, start * self._row(dt))
+            finally:
+                os.close(fd)
+            if written != len(data):
+                raise OSError(errno.ENOSPC, f"short write to {path}")
+        return self.digest(start, start + responses.shape[0])
+
+    def read(self, k: int, start: int, stop: int) -> np.ndarray:
+        """Samples ``start..stop-1`` of file ``k`` (0: responses, 1: complex FRFs)."""
+        dt = self.dtypes[k]
+        with open(self.paths[k], "rb") as f:
+            f.seek(start * self._row(dt))
+            out = np.fromfile(f, dtype=dt, count=(stop - start) * int(np.prod(self.shape)))
+        if out.size != (stop - start) * int(np.prod(self.shape)):
+            out = np.resize(out, (stop - start) * int(np.prod(self.shape)))  # truncated: bad
+        return out.reshape((stop - start, *self.shape))
+
+    def digest(self, start: int, stop: int) -> str:
+        h = hashlib.sha256()
+        for k in range(len(self.paths)):
+            h.update(self.read(k, start, stop).tobytes())
+        return h.hexdigest()
+
+    def verify(self, digests: Sequence[str], n_done: int) -> int | None:
+        """Index of the first block whose bytes differ from its digest, or None."""
+        for b, d in enumerate(digests):
+            if self.digest(b * BLOCK, min((b + 1) * BLOCK, n_done)) != d:
+                return b
+        return None
+
+    def percentiles(self, n: int, levels: np.ndarray) -> np.ndarray:
+        """Exact percentiles over the first ``n`` samples, for a group of points at a
+        time read block by block (per point, the same numbers as one
+        ``np.percentile`` over everything), within :attr:`PERCENTILE_BYTES`."""
+        P, C = self.shape
+        group = int(max(1, min(P, self.PERCENTILE_BYTES // max(1, 2 * n * C * 8))))
+        out = np.empty((levels.size, P, C))
+        for p0 in range(0, P, group):
+            p1 = min(P, p0 + group)
+            cols = np.empty((n, p1 - p0, C))
+            for s0 in range(0, n, BLOCK):
+                s1 = min(s0 + BLOCK, n)
+                cols[s0:s1] = self.read(0, s0, s1)[:, p0:p1]
+            out[:, p0:p1] = np.percentile(cols, levels, axis=0)
+        return out
+
+    def copy_into(self, path: Path, n: int, dims: tuple[str, str, str]) -> None:
+        """Append the responses to the NetCDF file ``path`` as contiguous variables
+        (``response``, and ``H_real``, ``H_imag`` for FRFs), block by block."""
+        import h5netcdf
+
+        with h5netcdf.File(path, "a") as f:
+            names = ["response"] + (["H_real", "H_imag"] if self.complex_raw else [])
+            out = {k: f.create_variable(k, dims, "f8", chunks=None) for k in names}
+            for s0 in range(0, n, BLOCK):
+                s1 = min(s0 + BLOCK, n)
+                out["response"][s0:s1] = self.read(0, s0, s1)
+                if self.complex_raw:
+                    h = self.read(1, s0, s1)
+                    out["H_real"][s0:s1] = h.real
+                    out["H_imag"][s0:s1] = h.imag
+
+    def remove(self) -> None:
+        for p in self.paths:
+            with contextlib.suppress(FileNotFoundError):
+                p.unlink()
+
+
+def responses_memmap(path: Path, n: int, P: int, C: int) -> np.ndarray | None:
+    """The ``response`` variable of a finished file as a read-only memory map."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        if "response" not in f:
+            return None
+        d = f["response"]
+        offset = d.id.get_offset()
+        if offset is None or d.dtype != np.dtype("<f8") or d.shape != (n, P, C):
+            return None
+    return np.memmap(path, dtype="<f8", mode="r", offset=offset, shape=(n, P, C))
+
+
+__all__ = ["CHECKPOINT_FORMAT", "STATE_GROUP", "ResponseSpool", "RunState", "band_level", "digest",
+           "fingerprint", "responses_memmap"]
