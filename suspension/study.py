@@ -17,7 +17,6 @@ from pathlib import Path
 
 import numpy as np
 
-import suspension
 from suspension import plots
 from suspension._generated import DOF_NAMES
 from suspension.analyses import FrequencyAnalysis, TransientAnalysis
@@ -28,6 +27,7 @@ from suspension.montecarlo import MonteCarloResult, check_memory, monte_carlo
 from suspension.netcdf import netcdf_writer
 from suspension.outputs import OutputDirectory, check_free_space
 from suspension.parameters import Parameters
+from suspension.provenance import package_version
 from suspension.stochastic import DELTA_MAX, ProbabilisticModel, check_seed
 from suspension.transient import transient
 
@@ -324,7 +324,7 @@ def _study(target: OutputDirectory, n: int, seed: int, progress, log, t_start: f
 
     elapsed = time.perf_counter() - t_start
     head = ["# The paper's study, reproduced", "",
-            f"suspension {suspension.__version__}, commit {r5.attrs['commit']}; "
+            f"suspension {package_version()}, commit {r5.attrs['commit']}; "
             f"{n} Monte Carlo samples per study, seed {seed}, sampler mc; "
             f"run time {elapsed:.1f} s.", "",
             "| step | seconds |", "|---|---|",
@@ -417,4 +417,4 @@ def _release_dataset(t: np.ndarray, ours: np.ndarray, theirs: np.ndarray):
     return xr.Dataset({"U_model": (("time", "dof"), ours), "U_exudyn": (("time", "dof"), theirs)},
                     coords={"time": t, "dof": list(DOF_NAMES)},
                     attrs={"case": "release from U(0)=0, tire damping zero",
-                           "suspension_version": suspension.__version__})
+                           "suspension_version": package_version()})
