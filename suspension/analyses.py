@@ -8,41 +8,89 @@ Eq. (12), ``int ||U_j||^2`` over the analysis window.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from suspension._generated import DOF_NAMES
+from suspension._generated import DOF_NAMES, LOAD_NAMES, ROAD_NAMES, ROAD_RATE_NAMES
 from suspension.errors import InputError
 from suspension.frf import OUTPUTS, PAPER_LOAD, check_frequencies, frf
 from suspension.modal import modes
-from suspension.parameters import Parameters
+from suspension.model import as_vector
+from suspension.parameters import Parameters, real_array, show
 from suspension.transient import check_time_grid, transient
 
 MODE_NAMES = tuple(f"mode_{j + 1}" for j in range(7))
 
 
-def _window_weights(x: np.ndarray, window: tuple[float, float] | None, arg: str) -> np.ndarray:
-    """Trapezoidal weights of the points of ``x`` inside ``window`` (all of x by default)."""
+def _window_weights(x: np.ndarray, window: tuple[float, float] | None, arg: str,
+                    unit: str) -> np.ndarray:
+    """Trapezoidal weights of the points of ``x`` inside ``window`` (all of x by default).
+
+    The window must hold at least two grid points: with fewer the integral of
+    Eq. (12) is 0 for every sample and conv(N) would say nothing.
+    """
+    grid = "t" if arg == "conv_window" else "freqs_hz"
     if window is None:
         lo, hi = x[0], x[-1]
     else:
-        lo, hi = (float(v) for v in window)
+        pair = real_array(arg, window, InputError, f"two numbers ({unit}) or None")
+        if pair.shape != (2,):
+            raise InputError(f"{arg} is {show(window)}; it must be two numbers (start, end) "
+                             f"in {unit}, or None for the whole grid")
+        lo, hi = float(pair[0]), float(pair[1])
         if not (x[0] <= lo < hi <= x[-1]):
             raise InputError(
-                f"{arg} is ({lo:g}, {hi:g}); it must satisfy {x[0]:g} <= t0 < t1 <= {x[-1]:g}"
+                f"{arg} is ({lo:g}, {hi:g}) {unit}; it must satisfy "
+                f"{x[0]:g} <= start < end <= {x[-1]:g} (the ends of {grid})"
             )
     inside = (x >= lo) & (x <= hi)
     xi = x[inside]
+    if xi.size < 2:
+        what = f"{arg} ({lo:g}, {hi:g}) {unit}" if window is not None else f"the whole grid {grid}"
+        raise InputError(
+            f"{what} holds {xi.size} grid point{'s' if xi.size != 1 else ''}; the integral "
+            f"of Eq. (12) needs at least 2 (with fewer, conv(N) = 0 for every N)"
+        )
     w = np.zeros_like(x)
-    if xi.size >= 2:
-        d = np.diff(xi)
-        wi = np.zeros_like(xi)
-        wi[:-1] += d / 2
-        wi[1:] += d / 2
-        w[inside] = wi
+    d = np.diff(xi)
+    wi = np.zeros_like(xi)
+    wi[:-1] += d / 2
+    wi[1:] += d / 2
+    w[inside] = wi
     return w
+
+
+def _check_input(arg: str, value: Any, names: tuple[str, ...], n_points: int | None,
+                 allow: tuple[str, ...] = ()) -> None:
+    """Validate a load, road or initial-state argument when the analysis is built.
+
+    Constants (None, a mapping by name, ``k`` numbers) are checked as the solver
+    will check them; a time series (``(n_times, k)``) must match the grid. Per-sample
+    values (``(n, k)``) cannot be given: the engine evaluates batches of any size.
+    """
+    if value is None or callable(value) or (isinstance(value, str) and value in allow):
+        return
+    if isinstance(value, str):
+        options = ", ".join(f"{a!r}" for a in allow)
+        raise InputError(f"{arg} is {value!r}; it must be numbers, a mapping by name"
+                         + (f" or {options}" if options else ""))
+    if isinstance(value, Mapping):
+        as_vector(arg, value, names, None)
+        return
+    arr = real_array(arg, value, InputError, f"{len(names)} numbers ({', '.join(names)}), "
+                     "a mapping by name or a time series")
+    k = len(names)
+    if arr.ndim >= 2 and n_points is not None:
+        if arr.shape != (n_points, k):
+            raise InputError(f"{arg} has shape {arr.shape}; it must be {k} numbers or a time "
+                             f"series of shape ({n_points}, {k}), one row per time")
+        if not np.all(np.isfinite(arr)):
+            raise InputError(f"{arg} holds a non-finite value; every entry must be finite")
+        return
+    as_vector(arg, arr, names, None)
 
 
 @dataclass(frozen=True)
@@ -65,8 +113,16 @@ class TransientAnalysis:
 
     def __post_init__(self) -> None:
         t, _ = check_time_grid(self.t)
+        if not isinstance(self.part, str) or self.part not in ("full", "dynamic"):
+            raise InputError(f"part is {show(self.part)}; it must be 'full' or 'dynamic'")
+        _check_input("U0", self.U0, DOF_NAMES, None, allow=("static",))
+        _check_input("dU0", self.dU0, DOF_NAMES, None, allow=("static",))
+        _check_input("loads", self.loads, LOAD_NAMES, t.size)
+        _check_input("z0", self.z0, ROAD_NAMES, t.size)
+        _check_input("dz0", self.dz0, ROAD_RATE_NAMES, t.size)
         object.__setattr__(self, "t", t)
-        object.__setattr__(self, "_weights", _window_weights(t, self.conv_window, "conv_window"))
+        object.__setattr__(self, "_weights",
+                           _window_weights(t, self.conv_window, "conv_window", "s"))
 
     point_dim = "time"
     component_dim = "dof"
@@ -117,11 +173,23 @@ class FrequencyAnalysis:
     def __post_init__(self) -> None:
         f = check_frequencies(self.freqs_hz)
         if f.size > 1 and np.any(np.diff(f) <= 0):
-            raise InputError("freqs_hz must be strictly increasing for a Monte Carlo study")
-        if self.output not in OUTPUTS:
-            raise InputError(f"output is {self.output!r}; it must be one of {', '.join(OUTPUTS)}")
+            k = int(np.argmax(np.diff(f) <= 0))
+            raise InputError(
+                f"freqs_hz must be strictly increasing for a Monte Carlo study: "
+                f"freqs_hz[{k}] = {f[k]:g} Hz, freqs_hz[{k + 1}] = {f[k + 1]:g} Hz"
+            )
+        if not isinstance(self.output, str) or self.output not in OUTPUTS:
+            raise InputError(f"output is {show(self.output)}; it must be one of "
+                             f"{', '.join(OUTPUTS)}")
+        if self.load is None and self.road is None:
+            raise InputError("give load (a load pattern) or road (road amplitudes), or both")
+        if self.load is not None:
+            _check_input("load", self.load, LOAD_NAMES, None)
+        if self.road is not None:
+            _check_input("road", self.road, ROAD_NAMES, None)
         object.__setattr__(self, "freqs_hz", f)
-        object.__setattr__(self, "_weights", _window_weights(f, self.conv_band, "conv_band"))
+        object.__setattr__(self, "_weights",
+                           _window_weights(f, self.conv_band, "conv_band", "Hz"))
 
     @property
     def points(self) -> np.ndarray:

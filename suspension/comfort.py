@@ -21,13 +21,15 @@ tests:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from suspension.errors import InputError
 from suspension.frf import check_frequencies, frf
-from suspension.parameters import Parameters
-from suspension.road import TRACK, iso8608_psd
+from suspension.model import _check_params
+from suspension.parameters import Parameters, real_array, show
+from suspension.road import ISO8608_GD0, TRACK, iso8608_psd
 
 #: ISO 8041 parameters of Wk: (f1, Q1, f2, Q2, f3, f4, Q4, f5, Q5, f6, Q6), Hz.
 WK = (0.4, 1 / np.sqrt(2), 100.0, 1 / np.sqrt(2), 12.5, 12.5, 0.63, 2.37, 0.91, 3.35, 0.91)
@@ -43,7 +45,10 @@ REACTIONS = ((0.315, "not uncomfortable"), (0.63, "a little uncomfortable"),
 def wk(freqs_hz) -> np.ndarray:
     """Complex Wk weighting at ``freqs_hz`` (band-limiting x transition x upward step)."""
     f1, q1, f2, q2, f3, f4, q4, f5, q5, f6, q6 = WK
-    s = 2j * np.pi * np.asarray(freqs_hz, dtype=float)
+    f = real_array("freqs_hz", freqs_hz, InputError, "frequencies in Hz")
+    if not np.all(np.isfinite(f)):
+        raise InputError("freqs_hz holds a non-finite value; every frequency must be finite")
+    s = 2j * np.pi * f
     w1, w2, w3, w4, w5, w6 = (2 * np.pi * f for f in (f1, f2, f3, f4, f5, f6))
     high = s**2 / (s**2 + w1 * s / q1 + w1**2)
     low = w2**2 / (s**2 + w2 * s / q2 + w2**2)
@@ -52,17 +57,37 @@ def wk(freqs_hz) -> np.ndarray:
     return high * low * transition * step
 
 
+def _number(arg: str, value: Any, what: str) -> float:
+    """One finite real number (not a string, a boolean or an array), else InputError."""
+    v = real_array(arg, value, InputError, what)
+    if v.ndim != 0:
+        raise InputError(f"{arg} has shape {v.shape}; it must be {what}")
+    if not np.isfinite(v):
+        raise InputError(f"{arg} is {show(value)}; it must be finite ({what})")
+    return float(v)
+
+
 def reaction(a_w: float) -> str:
-    """ISO 2631-1's likely comfort reaction to a weighted RMS acceleration."""
+    """ISO 2631-1's likely comfort reaction to a weighted RMS acceleration (m/s^2, >= 0)."""
+    what = "a weighted RMS acceleration in m/s^2, a finite number >= 0"
+    a = _number("a_w", a_w, what)
+    if a < 0:
+        raise InputError(f"a_w is {a:g} m/s^2; it must be {what}")
     for bound, words in REACTIONS:
-        if a_w < bound:
+        if a < bound:
             return words
     return REACTIONS[-1][1]  # pragma: no cover
 
 
 def seat_acceleration(ddU: np.ndarray, x_m: float, y_m: float) -> np.ndarray:
     """Vertical acceleration of the plate point ``(x_m, y_m)`` from DOF accelerations ``(..., 7)``."""
-    return ddU[..., 4] + y_m * ddU[..., 5] - x_m * ddU[..., 6]
+    if not (isinstance(ddU, np.ndarray) and ddU.dtype.kind == "c"):  # FRFs are complex
+        ddU = real_array("ddU", ddU, InputError, "an array of DOF accelerations (..., 7)")
+    if ddU.ndim == 0 or ddU.shape[-1] != 7:
+        raise InputError(f"ddU has shape {np.shape(ddU)}; its last axis must hold the 7 DOFs")
+    x = _number("x_m", x_m, "a position on the plate in m")
+    y = _number("y_m", y_m, "a position on the plate in m")
+    return ddU[..., 4] + y * ddU[..., 5] - x * ddU[..., 6]
 
 
 def weighted_rms(a: np.ndarray, dt: float, skip_s: float = 0.0) -> np.ndarray:
@@ -72,15 +97,21 @@ def weighted_rms(a: np.ndarray, dt: float, skip_s: float = 0.0) -> np.ndarray:
     is treated as periodic); ``skip_s`` seconds at the start are left out of the
     RMS, to drop the start-up transient.
     """
+    dt = _number("dt", dt, "a time step in s, > 0")
     if not dt > 0:
         raise InputError(f"dt is {dt!r}; it must be > 0")
-    a = np.asarray(a, dtype=float)
+    a = real_array("a", a, InputError, "an array of accelerations (..., n_times) in m/s^2")
+    if a.ndim == 0 or a.shape[-1] < 2:
+        raise InputError(f"a has shape {a.shape}; its last axis must hold at least 2 times")
+    if not np.all(np.isfinite(a)):
+        raise InputError("a holds a non-finite value; every acceleration must be finite")
     n = a.shape[-1]
-    f = np.fft.rfftfreq(n, dt)
-    weighted = np.fft.irfft(np.fft.rfft(a, axis=-1) * wk(f), n=n, axis=-1)
-    k = int(round(skip_s / dt))
+    skip = _number("skip_s", skip_s, "a duration in s, >= 0")
+    k = int(round(skip / dt)) if skip / dt < n else n
     if not 0 <= k < n - 1:
         raise InputError(f"skip_s is {skip_s!r}; it must leave part of the {n * dt:g} s record")
+    f = np.fft.rfftfreq(n, dt)
+    weighted = np.fft.irfft(np.fft.rfft(a, axis=-1) * wk(f), n=n, axis=-1)
     return np.sqrt(np.mean(weighted[..., k:] ** 2, axis=-1))
 
 
@@ -128,12 +159,26 @@ def ride_comfort(params: Parameters, road_class: str, speed_mps: float,
     -------
     ComfortResult
     """
-    if not speed_mps > 0:
+    _check_params(params)
+    speed = _number("speed_mps", speed_mps, "a speed in m/s, > 0")
+    if not speed > 0:
         raise InputError(f"speed_mps is {speed_mps!r}; it must be > 0")
+    speed_mps = speed
+    if not isinstance(road_class, str) or road_class not in ISO8608_GD0:
+        raise InputError(f"road_class is {show(road_class)}; it must be one of A..H")
+    waviness = _number("waviness", waviness, "the ISO 8608 exponent w, a number > 0")
+    if not waviness > 0:
+        raise InputError(f"waviness is {waviness:g}; the ISO 8608 exponent w must be > 0")
     f = check_frequencies(np.geomspace(0.3, 80.0, 2000) if freqs_hz is None else freqs_hz)
     if f[0] <= 0 or f.size < 2:
         raise InputError("freqs_hz must be at least two frequencies above 0 Hz")
-    x_s, y_s = seat_xy_m
+    if np.any(np.diff(f) <= 0):
+        raise InputError("freqs_hz must be strictly increasing: it is an integration grid")
+    xy = real_array("seat_xy_m", seat_xy_m, InputError, "a seat position (x, y) in m")
+    if xy.shape != (2,) or not np.all(np.isfinite(xy)):
+        raise InputError(f"seat_xy_m is {show(seat_xy_m)}; it must be two finite numbers "
+                         "(x, y) in m")
+    x_s, y_s = float(xy[0]), float(xy[1])
     w = 2 * np.pi * f
     # Road PSD in time at speed v: S_z(f) = Gd(f / v) / v (m^2/Hz), the same on both tracks.
     S_z = iso8608_psd(road_class, f / speed_mps, waviness) / speed_mps

@@ -24,7 +24,7 @@ Every table and key is optional; anything not given takes the paper's value::
     t_end_s = 5.0
     dt_s = 0.001
     part = "full"       # or "dynamic"
-    conv_window_s = [0.0, 5.0]
+    conv_window_s = [0.0, 5.0]   # inside [0, t_end_s], holding >= 2 time steps
 
     [frequency]
     f_min_hz = 0.1
@@ -32,12 +32,12 @@ Every table and key is optional; anything not given takes the paper's value::
     n = 800
     spacing = "log"     # or "linear"
     output = "displacement"
-    conv_band_hz = [0.1, 30.0]
+    conv_band_hz = [0.1, 30.0]   # inside [f_min_hz, f_max_hz], holding >= 2 frequencies
 
     [sensitivity]       # suspension sensitivity
     quantities = ["peak:u_dd", "rms:u_dd", "frequency:1", "frf:u_dd"]
     n_base = 1024       # Saltelli base size N: N (D + 2) model runs
-    seed = 0
+    seed = 0            # integer in [0, 2**63 - 1] (stored as a 64-bit integer)
     bootstrap = 200
     band_hz = [4.0, 20.0]
     local = true        # also AD elasticities of the scalar quantities
@@ -50,7 +50,7 @@ Every table and key is optional; anything not given takes the paper's value::
     [monte_carlo]
     analysis = "frf"    # "frf", "transient" or "modal"
     samples = 1000
-    seed = 1
+    seed = 1            # integer in [0, 2**63 - 1]
     sampler = "mc"      # "mc", "lhs", "sobol"
     batch_size = 1000
     keep_responses = false
@@ -65,6 +65,7 @@ A misspelt table or key, a value of the wrong type or out of range gives a
 from __future__ import annotations
 
 import math
+import os
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -76,7 +77,7 @@ from suspension._generated import DOF_NAMES, LOAD_NAMES, PARAMETER_NAMES, ROAD_N
 from suspension.errors import ConfigError, SuspensionError
 from suspension.frf import OUTPUTS, PAPER_LOAD
 from suspension.parameters import Parameters
-from suspension.stochastic import PAPER_VARIABLES, SAMPLERS, ProbabilisticModel
+from suspension.stochastic import PAPER_VARIABLES, SAMPLERS, SEED_MAX, ProbabilisticModel
 
 _NUMBER = (int, float)
 
@@ -192,29 +193,51 @@ def _check_type(where: str, value: Any, types: tuple) -> None:
     if isinstance(value, bool) and bool not in flat:
         raise ConfigError(f"{where} is {value!r}; it must be {_type_name(types)}")
     if not isinstance(value, tuple(flat)):
-        raise ConfigError(f"{where} is {value!r}; it must be {_type_name(types)}")
+        raise ConfigError(f"{where} is {_show(value)}; it must be {_type_name(types)}")
     if isinstance(value, float) and not math.isfinite(value):
         raise ConfigError(f"{where} is {value!r}; it must be finite")
+    if _NUMBER in types and isinstance(value, int) and not _finite_numbers([value]):
+        raise ConfigError(f"{where} is {_show(value)}; it is too large for a float")
 
 
-def _pair(where: str, value: list) -> tuple[float, float]:
-    if len(value) != 2 or not all(isinstance(v, _NUMBER) and not isinstance(v, bool) for v in value):
-        raise ConfigError(f"{where} is {value!r}; it must be two numbers [start, end]")
+def _finite_numbers(value: list) -> bool:
+    """Every entry a finite int or float (not a boolean, not too large for a float)."""
+    for v in value:
+        if isinstance(v, bool) or not isinstance(v, _NUMBER):
+            return False
+        try:
+            if not math.isfinite(float(v)):
+                return False
+        except OverflowError:
+            return False
+    return True
+
+
+def _pair(where: str, value: list, form: str = "[start, end]") -> tuple[float, float]:
+    if len(value) != 2 or not _finite_numbers(value):
+        raise ConfigError(f"{where} is {_show(value)}; it must be two numbers {form}, both finite")
     return float(value[0]), float(value[1])
 
 
 def _vector(where: str, value: list) -> list[float]:
-    if len(value) != 7 or not all(isinstance(v, _NUMBER) and not isinstance(v, bool) for v in value):
-        raise ConfigError(f"{where} is {value!r}; it must be 7 numbers, one per DOF "
-                          f"({', '.join(DOF_NAMES)})")
+    if len(value) != 7 or not _finite_numbers(value):
+        raise ConfigError(f"{where} is {_show(value)}; it must be 7 numbers, one per DOF "
+                          f"({', '.join(DOF_NAMES)}), all finite")
     return [float(v) for v in value]
+
+
+def _show(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
 
 
 def parse(data: dict[str, Any]) -> Scenario:
     """Validate a parsed TOML document into a :class:`Scenario`."""
+    if not isinstance(data, dict):
+        raise ConfigError(f"a scenario is a table of tables; got {_show(data)}")
     sc = Scenario()
     for table, content in data.items():
-        if table not in _SCHEMA and table not in _FREE_TABLES:
+        if not isinstance(table, str) or (table not in _SCHEMA and table not in _FREE_TABLES):
             allowed = ", ".join(sorted([*_SCHEMA, *_FREE_TABLES]))
             raise ConfigError(f"unknown table [{table}]; allowed tables are {allowed}")
         if not isinstance(content, dict):
@@ -223,16 +246,16 @@ def parse(data: dict[str, Any]) -> Scenario:
             allowed_keys = _FREE_TABLES[table]
             target = getattr(sc, table)
             for key, value in content.items():
-                if key not in allowed_keys:
-                    raise ConfigError(f"unknown key {key!r} in [{table}]; allowed keys are "
+                if not isinstance(key, str) or key not in allowed_keys:
+                    raise ConfigError(f"unknown key {_show(key)} in [{table}]; allowed keys are "
                                       f"{', '.join(allowed_keys)}")
                 _check_type(f"[{table}] {key}", value, (_NUMBER,))
                 target[key] = float(value)
             continue
         schema = _SCHEMA[table]
         for key, value in content.items():
-            if key not in schema:
-                raise ConfigError(f"unknown key {key!r} in [{table}]; allowed keys are "
+            if not isinstance(key, str) or key not in schema:
+                raise ConfigError(f"unknown key {_show(key)} in [{table}]; allowed keys are "
                                   f"{', '.join(schema)}")
             where = f"[{table}] {key}"
             _check_type(where, value, schema[key])
@@ -245,7 +268,7 @@ def _assign(sc: Scenario, table: str, key: str, value: Any, where: str) -> None:
     if table == "sensitivity":
         if key == "quantities":
             if not value or not all(isinstance(v, str) for v in value):
-                raise ConfigError(f"{where} is {value!r}; it must be a non-empty array of "
+                raise ConfigError(f"{where} is {_show(value)}; it must be a non-empty array of "
                                   "quantity names such as 'peak:u_dd'")
             sc.quantities = tuple(value)
         elif key == "band_hz":
@@ -255,13 +278,14 @@ def _assign(sc: Scenario, table: str, key: str, value: Any, where: str) -> None:
         else:
             setattr(sc, key, value)
     elif key == "seat_xy_m":
-        sc.seat_xy_m = _pair(where, value)
+        sc.seat_xy_m = _pair(where, value, "[x, y] (m)")
     elif key in ("conv_window_s", "conv_band_hz"):
         setattr(sc, key, _pair(where, value))
     elif key == "U0":
         if isinstance(value, str):
             if value not in ("zero", "static"):
-                raise ConfigError(f"{where} is {value!r}; it must be 'zero', 'static' or 7 numbers")
+                raise ConfigError(f"{where} is {_show(value)}; it must be 'zero', 'static' or 7 "
+                                  "numbers")
             sc.U0 = None if value == "zero" else "static"
         else:
             sc.U0 = _vector(where, value)
@@ -281,6 +305,13 @@ def _validate(sc: Scenario) -> None:
 
     positive("[time] t_end_s", sc.t_end_s)
     positive("[time] dt_s", sc.dt_s)
+    if not sc.t_end_s / sc.dt_s < 2**53:
+        raise ConfigError(f"[time] t_end_s / dt_s = {sc.t_end_s / sc.dt_s:.3g} steps; a grid "
+                          "of more than 2**53 steps cannot be counted in floating point")
+    n_steps = int(round(sc.t_end_s / sc.dt_s))
+    if n_steps < 1 or abs(n_steps * sc.dt_s - sc.t_end_s) > 1e-9 * sc.t_end_s:
+        raise ConfigError(f"[time] t_end_s = {sc.t_end_s:g} is not a whole number (>= 1) of "
+                          f"steps dt_s = {sc.dt_s:g}")
     if sc.part not in ("full", "dynamic"):
         raise ConfigError(f"[time] part is {sc.part!r}; it must be 'full' or 'dynamic'")
     positive("[frequency] f_max_hz", sc.f_max_hz)
@@ -293,6 +324,19 @@ def _validate(sc: Scenario) -> None:
         raise ConfigError("[frequency] f_min_hz must be > 0 for spacing = 'log'")
     if sc.n_freqs < 1:
         raise ConfigError(f"[frequency] n is {sc.n_freqs}; it must be >= 1")
+    if sc.conv_window_s is not None:
+        _window("[time] conv_window_s", sc.conv_window_s, 0.0, n_steps * sc.dt_s, "s",
+                _points(sc.conv_window_s, lambda k: k * sc.dt_s, n_steps + 1))
+    if sc.conv_band_hz is not None:
+        f0, f1, nf = sc.f_min_hz, sc.f_max_hz, sc.n_freqs
+        if sc.spacing == "log":
+            def grid(k: float) -> float:
+                return f0 * (f1 / f0) ** (k / (nf - 1)) if nf > 1 else f0
+        else:
+            def grid(k: float) -> float:
+                return f0 + (f1 - f0) * k / (nf - 1) if nf > 1 else f0
+        _window("[frequency] conv_band_hz", sc.conv_band_hz, f0, f1 if nf > 1 else f0, "Hz",
+                _points(sc.conv_band_hz, grid, nf))
     if sc.output not in OUTPUTS:
         raise ConfigError(f"[frequency] output is {sc.output!r}; it must be one of "
                           f"{', '.join(OUTPUTS)}")
@@ -301,8 +345,9 @@ def _validate(sc: Scenario) -> None:
                           "'transient' or 'modal'")
     if sc.samples < 1:
         raise ConfigError(f"[monte_carlo] samples is {sc.samples}; it must be >= 1")
-    if sc.seed < 0:
-        raise ConfigError(f"[monte_carlo] seed is {sc.seed}; it must be >= 0")
+    if not 0 <= sc.seed <= SEED_MAX:
+        raise ConfigError(f"[monte_carlo] seed is {sc.seed}; it must lie in [0, 2**63 - 1] "
+                          "(results store it as a 64-bit integer)")
     if sc.sampler not in SAMPLERS:
         raise ConfigError(f"[monte_carlo] sampler is {sc.sampler!r}; it must be one of "
                           f"{', '.join(SAMPLERS)}")
@@ -321,8 +366,13 @@ def _validate(sc: Scenario) -> None:
         raise ConfigError(f"[sensitivity] n_base is {sc.n_base}; the estimators need >= 32")
     if sc.bootstrap < 2:
         raise ConfigError(f"[sensitivity] bootstrap is {sc.bootstrap}; it must be >= 2")
-    if sc.sens_seed < 0:
-        raise ConfigError(f"[sensitivity] seed is {sc.sens_seed}; it must be >= 0")
+    if not 0 <= sc.sens_seed <= SEED_MAX:
+        raise ConfigError(f"[sensitivity] seed is {sc.sens_seed}; it must lie in [0, 2**63 - 1] "
+                          "(results store it as a 64-bit integer)")
+    lo, hi = sc.band_hz
+    if not 0 <= lo < hi:
+        raise ConfigError(f"[sensitivity] band_hz is [{lo:g}, {hi:g}]; it must satisfy "
+                          "0 <= start < end (Hz)")
     # Values that need the model: checked now so that a run never starts on a bad file.
     sc.model()
     from suspension.quantities import _parse
@@ -330,21 +380,59 @@ def _validate(sc: Scenario) -> None:
     for q in sc.quantities:
         try:
             _parse(q)
-        except SuspensionError as exc:
+        except (SuspensionError, ValueError) as exc:
             raise ConfigError(f"[sensitivity] quantities: {exc}") from None
+
+
+def _points(window: tuple[float, float], grid, n: int) -> int:
+    """How many of the ``n`` points ``grid(0), ..., grid(n - 1)`` (increasing) lie in
+    ``window``, by bisection: no grid is built, however large."""
+    def first(x: float, strict: bool) -> int:  # first k with grid(k) >= x (> x if strict)
+        lo, hi = 0, n
+        while lo < hi:
+            mid = (lo + hi) // 2
+            g = grid(mid)
+            if g > x or (g == x and not strict):
+                hi = mid
+            else:
+                lo = mid + 1
+        return lo
+    return first(window[1], True) - first(window[0], False)
+
+
+def _window(where: str, window: tuple[float, float], lo: float, hi: float, unit: str,
+            inside: int) -> None:
+    a, b = window
+    if not lo <= a < b <= hi:
+        raise ConfigError(f"{where} is [{a:g}, {b:g}]; it must satisfy {lo:g} <= start < end "
+                          f"<= {hi:g} ({unit}, the ends of the grid)")
+    if inside < 2:
+        raise ConfigError(f"{where} [{a:g}, {b:g}] holds {inside} grid point"
+                          f"{'s' if inside != 1 else ''}; the integral of Eq. (12) needs at "
+                          "least 2")
 
 
 def read(path: str | Path) -> dict[str, Any]:
     """The parsed TOML document of a scenario file (not yet validated)."""
+    if not isinstance(path, (str, os.PathLike)):
+        raise ConfigError(f"scenario file is {_show(path)}; it must be a path")
     path = Path(path)
-    if not path.is_file():
+    try:
+        exists = path.is_file()
+    except (OSError, ValueError):  # e.g. a NUL byte in the name
+        exists = False
+    if not exists:
         raise ConfigError(f"scenario file {str(path)!r} does not exist")
     try:
-        data = tomllib.loads(path.read_text())
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"scenario file {str(path)!r} is not valid TOML: {exc}") from None
     except UnicodeDecodeError:
         raise ConfigError(f"scenario file {str(path)!r} is not a text file") from None
+    except RecursionError:
+        raise ConfigError(f"scenario file {str(path)!r} nests arrays or tables too deeply") from None
+    except OSError as exc:
+        raise ConfigError(f"scenario file {str(path)!r} cannot be read: {exc.strerror}") from None
     return data
 
 

@@ -18,8 +18,9 @@ import numpy as np
 
 from suspension._generated import DOF_NAMES, LOAD_NAMES, ROAD_NAMES
 from suspension.errors import InputError
-from suspension.model import _check_params, as_vector, matrices, road_input_matrices
-from suspension.parameters import Parameters
+from suspension.model import (_check_params, as_vector, check_conditioning, matrices,
+                              road_input_matrices)
+from suspension.parameters import Parameters, real_array, show
 from suspension._parallel import for_chunks
 from suspension.statespace import NDOF, state_matrices
 
@@ -77,7 +78,7 @@ class FrequencyResult:
 
 def check_frequencies(freqs_hz: Any) -> np.ndarray:
     """Validate a 1-D array of finite, non-negative frequencies in Hz."""
-    f = np.asarray(freqs_hz, dtype=float)
+    f = real_array("freqs_hz", freqs_hz, InputError, "a 1-D array of frequencies in Hz")
     if f.ndim == 0:
         f = f[None]
     if f.ndim != 1 or f.size == 0:
@@ -132,15 +133,17 @@ def frf(
     """
     params = _check_params(params)
     f_hz = check_frequencies(freqs_hz)
-    if output not in OUTPUTS:
-        raise InputError(f"output is {output!r}; it must be one of {', '.join(OUTPUTS)}")
-    if method not in ("modal", "direct"):
-        raise InputError(f"method is {method!r}; it must be 'modal' or 'direct'")
+    if not isinstance(output, str) or output not in OUTPUTS:
+        raise InputError(f"output is {show(output)}; it must be one of {', '.join(OUTPUTS)}")
+    if not isinstance(method, str) or method not in ("modal", "direct"):
+        raise InputError(f"method is {show(method)}; it must be 'modal' or 'direct'")
     if load is None and road is None:
         raise InputError("give load (a load pattern) or road (road amplitudes), or both")
     n = params.n_samples
     batch = n or 1
-    M, R, K = (np.broadcast_to(a, (batch, NDOF, NDOF)) for a in matrices(params, backend=backend))
+    M, R, K = matrices(params, backend=backend)
+    check_conditioning(params, M, K, R)
+    M, R, K = (np.broadcast_to(a, (batch, NDOF, NDOF)) for a in (M, R, K))
     # Input in DOF space: f(w) = f0 + i w f1.
     f0 = np.broadcast_to(as_vector("load", load, LOAD_NAMES, n), (batch, NDOF)).astype(float)
     f1 = np.zeros((batch, NDOF))

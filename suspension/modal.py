@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from suspension._generated import DOF_NAMES
-from suspension.model import _check_params, matrices
+from suspension.model import _check_params, check_conditioning, matrices
 from suspension.parameters import Parameters
 from suspension.statespace import NDOF, state_matrices
 
@@ -173,6 +173,7 @@ def modes(params: Parameters, backend: str = "numpy") -> ModalResult:
     """
     params = _check_params(params)
     M, R, K = matrices(params, backend=backend)
+    check_conditioning(params, M, K, R)
     scalar = params.n_samples is None
     M, R, K = (a if a.ndim == 3 else a[None] for a in (M, R, K))
     # M is diagonal (Eq. 2): scale to a symmetric standard eigenproblem.

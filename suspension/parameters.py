@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 from collections.abc import Mapping
 from typing import Any, Union
 
 import numpy as np
 
 from suspension._generated import PAPER_NOMINAL, PARAMETER_NAMES
-from suspension.errors import ParameterError
+from suspension.errors import InputError, ParameterError, SuspensionError
 
 Value = Union[float, np.ndarray]
 
@@ -38,16 +39,71 @@ for _name in PARAMETER_NAMES:
         raise RuntimeError(f"no unit known for parameter {_name}")
 
 
+def show(value: Any, limit: int = 60) -> str:
+    """``repr(value)`` cut to ``limit`` characters, for error messages."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _is_real_scalar(v: Any) -> bool:
+    return isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_))
+
+
+def real_array(arg: str, value: Any, error: type[SuspensionError] = InputError,
+               what: str = "a real number or an array of real numbers") -> np.ndarray:
+    """``value`` as a float array, refusing everything that is not made of real numbers.
+
+    ``np.asarray(value, dtype=float)`` alone accepts strings (``"100"`` becomes
+    100.0), booleans (True becomes 1.0) and drops imaginary parts; here those,
+    ``None``, ragged lists and other objects raise ``error`` naming ``arg``, the
+    value and ``what`` is allowed. Integers too large for a float become ``inf``
+    (callers refuse non-finite values with their own message).
+    """
+    if isinstance(value, (str, bytes, bool, np.bool_)) or value is None:
+        held = ("None" if value is None else "a boolean" if isinstance(value, (bool, np.bool_))
+                else "a string" if isinstance(value, str) else "bytes")
+        raise error(f"{arg} is {show(value)}; it must be {what}, not {held}")
+    if _is_real_scalar(value):
+        try:
+            return np.asarray(float(value))
+        except OverflowError:
+            return np.asarray(math.inf if value > 0 else -math.inf)
+    try:
+        arr = np.asarray(value)
+    except (TypeError, ValueError, OverflowError):
+        raise error(f"{arg} is {show(value)}; it must be {what}") from None
+    kind = arr.dtype.kind
+    if kind in "iuf" and not isinstance(value, np.ndarray) and arr.size:
+        # a list may mix booleans with numbers, which NumPy turns into 1.0 and 0.0
+        flat = np.asarray(value, dtype=object).ravel()
+        if any(isinstance(v, (bool, np.bool_)) for v in flat):
+            kind = "b"
+    if kind in "iuf":
+        return arr.astype(float, copy=False)
+    if kind == "O" and all(_is_real_scalar(v) for v in arr.flat):
+        out = np.empty(arr.shape)
+        for i, v in enumerate(arr.flat):
+            try:
+                out.flat[i] = float(v)
+            except OverflowError:
+                out.flat[i] = math.inf if v > 0 else -math.inf
+        return out
+    names = {"b": "booleans", "U": "strings", "S": "bytes", "c": "complex numbers",
+             "M": "dates", "m": "time spans"}
+    if kind in names:
+        held = names[kind]
+    else:
+        odd = next((v for v in arr.flat if not _is_real_scalar(v)), value)
+        kind_name = type(odd).__name__
+        held = "None" if odd is None else f"{'an' if kind_name[0] in 'aeiou' else 'a'} {kind_name}"
+        held += "" if odd is value or odd is None else f" ({show(odd, 30)})"
+    raise error(f"{arg} is {show(value)}; it must be {what}, not {held}")
+
+
 def _check(name: str, value: Any) -> Value:
     """Validate one parameter value; return a float or a read-only 1-D array."""
-    if isinstance(value, (bool, np.bool_)):
-        raise ParameterError(f"{name} is {value!r}; it must be a real number or a 1-D array")
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ParameterError(
-            f"{name} is {value!r}; it must be a real number or a 1-D array of them"
-        ) from None
+    arr = real_array(name, value, ParameterError,
+                     "a real number or a 1-D array of real numbers (one per sample)")
     if arr.ndim > 1:
         raise ParameterError(
             f"{name} has shape {arr.shape}; it must be a scalar or a 1-D array of samples"
@@ -56,6 +112,8 @@ def _check(name: str, value: Any) -> Value:
         raise ParameterError(f"{name} is an empty array; give at least one sample")
     if not np.all(np.isfinite(arr)):
         bad = arr[~np.isfinite(arr)].flat[0] if arr.ndim else float(arr)
+        if _is_real_scalar(value) and math.isfinite(bad) is False and not isinstance(value, float):
+            bad = f"{show(value)} (too large for a float)"
         raise ParameterError(f"{name} is {bad}; it must be finite")
     lower, inclusive = _LOWER[name]
     low = float(arr.min())
@@ -184,7 +242,11 @@ class Parameters:
     @classmethod
     def from_dict(cls, values: Mapping[str, Any]) -> Parameters:
         """Build from a mapping holding every parameter name exactly once."""
-        unknown = sorted(set(values) - set(PARAMETER_NAMES))
+        if not isinstance(values, Mapping):
+            raise ParameterError(
+                f"values is {show(values)}; it must be a mapping of parameter names to values"
+            )
+        unknown = sorted(map(str, set(values) - set(PARAMETER_NAMES)))
         if unknown:
             raise ParameterError(
                 f"unknown parameter {unknown[0]!r}; known parameters are "
@@ -197,7 +259,7 @@ class Parameters:
 
     def replace(self, **changes: Any) -> Parameters:
         """A copy with some parameters changed (validated like the constructor)."""
-        unknown = sorted(set(changes) - set(PARAMETER_NAMES))
+        unknown = sorted(map(str, set(changes) - set(PARAMETER_NAMES)))
         if unknown:
             raise ParameterError(
                 f"unknown parameter {unknown[0]!r}; known parameters are "
@@ -229,6 +291,8 @@ class Parameters:
 
     def sample(self, i: int) -> Parameters:
         """The scalar parameter set of sample ``i``."""
+        if isinstance(i, (bool, np.bool_)) or not isinstance(i, (int, np.integer)):
+            raise ParameterError(f"sample index is {show(i)}; it must be an integer")
         n = self.n_samples
         if n is None:
             return self

@@ -12,7 +12,8 @@ on their dependence is available).
 
 Admissible dispersion
 ---------------------
-``delta`` must lie in ``[0, 1/sqrt(3)]``. The paper attributes the bound to V
+``delta`` must lie in ``[0, 1/sqrt(3)]`` (and be 0 or at least :data:`DELTA_MIN`,
+1e-12). The paper attributes the bound to V
 being second order, but a Gamma variable is second order for every delta
 (its variance is ``(delta mean)^2``). The bound is Soize's (2000, 2001): for his
 maximum-entropy ensemble of positive-definite n x n matrices the dispersion
@@ -37,6 +38,7 @@ size or the number of workers that evaluate it.
 from __future__ import annotations
 
 import math
+import numbers
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -47,7 +49,7 @@ import numpy as np
 
 from suspension._generated import PARAMETER_NAMES
 from suspension.errors import DispersionError, InputError, ParameterError
-from suspension.parameters import Parameters
+from suspension.parameters import Parameters, real_array, show
 
 #: The paper's 16 random variables V1..V16, in its order.
 PAPER_VARIABLES: tuple[str, ...] = (
@@ -59,6 +61,10 @@ PAPER_VARIABLES: tuple[str, ...] = (
 
 #: Largest admissible dispersion (Soize's bound for a scalar, see module doc).
 DELTA_MAX = 1.0 / math.sqrt(3.0)
+
+#: Smallest non-zero dispersion: a spread of 1e-12 of the mean is still 4,000 float
+#: spacings wide, while 1/delta^2 stays far from overflow.
+DELTA_MIN = 1e-12
 
 #: Samples per random-stream block (fixed: results must not depend on batching).
 BLOCK = 250
@@ -98,22 +104,40 @@ class ProbabilisticModel:
             raise TypeError(f"mean is a {type(self.mean).__name__}; it must be a Parameters")
         if self.mean.n_samples is not None:
             raise ParameterError("the mean model must hold one value per parameter, not samples")
+        if not isinstance(self.dispersions, Mapping):
+            raise DispersionError(
+                f"dispersions is {show(self.dispersions)}; it must be a mapping of parameter "
+                "names to deltas, such as {'K_dd': 0.05}"
+            )
         clean: dict[str, float] = {}
         for name, delta in dict(self.dispersions).items():
-            if name not in PARAMETER_NAMES:
+            if not isinstance(name, str) or name not in PARAMETER_NAMES:
                 raise DispersionError(
-                    f"unknown variable {name!r}; uncertain variables must be parameters: "
+                    f"unknown variable {show(name)}; uncertain variables must be parameters: "
                     f"{', '.join(PARAMETER_NAMES)}"
                 )
             if name in _FIXED:
                 raise DispersionError(f"{name} cannot be uncertain")
+            if not (isinstance(delta, numbers.Real) or (
+                    isinstance(delta, np.ndarray) and delta.ndim == 0
+                    and delta.dtype.kind in "iuf")) or isinstance(delta, (bool, np.bool_)):
+                raise DispersionError(
+                    f"delta for {name} is {show(delta)}; it must be a number in [0, 1/sqrt(3)]"
+                )
             try:
                 d = float(delta)
-            except (TypeError, ValueError):
-                raise DispersionError(f"delta for {name} is {delta!r}; it must be a number") from None
+            except (TypeError, ValueError, OverflowError):
+                raise DispersionError(f"delta for {name} is {show(delta)}; it must be a number "
+                                      "in [0, 1/sqrt(3)]") from None
             if not (0.0 <= d <= DELTA_MAX + 1e-15) or not math.isfinite(d):
                 raise DispersionError(
                     f"delta for {name} is {d:g}; it must lie in [0, 1/sqrt(3)] = [0, {DELTA_MAX:.6f}]"
+                )
+            if 0.0 < d < DELTA_MIN:
+                raise DispersionError(
+                    f"delta for {name} is {d:g}; it must be 0 (deterministic) or at least "
+                    f"{DELTA_MIN:g}: below, the spread is lost in the round-off of the mean "
+                    "and the Gamma shape 1/delta^2 overflows"
                 )
             if d > 0 and getattr(self.mean, name) <= 0:
                 raise DispersionError(
@@ -149,31 +173,39 @@ class ProbabilisticModel:
         return tuple(paper + other)
 
     def delta(self, name: str) -> float:
+        """The dispersion of a parameter (0 for a deterministic one)."""
+        if not isinstance(name, str) or name not in PARAMETER_NAMES:
+            raise DispersionError(f"unknown variable {show(name)}; variables are parameters: "
+                                  f"{', '.join(PARAMETER_NAMES)}")
         return self.dispersions.get(name, 0.0)
+
+    def _uncertain(self, name: str) -> float:
+        d = self.delta(name)
+        if d == 0:
+            raise DispersionError(f"{name} is deterministic (delta = 0); it has no Gamma law")
+        return d
 
     def shape(self, name: str) -> float:
         """Gamma shape ``1/delta^2``."""
-        return 1.0 / self.delta(name) ** 2
+        return 1.0 / self._uncertain(name) ** 2
 
     def scale(self, name: str) -> float:
         """Gamma scale ``mean * delta^2``."""
-        return getattr(self.mean, name) * self.delta(name) ** 2
+        return getattr(self.mean, name) * self._uncertain(name) ** 2
 
     def distribution(self, name: str):
         """The frozen ``scipy.stats.gamma`` law of one variable."""
         from scipy import stats
 
-        if self.delta(name) == 0:
-            raise DispersionError(f"{name} is deterministic (delta = 0)")
         return stats.gamma(a=self.shape(name), scale=self.scale(name))
 
     def pdf(self, name: str, v: Any) -> np.ndarray:
         """Eq. (10) as printed, evaluated directly (for checks and figures)."""
         from scipy.special import gammaln
 
-        d2 = self.delta(name) ** 2
+        d2 = self._uncertain(name) ** 2
         m = getattr(self.mean, name)
-        v = np.asarray(v, dtype=float)
+        v = real_array("v", v, InputError, "values of the variable (real numbers)")
         k = 1.0 / d2
         with np.errstate(divide="ignore"):
             log = (-math.log(m) + k * math.log(k) - gammaln(k)
@@ -187,6 +219,9 @@ class ProbabilisticModel:
 
         Only for ``"lhs"`` and ``"sobol"`` (designs); ``n_total`` is the design size.
         """
+        check_sampler(sampler)
+        seed = check_seed(seed)
+        start, stop = _check_range(start, stop)
         d = len(self.variables)
         if sampler == "sobol":
             from scipy.stats import qmc
@@ -200,7 +235,11 @@ class ProbabilisticModel:
         if sampler == "lhs":
             if n_total is None:
                 raise InputError("a Latin hypercube needs n_total, the size of the design")
-            return _lhs_design(d, n_total, seed)[start:stop]
+            if (isinstance(n_total, (bool, np.bool_)) or not isinstance(n_total, (int, np.integer))
+                    or n_total < stop):
+                raise InputError(f"n_total is {show(n_total)}; it must be an integer >= {stop}, "
+                                 "the size of the design the samples come from")
+            return _lhs_design(d, int(n_total), seed)[start:stop]
         raise InputError(f"sampler is {sampler!r}; designs are 'lhs' or 'sobol'")
 
     def sample_values(self, start: int, stop: int, seed: int, sampler: str = "mc",
@@ -211,8 +250,8 @@ class ProbabilisticModel:
         hypercube, on the design size ``n_total``).
         """
         check_sampler(sampler)
-        if start < 0 or stop < start:
-            raise InputError(f"sample range [{start}, {stop}) is invalid")
+        seed = check_seed(seed)
+        start, stop = _check_range(start, stop)
         names = self.variables
         if not names:
             return np.empty((stop - start, 0))
@@ -230,11 +269,11 @@ class ProbabilisticModel:
         quantile function: the values of a design on the unit cube."""
         from scipy.special import gammaincinv
 
-        u = np.asarray(u, dtype=float)
-        if u.shape[-1:] != (len(self.variables),):
+        u = real_array("u", u, InputError, "an array (n, n_variables) of uniforms in (0, 1)")
+        if u.ndim != 2 or u.shape[-1:] != (len(self.variables),):
             raise InputError(f"u has shape {u.shape}; its last axis must have one column per "
                              f"uncertain variable ({len(self.variables)})")
-        if np.any(u <= 0) or np.any(u >= 1):
+        if not np.all((u > 0) & (u < 1)):  # NaN fails too
             raise InputError("u must lie strictly inside (0, 1); a design touched the edge")
         shapes = np.array([self.shape(n) for n in self.variables])
         scales = np.array([self.scale(n) for n in self.variables])
@@ -245,7 +284,11 @@ class ProbabilisticModel:
 
         With no uncertain variable, ``n`` copies of the mean model.
         """
-        values = np.asarray(values, dtype=float)
+        values = real_array("values", values, InputError,
+                            "an array (n, n_variables) of values of the uncertain variables")
+        if values.ndim != 2 or values.shape[1] != len(self.variables):
+            raise InputError(f"values has shape {values.shape}; it must be (n, "
+                             f"{len(self.variables)}), one column per uncertain variable")
         if not self.variables:
             return self.mean.replace(M_s=np.full(values.shape[0], self.mean.M_s))
         return self.mean.replace(**{name: values[:, j] for j, name in enumerate(self.variables)})
@@ -253,8 +296,9 @@ class ProbabilisticModel:
     def sample(self, n: int, seed: int, sampler: str = "mc", start: int = 0,
                n_total: int | None = None) -> Parameters:
         """``n`` samples (from index ``start``) as a batched :class:`Parameters`."""
-        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
-            raise InputError(f"n_samples is {n!r}; it must be an integer >= 1")
+        if isinstance(n, (bool, np.bool_)) or not isinstance(n, (int, np.integer)) or n < 1:
+            raise InputError(f"n_samples is {show(n)}; it must be an integer >= 1")
+        start, _ = _check_range(start, start)
         return self.parameters(self.sample_values(start, start + n, seed, sampler,
                                                   n_total if n_total is not None else start + n))
 
@@ -270,14 +314,30 @@ class ProbabilisticModel:
 
 
 def check_sampler(sampler: str) -> None:
-    if sampler not in SAMPLERS:
-        raise InputError(f"sampler is {sampler!r}; it must be one of {', '.join(SAMPLERS)}")
+    if not isinstance(sampler, str) or sampler not in SAMPLERS:
+        raise InputError(f"sampler is {show(sampler)}; it must be one of {', '.join(SAMPLERS)}")
+
+
+#: Largest seed: seeds are stored as NetCDF int64 attributes.
+SEED_MAX = 2**63 - 1
 
 
 def check_seed(seed: Any) -> int:
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise InputError(f"seed is {seed!r}; it must be a non-negative integer")
+    """A seed as an int, refusing anything but an integer in ``[0, 2**63 - 1]``."""
+    if (isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer))
+            or not 0 <= int(seed) <= SEED_MAX):
+        raise InputError(f"seed is {show(seed)}; it must be an integer in [0, 2**63 - 1] "
+                         "(results store it as a 64-bit integer)")
     return int(seed)
+
+
+def _check_range(start: Any, stop: Any) -> tuple[int, int]:
+    for arg, v in (("start", start), ("stop", stop)):
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)):
+            raise InputError(f"{arg} is {show(v)}; sample indices must be integers")
+    if start < 0 or stop < start:
+        raise InputError(f"sample range [{start}, {stop}) is invalid")
+    return int(start), int(stop)
 
 
 def _design_rng(seed: int) -> np.random.Generator:

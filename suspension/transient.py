@@ -20,9 +20,10 @@ from scipy.linalg import expm
 
 from suspension._generated import DOF_NAMES, LOAD_NAMES, ROAD_NAMES, ROAD_RATE_NAMES
 from suspension.errors import InputError
-from suspension.model import _check_params, as_vector, matrices, road_input_matrices
-from suspension.parameters import Parameters
-from suspension.statics import equilibrium
+from suspension.model import (_check_params, as_vector, check_conditioning, force, matrices,
+                              road_input_matrices)
+from suspension.parameters import Parameters, real_array, show
+from suspension.statics import static_state
 from suspension._parallel import for_chunks
 from suspension.statespace import NDOF, discretise, state_matrices
 
@@ -74,7 +75,7 @@ class TransientResult:
 
 def check_time_grid(t: Any) -> tuple[np.ndarray, float]:
     """Validate a uniform, strictly increasing time grid; return it and its step."""
-    t = np.asarray(t, dtype=float)
+    t = real_array("t", t, InputError, "a 1-D array of times in s")
     if t.ndim != 1 or t.size < 2:
         raise InputError(f"t has shape {t.shape}; it must be 1-D with at least 2 times")
     if not np.all(np.isfinite(t)):
@@ -108,7 +109,7 @@ def _time_input(
     k = len(names)
     if callable(value):
         try:
-            samples = [np.asarray(value(float(tk)), dtype=float) for tk in t]
+            samples = [real_array(f"{arg}(t)", value(float(tk)), InputError) for tk in t]
             series = np.stack(samples)  # (T, k) or (T, n, k)
         except InputError:
             raise
@@ -118,10 +119,13 @@ def _time_input(
             series = np.moveaxis(series, 0, 1)
         _check_series(arg, series, k, t.size, n)
         return True, series
-    if isinstance(value, np.ndarray | list | tuple) and np.ndim(value) >= 2:
-        series = np.asarray(value, dtype=float)
-        _check_series(arg, series, k, t.size, n)
-        return True, series
+    if isinstance(value, np.ndarray | list | tuple):
+        arr = real_array(arg, value, InputError, f"{k} real numbers or a time series "
+                         f"({t.size}, {k}) of them")
+        if arr.ndim >= 2:
+            _check_series(arg, arr, k, t.size, n)
+            return True, arr
+        return False, as_vector(arg, arr, names, n)
     return False, as_vector(arg, value, names, n)
 
 
@@ -206,12 +210,16 @@ def transient(
     (5001, 7)
     """
     params = _check_params(params)
-    if part not in ("full", "dynamic"):
-        raise InputError(f"part is {part!r}; it must be 'full' or 'dynamic'")
+    if not isinstance(part, str) or part not in ("full", "dynamic"):
+        raise InputError(f"part is {show(part)}; it must be 'full' or 'dynamic'")
+    if not isinstance(derivatives, (bool, np.bool_)):
+        raise InputError(f"derivatives is {show(derivatives)}; it must be True or False")
     t, dt = check_time_grid(t)
     n = params.n_samples
     M, R, K = matrices(params, backend=backend)
-    static = equilibrium(params, backend=backend)
+    check_conditioning(params, M, K, R)
+    # The static/dynamic split needs U_S whatever its physics (see statics.equilibrium).
+    static = static_state(params, K, force(params, backend=backend))
     F_static, U_static = static.F, static.U
 
     L_series, L = _time_input("loads", loads, LOAD_NAMES, t, n)

@@ -69,3 +69,66 @@ def test_bad_input():
         ride_comfort(Parameters.paper(), "C", -1)
     with pytest.raises(InputError, match="skip_s is 30"):
         weighted_rms(np.zeros(100), 0.01, skip_s=30)
+
+
+@pytest.mark.parametrize(
+    "a_w, message",
+    [
+        (float("nan"), r"a_w is nan; it must be finite"),
+        (float("inf"), r"a_w is inf; it must be finite"),
+        (-0.1, r"a_w is -0.1 m/s\^2; it must be a weighted RMS acceleration in m/s\^2, a finite "
+               r"number >= 0"),
+        ("0.2", r"a_w is '0.2'; .*not a string"),
+        (True, r"a_w is True; .*not a boolean"),
+        (None, r"a_w is None; .*not None"),
+        ([0.2], r"a_w has shape \(1,\)"),
+        (0.2 + 0j, r"not complex numbers"),
+    ],
+)
+def test_reaction_refuses_what_is_not_an_acceleration(a_w, message):
+    """Issue 10: reaction(nan) used to answer "extremely uncomfortable"."""
+    with pytest.raises(InputError, match=message):
+        reaction(a_w)
+
+
+def test_reaction_takes_numpy_numbers_and_zero():
+    assert reaction(np.float64(0.7)) == "fairly uncomfortable"
+    assert reaction(np.array(0.1)) == reaction(0) == "not uncomfortable"
+    assert reaction(1e9) == "extremely uncomfortable"
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"speed_mps": "20"}, r"speed_mps is '20'; .*not a string"),
+        ({"speed_mps": True}, r"speed_mps is True; .*not a boolean"),
+        ({"speed_mps": float("nan")}, r"speed_mps is nan; it must be finite"),
+        ({"road_class": ["C"]}, r"road_class is \['C'\]; it must be one of A..H"),
+        ({"road_class": "Z"}, r"road_class is 'Z'"),
+        ({"seat_xy_m": ("0", "0")}, r"seat_xy_m is \('0', '0'\)"),
+        ({"seat_xy_m": (0.0, 0.0, 0.0)}, r"seat_xy_m is \(0.0, 0.0, 0.0\); it must be two finite"),
+        ({"waviness": "2"}, r"waviness is '2'"),
+        ({"waviness": -1.0}, r"waviness is -1; the ISO 8608 exponent w must be > 0"),
+        ({"freqs_hz": np.geomspace(80, 0.3, 50)}, r"freqs_hz must be strictly increasing"),
+        ({"freqs_hz": ["1", "2"]}, r"freqs_hz is \['1', '2'\]"),
+    ],
+)
+def test_ride_comfort_refuses_numbers_as_text_and_other_bad_input(kwargs, message):
+    args = {"road_class": "C", "speed_mps": 20.0, **kwargs}
+    with pytest.raises(InputError, match=message):
+        ride_comfort(Parameters.paper(), **args)
+
+
+def test_weighted_rms_and_seat_acceleration_check_their_input():
+    with pytest.raises(InputError, match=r"dt is '0.01'"):
+        weighted_rms(np.zeros(100), "0.01")
+    with pytest.raises(InputError, match=r"a holds a non-finite value"):
+        weighted_rms(np.full(100, np.nan), 0.01)
+    with pytest.raises(InputError, match=r"a has shape \(\); its last axis must hold at least 2"):
+        weighted_rms(1.0, 0.01)
+    with pytest.raises(InputError, match=r"skip_s is 'x'"):
+        weighted_rms(np.zeros(100), 0.01, skip_s="x")
+    with pytest.raises(InputError, match=r"ddU has shape \(10, 6\)"):
+        seat_acceleration(np.zeros((10, 6)), 0.0, 0.0)
+    with pytest.raises(InputError, match=r"x_m is '1'"):
+        seat_acceleration(np.zeros((10, 7)), "1", 0.0)

@@ -81,6 +81,34 @@ stop_rtol = 1e-3
         ({"monte_carlo": {"keep_responses": 1}}, r"keep_responses is 1; it must be a boolean"),
         ({"loads": {"F_dd": True}}, r"\[loads\] F_dd is True; it must be a number"),
         ({"time": {"conv_window_s": [1.0]}}, r"conv_window_s is \[1.0\]; it must be two numbers"),
+        # issue 10: seeds are stored as NetCDF int64 attributes
+        ({"monte_carlo": {"seed": 2**63}}, r"\[monte_carlo\] seed is 9223372036854775808; it must "
+                                           r"lie in \[0, 2\*\*63 - 1\]"),
+        ({"monte_carlo": {"seed": 2**64}}, r"\[monte_carlo\] seed is 18446744073709551616"),
+        ({"sensitivity": {"seed": 2**63}}, r"\[sensitivity\] seed is 9223372036854775808; it must "
+                                           r"lie in \[0, 2\*\*63 - 1\]"),
+        ({"sensitivity": {"seed": -1}}, r"\[sensitivity\] seed is -1"),
+        # issue 10: conv windows holding fewer than two grid points, windows off the grid
+        ({"time": {"conv_window_s": [0.1, 0.1005]}},
+         r"\[time\] conv_window_s \[0.1, 0.1005\] holds 1 grid point; .* needs at least 2"),
+        ({"frequency": {"conv_band_hz": [1.0, 1.001]}},
+         r"\[frequency\] conv_band_hz \[1, 1.001\] holds 0 grid points"),
+        ({"time": {"conv_window_s": [2.0, 9.0]}},
+         r"\[time\] conv_window_s is \[2, 9\]; it must satisfy 0 <= start < end <= 5"),
+        ({"frequency": {"conv_band_hz": [0.0, 1.0]}},
+         r"conv_band_hz is \[0, 1\]; it must satisfy 0.1 <= start < end <= 30"),
+        ({"sensitivity": {"band_hz": [20.0, 4.0]}}, r"\[sensitivity\] band_hz is \[20, 4\]"),
+        # non-finite entries, huge integers, steps, odd documents and quantities
+        ({"comfort": {"seat_xy_m": [0.0, float("inf")]}},
+         r"\[comfort\] seat_xy_m is \[0.0, inf\]; it must be two numbers \[x, y\] \(m\), both finite"),
+        ({"initial": {"dU0": [0, 0, 0, 0, float("nan"), 0, 0]}}, r"dU0 is .*all finite"),
+        ({"parameters": {"K_dd": 10**400}}, r"\[parameters\] K_dd is 1000.*too large for a float"),
+        ({"time": {"t_end_s": 1e-9}}, r"t_end_s = 1e-09 is not a whole number \(>= 1\) of steps"),
+        ({"time": {"t_end_s": 1e300, "dt_s": 1e-300}}, r"more than 2\*\*53 steps"),
+        ({"sensitivity": {"quantities": ["frequency:\u00b2"]}}, r"\[sensitivity\] quantities:"),
+        ({"dispersions": {"K_dd": 1e-300}}, r"\[dispersions\]: delta for K_dd is 1e-300"),
+        ({1: {}}, r"unknown table \[1\]"),
+        ({"time": {2: 1.0}}, r"unknown key 2 in \[time\]"),
     ],
 )
 def test_bad_values_name_their_key(data, message):
@@ -95,3 +123,24 @@ def test_missing_and_malformed_files(tmp_path):
     bad.write_text("[time\nt_end_s = 1")
     with pytest.raises(ConfigError, match="is not valid TOML"):
         load(bad)
+
+
+def test_largest_seeds_are_accepted():
+    sc = parse({"monte_carlo": {"seed": 2**63 - 1}, "sensitivity": {"seed": 2**63 - 1}})
+    assert sc.seed == sc.sens_seed == 2**63 - 1
+
+
+def test_a_document_must_be_a_table_and_a_path_a_path(tmp_path):
+    with pytest.raises(ConfigError, match=r"a scenario is a table of tables; got \[1, 2\]"):
+        parse([1, 2])
+    from suspension.config import read
+
+    with pytest.raises(ConfigError, match=r"scenario file is 3; it must be a path"):
+        read(3)
+    with pytest.raises(ConfigError, match=r"does not exist"):
+        read(tmp_path)  # a directory
+    deep = tmp_path / "deep.toml"
+    deep.write_text("a = " + "[" * 3000 + "]" * 3000 + "\n")
+    with pytest.raises(ConfigError, match=r"nests arrays or tables too deeply"):
+        read(deep)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["deep.toml"]

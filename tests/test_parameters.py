@@ -51,6 +51,18 @@ def test_round_trip_and_replace():
         ({"K_dd": []}, r"K_dd is an empty array"),
         ({"K_dd": "stiff"}, r"K_dd is 'stiff'"),
         ({"stiffness": 1.0}, r"unknown parameter 'stiffness'"),
+        # issue 10: numbers as text and booleans are not numbers
+        ({"K_dd": "100"}, r"K_dd is '100'; it must be a real number .*, not a string"),
+        ({"K_dd": ["1.5e5", "1.6e5"]}, r"K_dd is \['1.5e5', '1.6e5'\]; .*not strings"),
+        ({"M_s": True}, r"M_s is True; .*not a boolean"),
+        ({"M_s": np.True_}, r"M_s is np.True_; .*not a boolean"),
+        ({"R_dd": [True, 1.0]}, r"R_dd is \[True, 1.0\]; .*not booleans"),
+        ({"K_dd": [1.0, "2"]}, r"not strings"),
+        ({"K_dd": None}, r"K_dd is None; .*not None"),
+        ({"K_dd": 1 + 2j}, r"not complex numbers"),
+        ({"K_dd": [1.0, None]}, r"K_dd is \[1.0, None\]; .*not None"),
+        ({"K_dd": 10**400}, r"K_dd is 1000.*\(too large for a float\); it must be finite"),
+        ({"K_dd": [[1.0], [2.0, 3.0]]}, r"K_dd is \[\[1.0\], \[2.0, 3.0\]\]"),
     ],
 )
 def test_bad_values_are_refused_with_their_name(change, message):
@@ -82,3 +94,22 @@ def test_corner_positions_match_the_derivation():
         assert p.corner_xy(c) == (float(x.subs(subs)), float(y.subs(subs)))
     with pytest.raises(ParameterError, match="corner is 'fr'"):
         p.corner_xy("fr")
+
+
+def test_sample_index_and_from_dict_refuse_other_types():
+    r = Parameters.paper().replace(K_dd=[1.0e5, 2.0e5])
+    with pytest.raises(ParameterError, match=r"sample index is '1'; it must be an integer"):
+        r.sample("1")
+    with pytest.raises(ParameterError, match=r"sample index is True"):
+        r.sample(True)
+    with pytest.raises(ParameterError, match=r"values is \[1, 2\]; it must be a mapping"):
+        Parameters.from_dict([1, 2])
+
+
+def test_real_numbers_of_other_kinds_are_accepted():
+    from fractions import Fraction
+
+    p = Parameters.paper().replace(K_dd=np.float32(1.5e5), M_s=np.int64(15000),
+                                   e_d=Fraction(4, 5), R_dd=[1, 2.5])
+    assert (p.K_dd, p.M_s, p.e_d) == (1.5e5, 15000.0, 0.8)
+    assert p.R_dd.dtype == float and p.n_samples == 2

@@ -107,3 +107,74 @@ def test_bad_sampling_requests():
         m.sample(0, seed=1)
     with pytest.raises(InputError, match="sampler is 'halton'"):
         m.sample(10, seed=1, sampler="halton")
+
+
+@pytest.mark.parametrize(
+    "dispersions, message",
+    [
+        ({"K_dd": "0.05"}, r"delta for K_dd is '0.05'; it must be a number in \[0, 1/sqrt\(3\)\]"),
+        ({"K_dd": True}, r"delta for K_dd is True; it must be a number"),
+        ({"K_dd": None}, r"delta for K_dd is None"),
+        ({"K_dd": np.array([0.1, 0.2])}, r"delta for K_dd is array\(\[0.1, 0.2\]\)"),
+        ({"K_dd": float("nan")}, r"delta for K_dd is nan; it must lie in"),
+        ({"K_dd": 1e-200}, r"delta for K_dd is 1e-200; it must be 0 \(deterministic\) or at "
+                           r"least 1e-12"),
+        ({3: 0.1}, r"unknown variable 3"),
+    ],
+)
+def test_dispersions_refuse_numbers_as_text_booleans_and_tiny_deltas(dispersions, message):
+    with pytest.raises(DispersionError, match=message):
+        ProbabilisticModel(Parameters.paper(), dispersions)
+
+
+def test_dispersions_must_be_a_mapping():
+    with pytest.raises(DispersionError, match=r"dispersions is \[\('K_dd', 0.1\)\]; it must be a "
+                                              r"mapping"):
+        ProbabilisticModel(Parameters.paper(), [("K_dd", 0.1)])
+
+
+@pytest.mark.parametrize(
+    "seed, message",
+    [
+        (2**63, r"seed is 9223372036854775808; it must be an integer in \[0, 2\*\*63 - 1\]"),
+        (2**64, r"seed is 18446744073709551616"),
+        (np.uint64(2**64 - 1), r"seed is np.uint64\(18446744073709551615\)"),
+        (-1, r"seed is -1"),
+        (True, r"seed is True"),
+        (1.0, r"seed is 1.0"),
+        ("1", r"seed is '1'"),
+    ],
+)
+def test_seeds_must_fit_a_netcdf_int64(seed, message):
+    from suspension.stochastic import check_seed
+
+    with pytest.raises(InputError, match=message):
+        check_seed(seed)
+
+
+def test_largest_seed_is_accepted_and_samples():
+    from suspension.stochastic import SEED_MAX, check_seed
+
+    assert check_seed(SEED_MAX) == 2**63 - 1 and check_seed(np.int64(7)) == 7
+    m = ProbabilisticModel.paper(0.05)
+    assert m.sample(3, seed=SEED_MAX).n_samples == 3
+    with pytest.raises(InputError, match=r"seed is 9223372036854775808"):
+        m.sample(3, seed=SEED_MAX + 1)  # the sampler checks its seed too
+
+
+def test_accessors_and_samplers_refuse_bad_arguments():
+    m = ProbabilisticModel.paper(0.05)
+    with pytest.raises(DispersionError, match=r"unknown variable 'K_xx'"):
+        m.delta("K_xx")
+    with pytest.raises(DispersionError, match=r"M_s is deterministic \(delta = 0\)"):
+        m.shape("M_s")  # was a ZeroDivisionError
+    with pytest.raises(InputError, match=r"start is '0'; sample indices must be integers"):
+        m.sample(3, seed=1, start="0")
+    with pytest.raises(InputError, match=r"sampler is \['mc'\]"):
+        m.sample(3, seed=1, sampler=["mc"])
+    with pytest.raises(InputError, match=r"values has shape \(3, 2\); it must be \(n, 16\)"):
+        m.parameters(np.zeros((3, 2)))
+    with pytest.raises(InputError, match=r"u is \[\['0.5'\]\]"):
+        m.quantile([["0.5"]])
+    with pytest.raises(InputError, match=r"n_total is 2; it must be an integer >= 3"):
+        m.sample_values(0, 3, seed=1, sampler="lhs", n_total=2)
