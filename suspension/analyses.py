@@ -1,16 +1,20 @@
-"""What a Monte Carlo run evaluates for each sample: transient, FRF or modal analysis.
+"""What every consumer evaluates for each sample: the :class:`Analysis` contract and
+its transient, FRF and modal implementations.
 
-Each analysis maps a batch of parameter samples to a real response of shape
-``(n, n_points, n_components)`` (time or frequency points, DOFs or modes), the
-thing whose statistics are accumulated, and to the per-sample integral of
-Eq. (12), ``int ||U_j||^2`` over the analysis window.
+An analysis maps a batch of parameter samples to a real response of shape
+``(n, P, C)`` (``P`` points: times, frequencies or one case; ``C`` components:
+DOFs, modes or measures, each with its unit), the thing whose statistics are
+accumulated, and to the per-sample integral of Eq. (12), ``int ||U_j||^2`` over
+the analysis window. :func:`suspension.monte_carlo`, :func:`~suspension.
+sensitivity.sobol_indices`, the Dask backend, the command line and the study
+take any object that satisfies :class:`Analysis`, including one a user writes.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -23,6 +27,134 @@ from suspension.parameters import Parameters, real_array, show
 from suspension.transient import check_time_grid, transient
 
 MODE_NAMES = tuple(f"mode_{j + 1}" for j in range(7))
+#: Unit of each DOF of the platform (translations in m, rotations in rad).
+DOF_UNITS = ("m", "m", "m", "m", "m", "rad", "rad")
+
+
+@runtime_checkable
+class Analysis(Protocol):
+    """The evaluation contract: what Monte Carlo, Sobol' indices, Dask, the CLI and
+    the study need of an analysis.
+
+    Attributes
+    ----------
+    kind : str
+        A short name ("frf", "transient", "modal", "ride", or a user's).
+    point_dim, component_dim : str
+        Names of the point and component axes (``time``/``frequency``/``case``,
+        ``dof``/``mode``/``measure``).
+    points : ndarray (P,)
+    components : tuple of str (C)
+    units : tuple of str (C)
+        Unit of each component, SI (``"m"``, ``"m/s^2"``, ``"1"`` for ratios).
+
+    Methods
+    -------
+    evaluate(params, backend="numpy")
+        The response of a batch of ``n`` samples, ``(n, P, C)`` real, finite; or
+        ``(response, raw)`` with ``raw`` a complex ``(n, P, C)`` (FRFs) or None.
+    energy(response)
+        ``(n,)``: the per-sample integral inside Eq. (12) (conv(N)).
+    describe()
+        ``dict`` of str to str: the settings a checkpoint must match and a result
+        records.
+    """
+
+    kind: str
+    point_dim: str
+    component_dim: str
+
+    @property
+    def points(self) -> np.ndarray: ...
+
+    @property
+    def components(self) -> tuple[str, ...]: ...
+
+    @property
+    def units(self) -> tuple[str, ...]: ...
+
+    def evaluate(self, params: Parameters, backend: str = "numpy") -> Any: ...
+
+    def energy(self, response: np.ndarray) -> np.ndarray: ...
+
+    def describe(self) -> dict[str, str]: ...
+
+
+def describe_value(value: Any) -> str:
+    """A setting as text for :meth:`Analysis.describe`: ``repr`` for small values,
+    the shape and SHA-256 of the bytes for arrays (whose ``repr`` elides entries, so
+    two different time series could otherwise look the same)."""
+    import hashlib
+
+    if value is None or isinstance(value, (str, int, float, Mapping)):
+        return repr(value)
+    arr = np.asarray(value)
+    if arr.dtype.kind in "biufc" and arr.size > 8:
+        h = hashlib.sha256(np.ascontiguousarray(arr, dtype=float).tobytes()).hexdigest()
+        return f"array{arr.shape} sha256:{h}"
+    return repr(value)
+
+
+def points_digest(analysis: Any) -> str:
+    """SHA-256 of an analysis's points (a grid described as min:max:n could be log
+    or linear)."""
+    import hashlib
+
+    pts = np.asarray(analysis.points)
+    data = (np.ascontiguousarray(pts, dtype=float).tobytes() if pts.dtype.kind in "biuf"
+            else "\x00".join(map(str, pts.tolist())).encode())
+    return hashlib.sha256(data).hexdigest()
+
+
+def has_raw(analysis: Any) -> bool:
+    """Whether ``analysis`` returns a complex raw part (``complex_response = True``)."""
+    return bool(getattr(analysis, "complex_response", False))
+
+
+def check_analysis(analysis: Any) -> Any:
+    """Refuse an object that does not satisfy :class:`Analysis`, naming what is missing."""
+    if isinstance(analysis, Analysis):
+        P, C = len(analysis.points), len(analysis.components)
+        if P < 1 or C < 1:
+            raise InputError(f"analysis {analysis.kind!r} has {P} points and {C} components; "
+                             "it needs at least one of each")
+        if len(analysis.units) != C:
+            raise InputError(f"analysis {analysis.kind!r} has {C} components but "
+                             f"{len(analysis.units)} units; give one unit per component")
+        d = analysis.describe()
+        if not isinstance(d, dict) or not all(isinstance(k, str) and isinstance(v, str)
+                                              for k, v in d.items()):
+            raise InputError(f"analysis {analysis.kind!r}: describe() must return a dict of "
+                             "str to str (the settings a checkpoint must match)")
+        return analysis
+    need = ("kind", "point_dim", "component_dim", "points", "components", "units",
+            "evaluate", "energy", "describe")
+    missing = [m for m in need if not hasattr(analysis, m)]
+    raise TypeError(f"analysis is a {type(analysis).__name__}, which lacks {', '.join(missing)}; "
+                    "it must satisfy suspension.Analysis (e.g. FrequencyAnalysis, "
+                    "TransientAnalysis, ModalAnalysis, RideAnalysis or a class of your own)")
+
+
+def response_of(analysis: Any, params: Parameters, backend: str) -> tuple[np.ndarray, Any]:
+    """``analysis.evaluate`` normalised to ``(response, raw)`` and checked: shape
+    ``(n, P, C)``, real and finite (a user's analysis gets a clear error)."""
+    out = analysis.evaluate(params, backend=backend)
+    response, raw = out if isinstance(out, tuple) else (out, None)
+    n = params.n_samples or 1
+    shape = (n, len(analysis.points), len(analysis.components))
+    response = np.asarray(response)
+    if response.shape != shape or response.dtype.kind not in "fiu":
+        raise InputError(f"analysis {analysis.kind!r} returned {response.dtype} of shape "
+                         f"{response.shape}; it must return real numbers of shape {shape} "
+                         "(samples, points, components)")
+    if not np.all(np.isfinite(response)):
+        i = int(np.argmax(~np.isfinite(response).reshape(n, -1).all(axis=1)))
+        raise InputError(f"analysis {analysis.kind!r} returned a non-finite value for "
+                         f"sample {i} of the batch")
+    if raw is not None and np.shape(raw) != shape:
+        raise InputError(f"analysis {analysis.kind!r} returned a raw part of shape "
+                         f"{np.shape(raw)}; it must be {shape} or None")
+    return response.astype(float, copy=False), raw
 
 
 def _window_weights(x: np.ndarray, window: tuple[float, float] | None, arg: str,
@@ -126,6 +258,7 @@ class TransientAnalysis:
 
     point_dim = "time"
     component_dim = "dof"
+    units = DOF_UNITS
 
     @property
     def points(self) -> np.ndarray:
@@ -148,8 +281,9 @@ class TransientAnalysis:
     def describe(self) -> dict[str, str]:
         return {"analysis": "transient", "part": self.part,
                 "t": f"{self.t[0]:.12g}:{self.t[-1]:.12g}:{self.t.size}",
-                "conv_window": repr(self.conv_window), "loads": repr(self.loads),
-                "z0": repr(self.z0), "U0": repr(self.U0), "dU0": repr(self.dU0)}
+                "conv_window": repr(self.conv_window), "loads": describe_value(self.loads),
+                "z0": describe_value(self.z0), "dz0": describe_value(self.dz0),
+                "U0": describe_value(self.U0), "dU0": describe_value(self.dU0)}
 
 
 @dataclass(frozen=True)
@@ -169,6 +303,14 @@ class FrequencyAnalysis:
 
     point_dim = "frequency"
     component_dim = "dof"
+    complex_response = True
+
+    @property
+    def units(self) -> tuple[str, ...]:
+        """Units of ``|H|`` per DOF, per unit of the input (N, or m of road)."""
+        per = "N" if self.road is None else ("m" if self.load is None else "input")
+        time = {"displacement": "", "velocity": "/s", "acceleration": "/s^2"}[self.output]
+        return tuple(f"{u}{time}/{per}" for u in DOF_UNITS)
 
     def __post_init__(self) -> None:
         f = check_frequencies(self.freqs_hz)
@@ -211,7 +353,7 @@ class FrequencyAnalysis:
     def describe(self) -> dict[str, str]:
         return {"analysis": "frf", "output": self.output,
                 "freqs_hz": f"{self.freqs_hz[0]:.12g}:{self.freqs_hz[-1]:.12g}:{self.freqs_hz.size}",
-                "load": repr(self.load), "road": repr(self.road),
+                "load": describe_value(self.load), "road": describe_value(self.road),
                 "conv_band": repr(self.conv_band)}
 
 
@@ -222,6 +364,7 @@ class ModalAnalysis:
     kind: str = field(default="modal", init=False)
     point_dim = "quantity"
     component_dim = "mode"
+    units = ("Hz",) * 7
 
     @property
     def points(self) -> np.ndarray:
@@ -242,5 +385,3 @@ class ModalAnalysis:
     def describe(self) -> dict[str, str]:
         return {"analysis": "modal"}
 
-
-Analysis = TransientAnalysis | FrequencyAnalysis | ModalAnalysis

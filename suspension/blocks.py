@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from suspension.analyses import Analysis
+from suspension.analyses import Analysis, response_of
 from suspension.statistics import StreamingStats, _histogram
 from suspension.stochastic import BLOCK, ProbabilisticModel
 
@@ -52,7 +52,7 @@ class RunSpec:
 def evaluate(spec: RunSpec, first: int, last: int):
     start, stop = first * BLOCK, min(last * BLOCK, spec.n_total)
     values = spec.model.sample_values(start, stop, spec.seed, spec.sampler, spec.n_total)
-    response, raw = spec.analysis.evaluate(spec.model.parameters(values), backend=spec.backend)
+    response, raw = response_of(spec.analysis, spec.model.parameters(values), spec.backend)
     return start, values, response, raw, spec.analysis.energy(response)
 
 

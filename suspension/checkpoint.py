@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from suspension.analyses import points_digest
 from suspension.blocks import BlockResult, RunSpec
 from suspension.errors import CheckpointError
 from suspension.mcresult import MonteCarloResult, complex_from_parts
@@ -28,7 +29,7 @@ from suspension.netcdf import write_netcdf
 from suspension.statistics import StreamingStats, conv_curve
 from suspension.stochastic import BLOCK
 
-CHECKPOINT_FORMAT = 2
+CHECKPOINT_FORMAT = 3
 #: The group of a finished result that holds the engine's state (for extension).
 STATE_GROUP = "engine_state"
 
@@ -38,13 +39,17 @@ def band_level(levels: np.ndarray, q: float) -> int:
     return int(np.argmin(np.abs(levels - round(q, 10))))
 
 
-def fingerprint(spec: RunSpec) -> str:
-    """The run's settings that a checkpoint must match (JSON)."""
+def fingerprint(spec: RunSpec, stop_rtol: float | None = None) -> str:
+    """The run's settings that a checkpoint must match (JSON): everything that
+    decides which samples are drawn, how each is evaluated, and when the run stops."""
     return json.dumps({
         "seed": spec.seed, "sampler": spec.sampler, "n_total": spec.n_total,
         "backend": spec.backend, "bins": spec.bins, "keep": spec.keep, "block": BLOCK,
         "mean": {k: float(v) for k, v in spec.model.mean.to_dict().items()},
         "dispersions": spec.model.dispersions, "analysis": spec.analysis.describe(),
+        "kind": spec.analysis.kind, "points_sha256": points_digest(spec.analysis),
+        "components": list(spec.analysis.components),
+        "stop_rtol": None if stop_rtol is None else float(stop_rtol),
     }, sort_keys=True)
 
 
@@ -168,6 +173,7 @@ class RunState:
         return MonteCarloResult(
             kind=a.kind, point_dim=a.point_dim, points=np.asarray(a.points),
             component_dim=a.component_dim, components=tuple(a.components),
+            units=tuple(a.units),
             variables=spec.model.variables, samples=self.values[:n].copy(),
             mean=s.mean, std=s.std, min=s.min, max=s.max,
             percentile_levels=levels, percentiles=pct, percentile_method=method,
@@ -220,7 +226,7 @@ class RunState:
                                        "sha256": digest(fingerprint, meta, arrays)})
 
     def save(self, path: Path, fingerprint: str) -> None:
-        write_netcdf(self.to_dataset(fingerprint), path, overwrite=True)
+        write_netcdf(self.to_dataset(fingerprint), path, overwrite=True, what="checkpoint")
 
     @classmethod
     def load(cls, path: Path, fingerprint: str | None) -> RunState:

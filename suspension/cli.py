@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import shlex
-import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -26,6 +25,7 @@ import numpy as np
 
 import suspension
 from suspension import config as cfg
+from suspension import signals
 from suspension.errors import ConfigError, SuspensionError
 from suspension.netcdf import write_netcdf
 from suspension.outputs import atomic_write, check_output_file
@@ -89,7 +89,7 @@ def _outputs(args: argparse.Namespace) -> Path:
     out = check_output_file(args.out, overwrite=args.overwrite)
     if getattr(args, "plot", False):
         for png in _figure_paths(args, out):
-            _check_figure_path(png, args.overwrite)
+            _check_figure_path(png, args.overwrite, out)
     return out
 
 
@@ -100,27 +100,52 @@ def _figure_paths(args: argparse.Namespace, out: Path) -> list[Path]:
     return paths
 
 
-def _check_figure_path(png: Path, overwrite: bool) -> None:
-    """A PNG carries no owner mark: replace one only if it is a PNG (or overwrite)."""
-    import os
-    import stat
+#: The PNG text chunk that marks a figure as written by this package, at its path.
+_PNG_MARK = "suspension-file"
 
+
+def _png_mark(path: Path) -> str | None:
+    """The file name a PNG's ``suspension-file`` text chunk records, if any."""
+    import struct
+
+    try:
+        with open(path, "rb") as f:
+            if f.read(8) != b"\x89PNG\r\n\x1a\n":
+                return None
+            while True:
+                head = f.read(8)
+                if len(head) < 8:
+                    return None
+                length, kind = struct.unpack(">I4s", head)
+                if kind == b"IDAT" or length > 1 << 20:
+                    return None
+                data = f.read(length)
+                f.read(4)
+                if kind == b"tEXt" and data.startswith(_PNG_MARK.encode() + b"\x00"):
+                    return data.split(b"\x00", 1)[1].decode("latin-1")
+    except OSError:
+        return None
+
+
+def _check_figure_path(png: Path, overwrite: bool, out: Path | None = None) -> None:
+    """A figure replaces only a figure this package wrote at that path (or overwrite),
+    and never the result it goes with."""
+    if out is not None and png.resolve() == out.resolve():
+        raise suspension.errors.OutputError(
+            f"--plot would write its figure {png} over the result {out}; give --out a "
+            "NetCDF name such as result.nc")
     check_output_file(png, overwrite=True, what="figure")
-    if png.exists() and not overwrite:
-        st = os.lstat(png)
-        with open(png, "rb") as f:
-            is_png = stat.S_ISREG(st.st_mode) and f.read(8) == b"\x89PNG\r\n\x1a\n"
-        if not is_png:
-            raise suspension.errors.OutputError(
-                f"figure {png} holds a file that is not a figure; choose another --out or "
-                "pass --overwrite")
+    if png.exists() and not overwrite and _png_mark(png) != png.name:
+        raise suspension.errors.OutputError(
+            f"figure {png} holds a file that suspension did not write; choose another --out "
+            "or pass --overwrite")
 
 
 def _write_figure(fig, out: Path) -> Path:
     png = out.with_suffix(".png")
     try:
-        return atomic_write(png, lambda tmp: fig.savefig(tmp, dpi=150, bbox_inches="tight",
-                                                         format="png"))
+        return atomic_write(png, lambda tmp: fig.savefig(
+            tmp, dpi=150, bbox_inches="tight", format="png", metadata={_PNG_MARK: png.name}))
     finally:
         from suspension import plots
 
@@ -519,57 +544,48 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _terminate(signum, frame):  # SIGTERM: stop as Ctrl-C does (checkpoint, one line)
-    raise KeyboardInterrupt
-
-
 def _interrupted(args: argparse.Namespace, argv: list[str], exc: KeyboardInterrupt) -> str:
     from suspension.montecarlo import RunInterrupted
 
+    if args.command == "paper":
+        return (f"interrupted; the files finished so far stay in {args.out} (listed in its "
+                "manifest); run again to replace them")
     if isinstance(exc, RunInterrupted):
         if exc.checkpoint is None:
             return f"interrupted after {exc.n_done} of {exc.n_total} samples; nothing was saved"
         again = argv if "--resume" in argv else [*argv, "--resume"]
         return (f"interrupted after {exc.n_done} of {exc.n_total} samples; checkpoint "
                 f"{exc.checkpoint}; resume with: {shlex.join(['suspension', *again])}")
-    if args.command == "paper":
-        return (f"interrupted; the files finished so far stay in {args.out} (listed in its "
-                "manifest); run again to replace them")
     return "interrupted; nothing was written"
 
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser().parse_args(argv)
-    previous = None
-    with _suppress_value_error():
-        previous = signal.signal(signal.SIGTERM, _terminate)
-    try:
-        return args.func(args)
-    except SuspensionError as exc:
-        print(f"suspension {args.command}: error: {exc}", file=sys.stderr)
-        return EXIT_USAGE
-    except OSError as exc:  # disk full, permission denied, ... : one line, never a traceback
-        where = f" {exc.filename}" if getattr(exc, "filename", None) else ""
-        print(f"suspension {args.command}: error:{where} {exc.strerror or exc}", file=sys.stderr)
-        return EXIT_USAGE
-    except MemoryError:
-        print(f"suspension {args.command}: error: out of memory; lower --samples or the "
-              "batch size", file=sys.stderr)
-        return EXIT_USAGE
-    except KeyboardInterrupt as exc:
-        print(f"suspension {args.command}: {_interrupted(args, argv, exc)}", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
-
-
-def _suppress_value_error():
-    import contextlib
-
-    # signal.signal only works in the main thread (tests may call main elsewhere)
-    return contextlib.suppress(ValueError)
+    with signals.handling():
+        try:
+            return args.func(args)
+        except KeyboardInterrupt as exc:
+            print(f"suspension {args.command}: {_interrupted(args, argv, exc)}", file=sys.stderr)
+            return EXIT_INTERRUPTED
+        except BaseException as exc:
+            if signals.requested():  # a library turned the interruption into its own error
+                print(f"suspension {args.command}: {_interrupted(args, argv, KeyboardInterrupt())}",
+                      file=sys.stderr)
+                return EXIT_INTERRUPTED
+            if isinstance(exc, SuspensionError):
+                print(f"suspension {args.command}: error: {exc}", file=sys.stderr)
+                return EXIT_USAGE
+            if isinstance(exc, OSError):  # disk full, permission denied: one line
+                where = f" {exc.filename}" if getattr(exc, "filename", None) else ""
+                print(f"suspension {args.command}: error:{where} {exc.strerror or exc}",
+                      file=sys.stderr)
+                return EXIT_USAGE
+            if isinstance(exc, MemoryError):
+                print(f"suspension {args.command}: error: out of memory; lower the number of "
+                      "samples, frequencies or time steps", file=sys.stderr)
+                return EXIT_USAGE
+            raise
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -26,6 +26,8 @@ class MonteCarloResult:
         ``dof``/``mode``).
     points : ndarray (P,)
     components : tuple of str (C)
+    units : tuple of str (C)
+        The unit of each component (of its response; FRFs: per unit input).
     variables : tuple of str (d)
         The uncertain parameters, in the paper's order V1..V16 first.
     samples : ndarray (N, d)
@@ -79,6 +81,7 @@ class MonteCarloResult:
     responses: np.ndarray | None = None
     raw: np.ndarray | None = None
     attrs: dict = field(default_factory=dict)
+    units: tuple[str, ...] = ()
 
     @property
     def n_samples(self) -> int:
@@ -112,6 +115,7 @@ class MonteCarloResult:
         coords = {
             P: self.points,
             C: list(self.components),
+            **({"component_units": ((C,), list(self.units))} if self.units else {}),
             "parameter": list(self.variables),
             "percentile": self.percentile_levels,
             "N": np.arange(1, self.conv.size + 1),
@@ -143,6 +147,7 @@ class MonteCarloResult:
         return cls(
             kind=kind, point_dim=P, points=ds[P].values, component_dim=C,
             components=tuple(str(c) for c in ds[C].values),
+            units=tuple(str(u) for u in ds["component_units"].values) if "component_units" in ds.coords else (),
             variables=tuple(str(v) for v in ds["parameter"].values),
             samples=ds["samples"].values, mean=ds["mean"].values, std=ds["std"].values,
             min=ds["min"].values, max=ds["max"].values,

@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from suspension.analyses import Analysis, FrequencyAnalysis, ModalAnalysis, TransientAnalysis
+from suspension.analyses import Analysis, check_analysis, has_raw, response_of
 from suspension.blocks import BlockResult, RunSpec, evaluate, evaluate_blocks, split
 from suspension.checkpoint import (
     STATE_GROUP,
@@ -41,7 +41,8 @@ from suspension.checkpoint import (
     responses_memmap,
 )
 from suspension.checkpoint import fingerprint as run_fingerprint
-from suspension.errors import CheckpointError, InputError, ResourceError
+from suspension import signals
+from suspension.errors import CheckpointError, InputError, OutputError, ResourceError
 from suspension.mcresult import MonteCarloResult
 from suspension.model import BACKENDS, _check_backend
 from suspension.netcdf import write_netcdf
@@ -138,8 +139,11 @@ def monte_carlo(
     ----------
     model : ProbabilisticModel
         Mean model and dispersions (e.g. ``ProbabilisticModel.paper(0.05)``).
-    analysis : TransientAnalysis, FrequencyAnalysis or ModalAnalysis
-        What to compute for each sample.
+    analysis : Analysis
+        What to compute for each sample: a :class:`~suspension.FrequencyAnalysis`,
+        :class:`~suspension.TransientAnalysis`, :class:`~suspension.ModalAnalysis`,
+        :class:`~suspension.RideAnalysis`, or any object that satisfies
+        :class:`suspension.Analysis`.
     n_samples : int
         ``N_MS``, at least 1.
     seed : int
@@ -242,10 +246,11 @@ def monte_carlo(
     # replaced without resume (which verifies it) or overwrite (see _starting_state).
     checkpoint = check_output_file(output.with_name(output.name + ".partial.nc"),
                                    overwrite=True, what="checkpoint")
-    fingerprint = run_fingerprint(spec)
+    fingerprint = run_fingerprint(spec, stop_rtol)
     with output_lock(output):
         remove_stale_temporaries(output.parent, [output.name, checkpoint.name])
-        start = _starting_state(spec, fingerprint, output, checkpoint, resume, overwrite, say)
+        start = _starting_state(spec, fingerprint, output, checkpoint, resume, overwrite, say,
+                                (levels, confidence))
         if isinstance(start, MonteCarloResult):
             return start
         state = start
@@ -256,20 +261,27 @@ def monte_carlo(
         P, C = len(analysis.points), len(analysis.components)
         spool = None
         if spec.keep:  # responses go to disk block by block, not to memory
-            spool = ResponseSpool(output, n_total, P, C, complex_raw=analysis.kind == "frf")
+            spool = ResponseSpool(output, n_total, P, C, complex_raw=has_raw(analysis))
             if state.n_done == 0:
                 spool.remove()
-                spool = ResponseSpool(output, n_total, P, C, complex_raw=analysis.kind == "frf")
+                spool = ResponseSpool(output, n_total, P, C, complex_raw=has_raw(analysis))
             state.attach_spool(spool, output)
         state = _execute(spec, state, checkpoint, fingerprint, **run)
-        result = _finish(spec, state, levels, confidence, t_start, run, resumed_from)
-        if spool is not None:  # all merged: a resume from here only writes the file
-            state.save(checkpoint, fingerprint)
-        dims = ("sample", analysis.point_dim, analysis.component_dim)
-        write_netcdf(result.to_xarray(), output, overwrite=True, recover=True,
-                     groups={STATE_GROUP: state.to_dataset(fingerprint, samples=False)},
-                     after=None if spool is None else
-                     (lambda tmp: spool.copy_into(tmp, state.n_done, dims)))
+        # Every block is merged: checkpoint it, so that an interruption or a failure
+        # from here on (the nominal model, exact percentiles, the final write) costs
+        # a resume that only writes the file.
+        _save_checkpoint(state, checkpoint, fingerprint)
+        try:
+            result = _finish(spec, state, levels, confidence, t_start, run, resumed_from)
+            dims = ("sample", analysis.point_dim, analysis.component_dim)
+            # The user's overwrite, again: the path may have changed during the run;
+            # if it can no longer be used, the result goes to a recovery file.
+            write_netcdf(result.to_xarray(), output, overwrite=overwrite, recover=True,
+                         groups={STATE_GROUP: state.to_dataset(fingerprint, samples=False)},
+                         after=None if spool is None else
+                         (lambda tmp: spool.copy_into(tmp, state.n_done, dims)))
+        except KeyboardInterrupt:
+            raise RunInterrupted(state.n_done, n_total, checkpoint) from None
         with contextlib.suppress(FileNotFoundError):
             checkpoint.unlink()
         if spool is not None:
@@ -285,9 +297,7 @@ def _check_run(model, analysis, n_samples, seed, sampler, batch_size, backend, k
     """Validate every argument of :func:`monte_carlo`; nothing is computed here."""
     if not isinstance(model, ProbabilisticModel):
         raise TypeError(f"model is a {type(model).__name__}; it must be a ProbabilisticModel")
-    if not isinstance(analysis, (TransientAnalysis, FrequencyAnalysis, ModalAnalysis)):
-        raise TypeError(f"analysis is a {type(analysis).__name__}; it must be a "
-                        "TransientAnalysis, FrequencyAnalysis or ModalAnalysis")
+    check_analysis(analysis)
     n_total = _check_int("n_samples", n_samples, 1)
     seed = check_seed(seed)
     check_sampler(sampler)
@@ -334,7 +344,9 @@ def _memory_estimate(spec: RunSpec, per_batch: int, to_disk: bool) -> int:
     total += pc * (8 + spec.bins + 2)
     total += 5 * b * pc + 32_000_000
     if spec.keep and not to_disk:
-        total += 3 * n * pc + (4 * n * pc if a.kind == "frf" else 0)
+        # Measured (FRF, 800 x 7, 20000 samples: 9.8 GB): the kept blocks, their
+        # concatenation and np.percentile's copy, and the complex FRFs twice over.
+        total += 4 * n * pc + (7 * n * pc if has_raw(a) else 0)
     return int(total)
 
 
@@ -365,11 +377,12 @@ def _file_estimate(spec: RunSpec) -> int:
     n = spec.n_total
     total = n * (len(spec.model.variables) + 2) * 8 + pc * (20 + spec.bins + 2) + (1 << 20)
     if spec.keep:
-        total += n * pc * (3 if a.kind == "frf" else 1)
+        total += n * pc * (3 if has_raw(a) else 1)
     return int(total)
 
 
-def _starting_state(spec, fingerprint, output, checkpoint, resume, overwrite, say):
+def _starting_state(spec, fingerprint, output, checkpoint, resume, overwrite, say,
+                    presentation):
     """Where a run with an output starts: fresh, from its checkpoint, from (or as)
     the finished run in ``output``; or a refusal that says why."""
     n_total, d = spec.n_total, len(spec.model.variables)
@@ -380,19 +393,36 @@ def _starting_state(spec, fingerprint, output, checkpoint, resume, overwrite, sa
                 f"(checkpoint {checkpoint})")
             return state
         if not overwrite:
+            done = _progress_of(checkpoint)
+            if done is None:
+                raise CheckpointError(
+                    f"{checkpoint} is in the way and is not a checkpoint that can be read; "
+                    "move it, or pass overwrite=True (--overwrite) to replace it")
             raise CheckpointError(
-                f"{checkpoint} holds an interrupted run of {output} ({_progress_of(checkpoint)}); "
-                "pass resume=True (--resume) to continue it, or overwrite=True (--overwrite) to "
-                "discard it and start over")
+                f"{checkpoint} holds an interrupted run of {output} ({done} samples done); "
+                "pass resume=True (--resume) to continue it, or overwrite=True (--overwrite) "
+                "to discard it and start over")
         say(f"discarding the interrupted run in {checkpoint}; starting over")
     elif resume:
         if output.exists():
-            old_fp, state = RunState.load_finished(output)
+            try:
+                old_fp, state = RunState.load_finished(output)
+            except CheckpointError:
+                if not overwrite:
+                    raise
+                say(f"{output} cannot be resumed; replacing it (overwrite)")
+                return RunState.empty(n_total, d)
             old, new = json.loads(old_fp), json.loads(fingerprint)
             if old == new:
+                stored = MonteCarloResult.from_netcdf(output)
+                if (not np.array_equal(stored.percentile_levels, presentation[0])
+                        or stored.confidence != presentation[1]):
+                    raise CheckpointError(
+                        f"{output} holds this finished run with other percentiles or "
+                        "confidence; run without resume to recompute it with these")
                 say(f"{output} already holds this finished run ({state.n_done} samples); "
                     "nothing to compute")
-                return MonteCarloResult.from_netcdf(output)
+                return stored
             differ = sorted(k for k in set(old) | set(new)
                             if k != "n_total" and old.get(k) != new.get(k))
             if differ:
@@ -408,20 +438,26 @@ def _starting_state(spec, fingerprint, output, checkpoint, resume, overwrite, sa
                 raise CheckpointError(
                     f"{output} was sampled with a {spec.sampler!r} design of {old['n_total']} "
                     "points, which cannot be extended; only sampler='mc' runs can")
+            if old["n_total"] % BLOCK and state.n_done == old["n_total"]:
+                raise CheckpointError(
+                    f"{output} holds {old['n_total']} samples, which ends inside a block of "
+                    f"{BLOCK}; only runs of whole blocks (a multiple of {BLOCK} samples) can be "
+                    "extended bit for bit: run again with the larger number of samples")
             say(f"extending {output} from {state.n_done} to {n_total} samples")
             return state.grown(n_total)
         say(f"nothing to resume at {output}; starting a new run")
     return RunState.empty(n_total, d)
 
 
-def _progress_of(checkpoint: Path) -> str:
+def _progress_of(checkpoint: Path) -> int | None:
+    """Samples a checkpoint holds, or None if it cannot be read as one."""
     try:
         import h5py
 
         with h5py.File(checkpoint, "r") as f:
-            return f"{int(f.attrs['n_done'])} samples done"
-    except Exception as exc:  # the message must not fail on a corrupt file
-        return f"unreadable: {exc}"
+            return int(f.attrs["n_done"])
+    except Exception:  # the message must not fail on a corrupt file
+        return None
 
 
 def _execute(spec: RunSpec, state: RunState, checkpoint: Path | None, fingerprint: str, *,
@@ -459,8 +495,11 @@ def _execute(spec: RunSpec, state: RunState, checkpoint: Path | None, fingerprin
                     if checkpoint is not None and (
                         time.perf_counter() - last_checkpoint >= checkpoint_s
                     ):
-                        state.save(checkpoint, fingerprint)
+                        _save_checkpoint(state, checkpoint, fingerprint)
                         last_checkpoint = time.perf_counter()
+                    # A Ctrl-C that Python swallowed (it lands in a finaliser now and
+                    # then) still stops the run here, between blocks.
+                    signals.check()
             finally:
                 close = getattr(source, "close", None)
                 if close is not None:
@@ -473,10 +512,23 @@ def _execute(spec: RunSpec, state: RunState, checkpoint: Path | None, fingerprin
         raise
     finally:
         bar.close()
-    if state.n_done < n_total:
+    if state.n_done < n_total and stop_rtol is not None:
         say(f"stopped early at {state.n_done} of {n_total} samples: conv(N) settled within "
             f"stop_rtol = {stop_rtol:g}")
     return state
+
+
+def _save_checkpoint(state: RunState, checkpoint: Path | None, fingerprint: str) -> None:
+    """A checkpoint between blocks; a failure names the previous checkpoint, if any."""
+    if checkpoint is None:
+        return
+    had = checkpoint.exists()
+    try:
+        state.save(checkpoint, fingerprint)
+    except (OutputError, ResourceError) as exc:
+        hint = (f"; the previous checkpoint {checkpoint} stays: free the space and resume "
+                "(--resume)" if had else "")
+        raise type(exc)(f"cannot checkpoint the run: {exc}{hint}") from None
 
 
 def _save_on_the_way_out(state: RunState, checkpoint: Path | None, fingerprint: str):
@@ -493,7 +545,7 @@ def _save_on_the_way_out(state: RunState, checkpoint: Path | None, fingerprint: 
 def _finish(spec, state, levels, confidence, t_start, run, resumed_from) -> MonteCarloResult:
     model, analysis = spec.model, spec.analysis
     stop_rtol = run["stop_rtol"]
-    nominal, _ = analysis.evaluate(model.mean, backend=spec.backend)
+    nominal, _ = response_of(analysis, model.mean, spec.backend)
     return state.result(spec, levels, confidence, nominal[0], {
         "seed": spec.seed, "sampler": spec.sampler, "n_requested": spec.n_total,
         "block": BLOCK, "backend": spec.backend, "scheduler": run["scheduler"],

@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import contextlib
+import io
 import os
 from pathlib import Path
 
+from suspension.errors import OutputError, ResourceError
 from suspension.outputs import (
+    FILE_ATTR,
     OWNER,
     OWNER_ATTR,
     atomic_write,
@@ -15,9 +18,14 @@ from suspension.outputs import (
     write_or_recover,
 )
 
+#: Files up to this size are built in memory and written with one plain write, so a
+#: disk that fills up meanwhile is a clean ENOSPC, never a crash inside HDF5.
+IN_MEMORY_BYTES = 256_000_000
+
 
 def write_netcdf(ds, path: str | os.PathLike, overwrite: bool = False,
-                 groups: dict | None = None, recover: bool = False, after=None) -> Path:
+                 groups: dict | None = None, recover: bool = False, after=None,
+                 what: str = "output") -> Path:
     """Write an ``xarray.Dataset`` to ``path`` (h5netcdf), atomically.
 
     The path is checked first (:func:`suspension.outputs.check_output_file`: a
@@ -25,27 +33,38 @@ def write_netcdf(ds, path: str | os.PathLike, overwrite: bool = False,
     anything but a regular file never), the free space is checked against the
     dataset's size, and the file is written under a temporary name beside
     ``path`` and moved into place only when complete, so a failed write leaves
-    no half-written file. The file is marked ``created_by = "suspension"``.
+    no half-written file. The file is marked ``created_by = "suspension"`` and
+    ``suspension_file = <its name>``.
 
     ``groups`` maps NetCDF group names to further datasets written into the same
-    file; ``after(tmp_path)`` may add more (variables streamed from disk). With ``recover=True`` (a result that took long to compute), a failed
-    write saves the file to a recovery path that the ``OutputError`` names.
+    file; ``after(tmp_path)`` may add more (variables streamed from disk). With
+    ``recover=True`` (a result that took long to compute), a path that can no
+    longer be used or a failed write saves the file to a recovery path that the
+    ``OutputError`` names (as ``recovery_path``).
     """
-    path = check_output_file(path, overwrite=overwrite)
+    path = Path(path) if isinstance(path, (str, os.PathLike)) else path
+    writer = netcdf_writer(ds, groups, after, target=path)
+    if recover:
+        try:
+            path = check_output_file(path, overwrite=overwrite, what=what)
+        except OutputError as exc:
+            return write_or_recover(path, writer, first_error=exc)
+        return write_or_recover(path, writer)
+    path = check_output_file(path, overwrite=overwrite, what=what)
+    return atomic_write(path, writer)
 
-    return (write_or_recover if recover else atomic_write)(path, netcdf_writer(ds, groups,
-                                                                                 after))
 
-
-def netcdf_writer(ds, groups: dict | None = None, after=None):
+def netcdf_writer(ds, groups: dict | None = None, after=None, target: Path | None = None):
     """A function ``write(tmp_path)`` that writes ``ds`` (and ``groups``) there,
-    marked as the package's, after checking the free space: what
-    :func:`suspension.outputs.atomic_write` and output directories call."""
-    ds = ds.assign_attrs({OWNER_ATTR: OWNER})
+    marked as the package's file ``target`` (default: the path it writes), after
+    checking the free space: what :func:`suspension.outputs.atomic_write` and
+    output directories call."""
     groups = dict(groups or {})
     size = ds.nbytes + sum(g.nbytes for g in groups.values())
 
     def write(tmp: Path) -> None:
+        name = Path(target if target is not None else tmp).name
+        marked = ds.assign_attrs({OWNER_ATTR: OWNER, FILE_ATTR: name})
         # With a Dask client alive, xarray would take a *distributed* write lock,
         # i.e. ask the scheduler, which may be the thing that just failed; the
         # data are in memory, so write with Dask's synchronous scheduler.
@@ -55,12 +74,25 @@ def netcdf_writer(ds, groups: dict | None = None, after=None):
             local = dask.config.set(scheduler="synchronous")
         except ImportError:
             local = contextlib.nullcontext()
+        try:
+            check_free_space(tmp, int(size * 1.05) + (1 << 16), "output")
+        except ResourceError as exc:
+            raise ResourceError(str(exc).replace(str(tmp), str(target or tmp))) from None
         with local:
-            # HDF5 may crash on a full disk rather than fail cleanly: do not let it try.
-            check_free_space(tmp, int(size * 1.05) + (1 << 16))
-            ds.to_netcdf(tmp, engine="h5netcdf")
-            for name, group in groups.items():
-                group.to_netcdf(tmp, mode="a", group=name, engine="h5netcdf")
+            if size <= IN_MEMORY_BYTES and after is None:
+                buf = io.BytesIO()
+                marked.to_netcdf(buf, engine="h5netcdf")
+                for gname, group in groups.items():
+                    buf.seek(0)
+                    group.to_netcdf(buf, mode="a", group=gname, engine="h5netcdf")
+                with open(tmp, "wb") as f:
+                    f.write(buf.getbuffer())
+                    f.flush()
+                    os.fsync(f.fileno())
+                return
+            marked.to_netcdf(tmp, engine="h5netcdf")
+            for gname, group in groups.items():
+                group.to_netcdf(tmp, mode="a", group=gname, engine="h5netcdf")
             if after is not None:
                 after(tmp)
 

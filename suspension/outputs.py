@@ -18,10 +18,11 @@ reports, checkpoints), under four rules:
   full, permissions changed meanwhile), :func:`write_or_recover` saves it to a
   recovery path in the temporary directory and says where.
 
-Files are recognised as the package's own by the global attribute
-``created_by = "suspension"`` (NetCDF), or, inside a study directory, by the
-directory's manifest, which lists every file the package wrote there with its
-SHA-256: a listed file that was edited since is no longer the package's to replace.
+Files are recognised as the package's own by the global attributes
+``created_by = "suspension"`` and ``suspension_file = <its name>`` (NetCDF), or,
+inside a study directory, by the directory's manifest, which lists every file the
+package wrote there with its SHA-256 (recorded before the file is moved into
+place): a listed file that was edited since is no longer the package's to replace.
 """
 
 from __future__ import annotations
@@ -42,12 +43,15 @@ from typing import Any
 
 from suspension.errors import OutputError, ResourceError
 
-#: Global attribute that marks a NetCDF file as written by this package.
+#: Global attributes that mark a NetCDF file as written by this package, at its path.
 OWNER_ATTR = "created_by"
 OWNER = "suspension"
+FILE_ATTR = "suspension_file"
+#: What a Monte Carlo run's checkpoint beside its output is called (a reserved name).
+CHECKPOINT_SUFFIX = ".partial.nc"
 #: The manifest of a study directory.
 MANIFEST = ".suspension-manifest.json"
-MANIFEST_FORMAT = 1
+MANIFEST_FORMAT = 2
 _TMP = re.compile(r"^\.(?P<name>.+)\.[0-9a-f]{32}\.tmp$")
 
 
@@ -88,18 +92,27 @@ def _check_parent(path: Path, what: str) -> None:
 
 
 def is_own_result(path: str | os.PathLike) -> bool:
-    """Whether ``path`` is a NetCDF file this package wrote (its ``created_by``
-    attribute, or the ``suspension_version`` of results written before it)."""
+    """Whether ``path`` is a NetCDF file this package wrote *at this path*: its
+    ``created_by`` attribute says suspension and its ``suspension_file`` attribute
+    names the file (a dataset derived from a result and saved elsewhere keeps the
+    attributes but not the name, and is the user's)."""
     try:
         import h5py
 
         with h5py.File(path, "r") as f:
-            owner = f.attrs.get(OWNER_ATTR)
-            if isinstance(owner, bytes):
-                owner = owner.decode()
-            return owner == OWNER or "suspension_version" in f.attrs
+            owner, name = f.attrs.get(OWNER_ATTR), f.attrs.get(FILE_ATTR)
     except Exception:  # not HDF5, unreadable, truncated: not ours
         return False
+    owner = owner.decode() if isinstance(owner, bytes) else owner
+    name = name.decode() if isinstance(name, bytes) else name
+    return owner == OWNER and name == Path(path).name
+
+
+def _name_max(directory: Path) -> int:
+    try:
+        return os.pathconf(directory, "PC_NAME_MAX")
+    except (OSError, ValueError):
+        return 255
 
 
 def check_output_file(path: Any, overwrite: bool = False, what: str = "output") -> Path:
@@ -122,8 +135,8 @@ def check_output_file(path: Any, overwrite: bool = False, what: str = "output") 
     ------
     OutputError
         The path is empty, a directory, not a regular file, a symbolic link,
-        under a file or unwritable, or holds a foreign file and ``overwrite`` is
-        false.
+        a checkpoint's name, too long, under a file or unwritable, or holds a
+        foreign file and ``overwrite`` is false.
 
     Examples
     --------
@@ -140,6 +153,9 @@ def check_output_file(path: Any, overwrite: bool = False, what: str = "output") 
     path = as_path(path, what)
     if path.name in ("", ".", "..") or os.fspath(raw).endswith(os.sep):
         raise OutputError(f"{what} {path} names a directory; give a file name such as result.nc")
+    if what == "output" and path.name.endswith(CHECKPOINT_SUFFIX):
+        raise OutputError(f"{what} {path} has the name of a run's checkpoint "
+                          f"(*{CHECKPOINT_SUFFIX}); choose another name")
     try:
         st = os.lstat(path)
     except FileNotFoundError:
@@ -160,6 +176,12 @@ def check_output_file(path: Any, overwrite: bool = False, what: str = "output") 
                               "choose another path, or pass overwrite=True (--overwrite) to "
                               "replace it")
     _check_parent(path, what)
+    longest = max(len(temporary_name(path).name.encode()),
+                  len(f".{path.name}.lock".encode()))
+    if longest > _name_max(_existing_ancestor(path)):
+        raise OutputError(f"{what} {path}: the name is too long ({len(path.name.encode())} "
+                          "bytes) for the temporary and lock files beside it; shorten it by "
+                          f"{longest - _name_max(_existing_ancestor(path))} bytes")
     return path
 
 
@@ -221,10 +243,13 @@ def atomic_write(path: Path, writer: Callable[[Path], Any]) -> Path:
     try:
         writer(tmp)
         os.replace(tmp, path)
-    except OSError as exc:
-        raise OutputError(f"cannot write {path}: {_describe(exc)}") from exc
+    except (OSError, RuntimeError) as exc:  # h5py reports some write failures as RuntimeError
+        if isinstance(exc, OutputError):
+            raise
+        detail = _describe(exc) if isinstance(exc, OSError) else str(exc)
+        raise OutputError(f"cannot write {path}: {detail}") from exc
     finally:
-        with contextlib.suppress(FileNotFoundError):
+        with contextlib.suppress(OSError):
             os.unlink(tmp)
     return path
 
@@ -246,6 +271,27 @@ def remove_stale_temporaries(directory: Path, names: Sequence[str] | None = None
     return removed
 
 
+def _check_lock_file(lock: Path) -> None:
+    """A file at the lock's path must be a lock this package wrote: a regular file
+    holding nothing or a process number."""
+    try:
+        st = os.lstat(lock)
+    except FileNotFoundError:
+        return
+    except OSError as exc:
+        raise OutputError(f"cannot use the lock {lock}: {_describe(exc)}") from None
+    ours = stat.S_ISREG(st.st_mode) and st.st_size <= 20
+    if ours and st.st_size:
+        try:
+            with open(lock, "rb") as f:
+                ours = f.read(21).strip().isdigit()
+        except OSError:
+            ours = False
+    if not ours:
+        raise OutputError(f"{lock} is in the way of the package's lock file and was not "
+                          "written by it; move it")
+
+
 @contextlib.contextmanager
 def output_lock(path: Path, what: str = "output") -> Iterator[Path]:
     """Hold an exclusive lock on ``path`` (the lock file ``.NAME.lock`` beside it).
@@ -264,8 +310,9 @@ def output_lock(path: Path, what: str = "output") -> Iterator[Path]:
     except OSError as exc:
         raise OutputError(f"cannot create the directory of {path}: {_describe(exc)}") from None
     for _ in range(100):
-        try:
-            fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+        _check_lock_file(lock)
+        try:  # never through a link: a link there is not the package's lock
+            fd = os.open(lock, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o644)
         except OSError as exc:
             raise OutputError(f"cannot lock {what} {path}: {lock}: {_describe(exc)}") from None
         try:
@@ -299,17 +346,21 @@ def output_lock(path: Path, what: str = "output") -> Iterator[Path]:
         os.close(fd)
 
 
-def write_or_recover(path: Path, writer: Callable[[Path], Any], what: str = "result") -> Path:
-    """:func:`atomic_write`, and when that fails, the same writer into a recovery
-    file in the temporary directory; the :class:`OutputError` then names it (and
-    carries it as ``recovery_path``). Use for results that took time to compute."""
-    try:
-        return atomic_write(path, writer)
-    except (OutputError, ResourceError) as exc:
-        first = exc
+def write_or_recover(path: Path, writer: Callable[[Path], Any], what: str = "result",
+                     first_error: Exception | None = None) -> Path:
+    """:func:`atomic_write`, and when that fails (or ``first_error`` says the path
+    cannot be used), the same writer into a recovery file in the temporary
+    directory; the :class:`OutputError` then names it (and carries it as
+    ``recovery_path``). Use for results that took time to compute."""
+    first = first_error
+    if first is None:
+        try:
+            return atomic_write(path, writer)
+        except (OutputError, ResourceError) as exc:
+            first = exc
     recovery = Path(tempfile.gettempdir()) / (
         f"suspension-recovered-{time.strftime('%Y%m%d-%H%M%S')}-{uuid.uuid4().hex[:6]}-"
-        f"{path.name}")
+        f"{Path(path).name[-100:]}")
     try:
         atomic_write(recovery, writer)
     except (OutputError, ResourceError) as exc:
@@ -331,11 +382,14 @@ def sha256_file(path: Path) -> str:
 class OutputDirectory:
     """A directory of results (the paper's study) that the package may write into.
 
-    Construct to check (no side effects); :meth:`open` takes the lock, removes the
-    previous run's files listed in the manifest (and only those) and records the
-    new run as running; :meth:`close` records it as complete with the SHA-256 of
-    every file written. Files are written in place, atomically, one by one, so an
-    interrupted run keeps what it finished, listed in the manifest.
+    Construct to check (no side effects); :meth:`open` takes the lock and records
+    the run as running; :meth:`write` writes one planned file atomically, its
+    SHA-256 recorded in the manifest *before* it is moved into place, so that every
+    file the package wrote is recognised and nothing else is; :meth:`close`
+    records the run as complete and removes the previous run's files that this
+    run did not write again. The previous study's files are replaced one by one
+    as the new ones are ready, never deleted up front: an interrupted run keeps
+    everything, old and new, listed in the manifest as the package's.
 
     Parameters
     ----------
@@ -361,8 +415,16 @@ class OutputDirectory:
             raise OutputError(f"output directory {self.path} exists and is not a directory; "
                               "choose a directory name")
         _check_parent(self.path / MANIFEST, "output directory")
+        for d in self._dirs():
+            sub = self.path / d
+            if d != "." and os.path.lexists(sub):
+                if os.path.islink(sub) or not sub.is_dir():
+                    raise OutputError(
+                        f"{sub} is {'a symbolic link' if os.path.islink(sub) else 'not a directory'}"
+                        "; the study writes its files there and never through links or over "
+                        "files: move it or choose another directory")
+                _check_parent(sub / MANIFEST, "output directory")
         own, foreign = self._inventory()
-        self._own = own
         clash = sorted(set(self.planned) & foreign)
         if clash:
             raise OutputError(
@@ -379,31 +441,43 @@ class OutputDirectory:
                 "ever replaced")
 
     # -- inventory ------------------------------------------------------------
-    def _manifest(self) -> dict | None:
+    def _manifest_files(self) -> dict[str, list[str]]:
+        """The manifest's files with their accepted hashes (nothing if unreadable)."""
         try:
             data = json.loads((self.path / MANIFEST).read_text())
         except (OSError, ValueError):
-            return None
+            return {}
         if not isinstance(data, dict) or data.get("created_by") != OWNER:
-            return None
+            return {}
         files = data.get("files")
         if not isinstance(files, dict):
-            return None
-        return data
+            return {}
+        out = {}
+        for rel, digests in files.items():
+            digests = [digests] if isinstance(digests, str) else digests
+            if isinstance(rel, str) and isinstance(digests, list):
+                ok = [d for d in digests if isinstance(d, str) and len(d) == 64]
+                if ok:  # an entry without a hash vouches for nothing
+                    out[rel] = ok
+        return out
 
-    def _inventory(self) -> tuple[set[str], set[str]]:
-        """(own files, foreign entries) relative to the directory."""
+    def _inventory(self) -> tuple[dict[str, str], set[str]]:
+        """(own files with their current hash, foreign entries), relative paths."""
         if not self.path.is_dir():
-            return set(), set()
-        manifest = self._manifest()
-        listed: dict = {} if manifest is None else manifest["files"]
-        own_dirs = {"."} | set((manifest or {}).get("dirs", []))
-        own, foreign = set(), set()
-        for root, dirs, files in os.walk(self.path):
-            rel_root = os.path.relpath(root, self.path)
+            return {}, set()
+        listed = self._manifest_files()
+        planned_dirs = set(self._dirs())
+        own, foreign = {}, set()
+
+        def cannot_list(exc: OSError) -> None:
+            raise OutputError(f"cannot list {exc.filename}: {_describe(exc)}; the study "
+                              "writes only where it can see what is there") from None
+
+        for root, dirs, files in os.walk(self.path, onerror=cannot_list):
+            rel_root = os.path.normpath(os.path.relpath(root, self.path))
             for d in list(dirs):
                 rel = os.path.normpath(os.path.join(rel_root, d))
-                if os.path.islink(os.path.join(root, d)) or rel not in own_dirs:
+                if os.path.islink(os.path.join(root, d)) or rel not in planned_dirs:
                     foreign.add(rel + "/")
                     dirs.remove(d)  # a foreign directory is not looked into, nor touched
             for f in files:
@@ -411,12 +485,14 @@ class OutputDirectory:
                 full = os.path.join(root, f)
                 if rel_root == "." and f in (MANIFEST, f".{MANIFEST}.lock"):
                     continue
-                if _TMP.match(f):
+                m = _TMP.match(f)
+                if m and os.path.normpath(os.path.join(rel_root, m.group("name"))) in (
+                        *self.planned, MANIFEST):
                     continue  # our stale temporaries: removed under the lock
-                digest = listed.get(rel, False) if isinstance(listed, dict) else False
-                if digest is not False and os.path.isfile(full) and not os.path.islink(full):
-                    if digest is None or digest == sha256_file(Path(full)):
-                        own.add(rel)
+                if rel in listed and os.path.isfile(full) and not os.path.islink(full):
+                    digest = sha256_file(Path(full))
+                    if digest in listed[rel]:
+                        own[rel] = digest
                         continue
                 foreign.add(rel)
         return own, foreign
@@ -430,13 +506,13 @@ class OutputDirectory:
         self._lock = output_lock(self.path / MANIFEST, "output directory")
         self._lock.__enter__()
         try:
-            own, foreign = self._inventory()  # again, now that we hold the lock
-            for rel in sorted(own):
-                with contextlib.suppress(FileNotFoundError):
-                    os.unlink(self.path / rel)
+            self._previous, _ = self._inventory()  # again, now that we hold the lock
             for d in self._dirs():
-                remove_stale_temporaries(self.path / d)
-            self._save_manifest("running", {rel: None for rel in self.planned})
+                names = [os.path.basename(p) for p in (*self.planned, MANIFEST)
+                         if (os.path.dirname(p) or ".") == d]
+                remove_stale_temporaries(self.path / d, names)
+            self._files = {rel: [h] for rel, h in self._previous.items()}
+            self._save_manifest("running")
         except BaseException:
             self._release()
             raise
@@ -445,7 +521,7 @@ class OutputDirectory:
     def _dirs(self) -> list[str]:
         return sorted({"."} | {os.path.dirname(p) or "." for p in self.planned})
 
-    def _save_manifest(self, status: str, files: dict) -> None:
+    def _save_manifest(self, status: str) -> None:
         from importlib.metadata import PackageNotFoundError, version
 
         try:
@@ -455,7 +531,7 @@ class OutputDirectory:
         data = {"created_by": OWNER, "format": MANIFEST_FORMAT, "version": ver,
                 "status": status, "settings": self.settings,
                 "dirs": [d for d in self._dirs() if d != "."],
-                "files": files, "updated": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+                "files": self._files, "updated": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
         text = json.dumps(data, indent=1, sort_keys=True) + "\n"
         atomic_write(self.path / MANIFEST, lambda tmp: Path(tmp).write_text(text))
 
@@ -464,35 +540,54 @@ class OutputDirectory:
         if rel not in self.planned:
             raise ValueError(f"{rel} is not among the planned files")  # a bug, not input
         target = self.path / rel
-        target.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            target.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise OutputError(f"cannot create {target.parent}: {_describe(exc)}") from None
         return target
 
     def write(self, rel: str, writer: Callable[[Path], Any]) -> Path:
-        """Write planned file ``rel`` atomically with ``writer(tmp_path)``."""
-        target = atomic_write(self.file(rel), writer)
-        self.written[rel] = sha256_file(target)
-        return target
+        """Write planned file ``rel`` with ``writer(tmp_path)``: the temporary file's
+        hash goes into the manifest first, then the file is moved into place."""
+        target = self.file(rel)
+
+        def record_then_move(tmp: Path) -> None:
+            writer(tmp)
+            digest = sha256_file(Path(tmp))
+            self._files[rel] = [*self._files.get(rel, [])[-1:], digest]
+            self._save_manifest("running")
+            self.written[rel] = digest
+
+        return atomic_write(target, record_then_move)
 
     def close(self) -> None:
-        """Record the run as complete: the manifest lists what was written."""
+        """Record the run as complete; remove the previous run's files that this run
+        did not write again (they would describe another run)."""
         try:
-            self._save_manifest("complete", dict(self.written))
+            for rel in sorted(set(self._previous) - set(self.written)):
+                with contextlib.suppress(FileNotFoundError):
+                    if sha256_file(self.path / rel) == self._previous[rel]:
+                        os.unlink(self.path / rel)
+            self._files = {rel: [h] for rel, h in self.written.items()}
+            self._save_manifest("complete")
         finally:
             self._release()
 
     def abort(self) -> None:
-        """Record an interrupted run: what it finished stays, listed as the package's."""
+        """Record an interrupted run: everything stays, listed as the package's.
+        Never raises (the error that stopped the run is the one to report)."""
         try:
-            files = {rel: None for rel in self.planned}
-            files.update(self.written)
-            self._save_manifest("interrupted", files)
+            self._save_manifest("interrupted")
+        except Exception:
+            pass
         finally:
             self._release()
 
     def _release(self) -> None:
         if self._lock is not None:
             lock, self._lock = self._lock, None
-            lock.__exit__(None, None, None)
+            with contextlib.suppress(Exception):
+                lock.__exit__(None, None, None)
 
 
 __all__ = ["MANIFEST", "OWNER", "OWNER_ATTR", "OutputDirectory", "atomic_write",

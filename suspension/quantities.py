@@ -46,7 +46,7 @@ def _parse(spec: Any) -> tuple[str, str, Any]:
     if kind not in KINDS:
         raise InputError(f"quantity {spec!r} has unknown kind {kind!r}; kinds are {', '.join(KINDS)}")
     if kind == "frequency":
-        if not arg.isdigit() or not 1 <= int(arg) <= 7:
+        if not (arg.isascii() and arg.isdigit()) or not 1 <= int(arg) <= 7:
             raise InputError(f"quantity {spec!r}: the mode must be 1..7")
         return spec, kind, int(arg) - 1
     if arg not in DOF_NAMES:

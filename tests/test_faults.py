@@ -83,9 +83,9 @@ def _clean_run(samples: int, keep: bool) -> MonteCarloResult:
 # -- SIGKILL at random moments, then resume -------------------------------------
 
 def test_sigkill_at_random_moments_then_resume_is_bit_identical(tmp_path):
-    """At least 20 SIGKILLs of a real `suspension mc` run (checkpoint after every
-    block, responses kept so that checkpoint writes take a good share of the time),
-    each followed by `--resume`; the run that finally completes equals an
+    """At least 20 SIGKILLs of a real `suspension mc` run at random moments (a
+    checkpoint after every block), and 3 more inside a checkpoint write, each
+    followed by `--resume`; the run that finally completes equals an
     uninterrupted one bit for bit, every checkpoint left behind is readable, and no
     temporary or lock file survives the end."""
     samples, keep = 40 * BLOCK, True
@@ -116,7 +116,28 @@ def test_sigkill_at_random_moments_then_resume_is_bit_identical(tmp_path):
             _assert_same(MonteCarloResult.from_netcdf(out), clean)
             out.unlink()
         p.communicate()
-    assert kills >= 20 and mid_write >= 1, (kills, mid_write)
+    # And kills that certainly land inside a checkpoint write: a driver that holds the
+    # finished temporary file for a moment before moving it into place.
+    driver = ("import os, sys, time; import suspension.outputs as o\n"
+              "real = os.replace\n"
+              "def slow(a, b):\n"
+              "    if str(b).endswith('.partial.nc'):\n"
+              "        print('writing', flush=True); time.sleep(30)\n"
+              "    real(a, b)\n"
+              "o.os.replace = slow\n"
+              "from suspension.cli import main; sys.exit(main(sys.argv[1:]))")
+    for _ in range(3):
+        p = subprocess.Popen([sys.executable, "-c", driver, *args, "--resume"], cwd=tmp_path,
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        assert p.stdout.readline().strip() == "writing"
+        assert any(f.name.startswith(".run.nc.partial.nc.") for f in tmp_path.iterdir())
+        p.send_signal(signal.SIGKILL)
+        p.communicate()
+        kills += 1
+        mid_write += 1
+        if partial.exists():
+            RunState.load(partial, None)
+    assert kills >= 23, (kills, mid_write)
     print(f"{kills} kills, {mid_write} during a checkpoint write, {completed} runs completed")
     p = _cli(*args, "--resume", cwd=tmp_path)
     _, err = p.communicate(timeout=240)
@@ -247,7 +268,8 @@ def test_garbage_checkpoint_and_overwrite_starts_over(interrupted):
     partial.write_bytes(os.urandom(5000))
     with pytest.raises(CheckpointError, match="corrupt or truncated"):
         _resume(interrupted)
-    with pytest.raises(CheckpointError, match="holds an interrupted run"):
+    with pytest.raises(CheckpointError, match="is in the way and is not a checkpoint that "
+                                              "can be read; move it, or pass overwrite"):
         monte_carlo(ProbabilisticModel.paper(0.1), FrequencyAnalysis(FREQS), 8 * BLOCK,
                     seed=7, batch_size=250, output=interrupted, keep_responses=True)
     r = monte_carlo(ProbabilisticModel.paper(0.1), FrequencyAnalysis(FREQS), 8 * BLOCK,
@@ -379,8 +401,8 @@ def test_two_concurrent_writers_on_one_output(tmp_path):
 
 def test_disk_full_keeps_the_finished_result_at_a_recovery_path(tmp_path, monkeypatch):
     """An injected ENOSPC at the final write: the result goes to the temporary
-    directory, the error names it, the checkpoint of the run stays for resume, and
-    no temporary file is left beside the output."""
+    directory, the error names it, the run's checkpoint stays for resume (which then
+    only writes the file), and no temporary file is left beside the output."""
     import suspension.outputs as outputs
 
     real = outputs.atomic_write
@@ -404,8 +426,16 @@ def test_disk_full_keeps_the_finished_result_at_a_recovery_path(tmp_path, monkey
                     output=out)
     rec = info.value.recovery_path
     assert rec.parent == rec_dir and rec.exists()
-    _assert_same(MonteCarloResult.from_netcdf(rec), _clean_run(2 * BLOCK, False))
-    assert sorted(p.name for p in out.parent.iterdir()) == []
+    clean = _clean_run(2 * BLOCK, False)
+    _assert_same(MonteCarloResult.from_netcdf(rec), clean)
+    # The run's checkpoint holds every block: once the disk has room, resume only writes.
+    assert sorted(p.name for p in out.parent.iterdir()) == ["run.nc.partial.nc"]
+    monkeypatch.setattr(outputs, "atomic_write", real)
+    lines = []
+    _assert_same(monte_carlo(ProbabilisticModel.paper(0.1), FrequencyAnalysis(FREQS), 2 * BLOCK,
+                             seed=7, output=out, resume=True, log=lines.append), clean)
+    assert lines == [f"resuming {out} from 500 of 500 samples (checkpoint {out}.partial.nc)"]
+    assert sorted(p.name for p in out.parent.iterdir()) == ["run.nc"]
 
 
 def test_disk_full_is_refused_before_computing(tmp_path, monkeypatch):
@@ -548,3 +578,109 @@ def test_kept_responses_go_to_disk_when_there_is_an_output(tmp_path):
     np.testing.assert_array_equal(r.responses, plain.responses)
     np.testing.assert_array_equal(r.percentiles, plain.percentiles)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["r.nc"]
+
+
+# -- what an attacker tried on the engine (each once gave a wrong or lost result) -----
+
+def test_extending_a_run_that_ends_inside_a_block_is_refused(tmp_path):
+    model, a = ProbabilisticModel.paper(0.1), FrequencyAnalysis(FREQS)
+    out = tmp_path / "r.nc"
+    monte_carlo(model, a, 300, seed=7, output=out)
+    with pytest.raises(CheckpointError, match=r"300 samples, which ends inside a block of 250"):
+        monte_carlo(model, a, 900, seed=7, output=out, resume=True)
+    lines = []
+    monte_carlo(model, a, 300, seed=7, output=out, resume=True, log=lines.append)
+    assert "stopped early" not in " ".join(lines)
+
+
+def test_resume_refuses_another_grid_with_the_same_ends_and_size(tmp_path, interrupted):
+    linear = FrequencyAnalysis(np.linspace(FREQS[0], FREQS[-1], FREQS.size))
+    with pytest.raises(CheckpointError, match="points_sha256"):
+        monte_carlo(ProbabilisticModel.paper(0.1), linear, 8 * BLOCK, seed=7, batch_size=250,
+                    output=interrupted, resume=True, keep_responses=True)
+
+
+def test_resume_refuses_another_stopping_rule_or_presentation(tmp_path):
+    model, a = ProbabilisticModel.paper(0.05), FrequencyAnalysis(FREQS)
+    out = tmp_path / "r.nc"
+    monte_carlo(model, a, 4 * BLOCK, seed=1, output=out)
+    with pytest.raises(CheckpointError, match=r"stop_rtol differ"):
+        monte_carlo(model, a, 4 * BLOCK, seed=1, output=out, resume=True, stop_rtol=0.5)
+    with pytest.raises(CheckpointError, match="other percentiles or confidence"):
+        monte_carlo(model, a, 4 * BLOCK, seed=1, output=out, resume=True, confidence=0.9)
+
+
+def test_interruption_after_the_last_block_keeps_everything(tmp_path, monkeypatch):
+    import suspension.montecarlo as mc
+
+    real = mc._finish
+
+    def interrupted_finish(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(mc, "_finish", interrupted_finish)
+    out = tmp_path / "r.nc"
+    model, a = ProbabilisticModel.paper(0.1), FrequencyAnalysis(FREQS)
+    with pytest.raises(RunInterrupted) as info:
+        monte_carlo(model, a, 3 * BLOCK, seed=7, output=out, keep_responses=True)
+    assert info.value.n_done == 3 * BLOCK and info.value.checkpoint.exists()
+    monkeypatch.setattr(mc, "_finish", real)
+    _assert_same(monte_carlo(model, a, 3 * BLOCK, seed=7, output=out, keep_responses=True,
+                             resume=True), _clean_run(3 * BLOCK, True))
+
+
+def test_a_file_put_at_the_output_during_the_run_is_not_replaced(tmp_path, monkeypatch):
+    import suspension.montecarlo as mc
+
+    out = tmp_path / "r.nc"
+    real = mc._finish
+
+    def meanwhile(*args, **kwargs):
+        out.write_text("the user's file, created while the run was computing")
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(mc, "_finish", meanwhile)
+    monkeypatch.setenv("TMPDIR", str(tmp_path / "rec"))
+    (tmp_path / "rec").mkdir()
+    import tempfile
+
+    monkeypatch.setattr(tempfile, "tempdir", None)
+    with pytest.raises(OutputError, match="did not write.*the finished result was saved to"):
+        monte_carlo(ProbabilisticModel.paper(0.1), FrequencyAnalysis(FREQS), 2 * BLOCK, seed=7,
+                    output=out)
+    assert out.read_text().startswith("the user's file")
+    assert len(list((tmp_path / "rec").iterdir())) == 1
+
+
+def test_a_swallowed_interrupt_still_stops_the_run_at_the_next_block(monkeypatch):
+    from suspension import signals
+
+    with signals.handling():
+        monkeypatch.setattr(signals, "_requested", True)  # as if Python had swallowed it
+        with pytest.raises(RunInterrupted) as info:
+            monte_carlo(ProbabilisticModel.paper(0.1), FrequencyAnalysis(FREQS), 8 * BLOCK,
+                        seed=7, batch_size=250)
+    assert info.value.n_done == 2 * BLOCK  # the first block, then one batch
+
+
+def test_resume_with_overwrite_replaces_a_file_without_engine_state(tmp_path):
+    model, a = ProbabilisticModel.paper(0.1), FrequencyAnalysis(FREQS)
+    plain = tmp_path / "plain.nc"
+    monte_carlo(model, a, BLOCK, seed=7).to_netcdf(plain)
+    lines = []
+    r = monte_carlo(model, a, BLOCK, seed=7, output=plain, resume=True, overwrite=True,
+                    log=lines.append)
+    assert r.n_samples == BLOCK and "cannot be resumed; replacing it" in lines[0]
+
+
+def test_free_space_messages_name_the_output_not_its_temporary(tmp_path, monkeypatch):
+    import suspension.outputs as outputs
+
+    monkeypatch.setattr(outputs, "free_bytes", lambda path: 1000)
+    import xarray as xr
+
+    from suspension.netcdf import write_netcdf
+
+    with pytest.raises(ResourceError, match=r"output .*/r\.nc needs about .* 1 kB free"):
+        write_netcdf(xr.Dataset({"x": (("i",), np.zeros(1000))}), tmp_path / "r.nc")
+    assert list(tmp_path.iterdir()) == []

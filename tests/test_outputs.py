@@ -238,3 +238,174 @@ def test_study_too_large_for_memory_is_refused_before_touching_the_directory(tmp
     with pytest.raises(ResourceError, match=r"needs about .* of memory \(1000000000 samples"):
         study.run_paper_study(tmp_path / "s", n_samples=10**9)
     assert list(tmp_path.iterdir()) == []
+
+
+# -- what an attacker tried (each once destroyed or lost something) -----------------
+
+def test_study_never_replaces_a_user_file_inside_its_subdirectories(tmp_path, fake_study):
+    (tmp_path / "results").mkdir()
+    (tmp_path / "results" / "frf_delta_0.05.nc").write_text("MINE")
+    with pytest.raises(OutputError, match=r"holds results/frf_delta_0.05.nc, which suspension "
+                                          r"did not write.*not even with --overwrite"):
+        fake_study(tmp_path, n_samples=20, overwrite=True)
+    assert (tmp_path / "results" / "frf_delta_0.05.nc").read_text() == "MINE"
+
+
+@pytest.mark.parametrize("make", ["symlink", "file", "readonly"])
+def test_study_refuses_subdirectories_it_cannot_write_into_safely(tmp_path, fake_study, make):
+    out, outside = tmp_path / "study", tmp_path / "outside"
+    out.mkdir()
+    outside.mkdir()
+    (outside / "frf_delta_0.05.nc").write_text("THESIS")
+    if make == "symlink":
+        (out / "results").symlink_to(outside)
+        message = "results is a symbolic link"
+    elif make == "file":
+        (out / "results").write_text("a file")
+        message = "results is not a directory"
+    else:
+        if os.geteuid() == 0:
+            pytest.skip("root writes into read-only directories")
+        (out / "results").mkdir()
+        os.chmod(out / "results", 0o500)
+        message = "cannot write"
+    before = _tree(tmp_path)
+    with pytest.raises(OutputError, match=message):
+        fake_study(out, n_samples=20, overwrite=True)
+    assert _tree(tmp_path) == before
+
+
+def test_manifest_entries_without_a_verified_hash_vouch_for_nothing(tmp_path, fake_study):
+    out = tmp_path / "study"
+    out.mkdir()
+    (out / "thesis.tex").write_text("chapter 1")
+    (out / "report.md").write_text("my notes")
+    (out / MANIFEST).write_text(json.dumps({"created_by": "suspension", "format": 2,
+                                            "files": {"thesis.tex": None, "report.md": None}}))
+    with pytest.raises(OutputError, match="holds report.md, which suspension did not write"):
+        fake_study(out, n_samples=20, overwrite=True)
+    assert (out / "thesis.tex").read_text() == "chapter 1"
+    assert (out / "report.md").read_text() == "my notes"
+
+
+def test_killed_study_then_user_edits_then_rerun_keeps_the_edits(tmp_path):
+    """A study killed after its first file (its manifest says running); the user then
+    puts files at two planned paths; the rerun refuses rather than delete them."""
+    out = tmp_path / "study"
+    d = OutputDirectory(out, study.STUDY_FILES, {}).open()
+    d.write("results/frf_delta_0.05.nc", lambda tmp: _ds().to_netcdf(tmp, engine="h5netcdf"))
+    d._release()  # killed: no close, no abort
+    (out / "report.md").write_text("annotated")
+    (out / "figures").mkdir(exist_ok=True)
+    (out / "figures" / "fig3_convergence.png").write_text("mine")
+    with pytest.raises(OutputError, match="which suspension did not write"):
+        OutputDirectory(out, study.STUDY_FILES, {}, overwrite=True)
+    # the package's own file from the killed run is recognised
+    (out / "report.md").unlink()
+    (out / "figures" / "fig3_convergence.png").unlink()
+    again = OutputDirectory(out, study.STUDY_FILES, {}).open()
+    assert set(again._previous) == {"results/frf_delta_0.05.nc"}
+    again.abort()
+
+
+def test_previous_study_survives_until_each_file_is_replaced(tmp_path, monkeypatch, fake_study):
+    out = tmp_path / "study"
+    fake_study(out, n_samples=20)
+    old = _tree(out)
+
+    def dies(target, n, seed, progress, log, t_start):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(study, "_study", dies)
+    with pytest.raises(KeyboardInterrupt):
+        study.run_paper_study(out, n_samples=30)
+    now = _tree(out)
+    assert {k: now[k] for k in old if k != MANIFEST} == {k: v for k, v in old.items()
+                                                          if k != MANIFEST}
+
+
+def test_stale_temporaries_of_other_names_are_not_the_study_s(tmp_path, fake_study):
+    keep = tmp_path / f".thesis.tex.{'c' * 32}.tmp"
+    keep.write_text("user's")
+    ours = tmp_path / f".report.md.{'d' * 32}.tmp"
+    ours.write_text("left by a killed study")
+    with pytest.raises(OutputError, match=r"\.thesis\.tex\."):
+        fake_study(tmp_path, n_samples=20)
+    fake_study(tmp_path, n_samples=20, overwrite=True)
+    assert keep.read_text() == "user's" and not ours.exists()
+
+
+@pytest.mark.parametrize("kind", ["symlink", "foreign"])
+def test_lock_path_is_never_followed_or_truncated(tmp_path, kind):
+    victim = tmp_path / "precious.txt"
+    victim.write_text("precious")
+    lock = tmp_path / ".r.nc.lock"
+    if kind == "symlink":
+        lock.symlink_to(victim)
+    else:
+        lock.write_text("my own file named like a lock")
+    with pytest.raises(OutputError, match="in the way of the package's lock"):
+        with output_lock(tmp_path / "r.nc"):
+            pass
+    assert victim.read_text() == "precious" and os.path.lexists(lock)
+
+
+def test_a_derived_dataset_saved_elsewhere_is_the_user_s(tmp_path):
+    own = write_netcdf(_ds(), tmp_path / "mc.nc")
+    derived = tmp_path / "thesis_ch4.nc"
+    xr.open_dataset(own, engine="h5netcdf").assign_attrs(notes="mine").to_netcdf(
+        derived, engine="h5netcdf")
+    assert is_own_result(own) and not is_own_result(derived)
+    with pytest.raises(OutputError, match="did not write"):
+        write_netcdf(_ds(), derived)
+
+
+def test_names_too_long_for_the_temporary_file_are_refused_up_front(tmp_path):
+    with pytest.raises(OutputError, match="the name is too long"):
+        check_output_file(tmp_path / ("a" * 226 + ".nc"))
+    check_output_file(tmp_path / ("a" * 200 + ".nc"))
+
+
+def test_checkpoint_names_are_reserved(tmp_path):
+    with pytest.raises(OutputError, match=r"has the name of a run's checkpoint"):
+        check_output_file(tmp_path / "a.nc.partial.nc")
+
+
+def test_atomic_write_turns_hdf5_runtime_errors_into_output_errors(tmp_path):
+    def h5_fails(tmp):
+        Path(tmp).write_text("half")
+        raise RuntimeError("Can't write data (file write failed)")
+
+    with pytest.raises(OutputError, match="cannot write .*r.nc: Can't write data"):
+        atomic_write(tmp_path / "r.nc", h5_fails)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_abort_never_hides_the_error_that_stopped_the_run(tmp_path, monkeypatch):
+    d = OutputDirectory(tmp_path / "s", ["report.md"], {}).open()
+    import suspension.outputs as outputs
+
+    def full(path, writer):
+        raise OutputError("No space left on device")
+
+    monkeypatch.setattr(outputs, "atomic_write", full)
+    d.abort()  # must not raise
+    with output_lock(tmp_path / "s" / MANIFEST):  # and the lock is released
+        pass
+
+
+def test_cli_plot_never_overwrites_its_result_or_a_user_png(tmp_path):
+    def run(*args):
+        return subprocess.run([sys.executable, "-m", "suspension", "frf", *args], cwd=tmp_path,
+                              capture_output=True, text=True, timeout=120)
+
+    r = run("--out", "result.png", "--plot")
+    assert r.returncode == 2 and "over the result" in r.stderr
+    (tmp_path / "frf.png").write_bytes(b"\x89PNG\r\n\x1a\n" + b"user's figure")
+    r = run("--plot")
+    assert r.returncode == 2 and "figure" in r.stderr and "did not write" in r.stderr
+    assert (tmp_path / "frf.png").read_bytes().endswith(b"user's figure")
+    (tmp_path / "frf.png").unlink()
+    assert run("--plot").returncode == 0
+    assert run("--plot").returncode == 0  # our own figure is replaced
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["frf.nc", "frf.png"]
