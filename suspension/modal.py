@@ -168,7 +168,7 @@ def modes(params: Parameters, backend: str = "numpy") -> ModalResult:
     Examples
     --------
     >>> m = modes(Parameters.paper())
-    >>> [round(float(f), 2) for f in m.freqs_hz[:3]], list(m.labels[:3])
+    >>> [round(float(f), 2) for f in m.freqs_hz[:3]], [str(s) for s in m.labels[:3]]
     ([0.85, 1.04, 1.19], ['plate heave', 'plate pitch', 'plate roll'])
     """
     params = _check_params(params)

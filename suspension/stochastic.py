@@ -92,7 +92,7 @@ class ProbabilisticModel:
     Examples
     --------
     >>> m = ProbabilisticModel.paper(delta=0.05)
-    >>> m.variables[:2], m.shape("K_dd")
+    >>> m.variables[:2], round(m.shape("K_dd"), 9)
     (('K_dd', 'K_di'), 400.0)
     """
 
