@@ -29,7 +29,7 @@ from suspension.errors import (
     ParameterError,
     SuspensionError,
 )
-from suspension.analyses import FrequencyAnalysis, ModalAnalysis, TransientAnalysis
+from suspension.analyses import Analysis, FrequencyAnalysis, ModalAnalysis, TransientAnalysis
 from suspension.frf import PAPER_LOAD, FrequencyResult, frf
 from suspension.modal import ModalResult, modes
 from suspension.model import force, matrices, road_input_matrices
@@ -38,6 +38,7 @@ from suspension.statics import EquilibriumResult, equilibrium
 from suspension.montecarlo import MonteCarloResult, monte_carlo
 from suspension.stochastic import DELTA_MAX, PAPER_VARIABLES, ProbabilisticModel
 from suspension.transient import TransientResult, transient
+from suspension.ride import RideAnalysis
 
 try:
     __version__ = version("suspension")
@@ -45,6 +46,8 @@ except PackageNotFoundError:  # pragma: no cover - running from a bare source tr
     __version__ = "0+unknown"
 
 __all__ = [
+    "Analysis",
+    "RideAnalysis",
     "DELTA_MAX",
     "PAPER_VARIABLES",
     "FrequencyAnalysis",

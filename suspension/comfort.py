@@ -31,6 +31,8 @@ from suspension.model import _check_params
 from suspension.parameters import Parameters, real_array, show
 from suspension.road import ISO8608_GD0, TRACK, iso8608_psd
 
+CORNERS = ("dd", "di", "td", "ti")
+
 #: ISO 8041 parameters of Wk: (f1, Q1, f2, Q2, f3, f4, Q4, f5, Q5, f6, Q6), Hz.
 WK = (0.4, 1 / np.sqrt(2), 100.0, 1 / np.sqrt(2), 12.5, 12.5, 0.63, 2.37, 0.91, 3.35, 0.91)
 
@@ -159,17 +161,54 @@ def ride_comfort(params: Parameters, road_class: str, speed_mps: float,
     -------
     ComfortResult
     """
-    _check_params(params)
+    sp = road_spectra(params, road_class, speed_mps, seat_xy_m, freqs_hz, waviness,
+                      responses=("seat",))
+    f, S_a = sp.freqs_hz, sp.seat_acceleration
+    psd_w = np.abs(wk(f)) ** 2 * S_a
+    a_w = np.sqrt(np.trapezoid(psd_w, f, axis=-1))
+    a_rms = np.sqrt(np.trapezoid(S_a, f, axis=-1))
+    if params.n_samples is None:
+        a_w, a_rms, psd_w = a_w[0], a_rms[0], psd_w[0]
+    return ComfortResult(a_w=a_w, a_rms=a_rms, freqs_hz=f, psd_weighted=psd_w)
+
+
+#: Default integration grid of the stationary ride responses, Hz.
+RIDE_FREQS_HZ = (0.3, 80.0, 2000)
+
+
+@dataclass(frozen=True)
+class RoadSpectra:
+    """One-sided PSDs (per Hz) of ride responses to a stationary ISO 8608 road.
+
+    Attributes
+    ----------
+    freqs_hz : ndarray (nf,)
+    seat_acceleration : ndarray (n, nf) or None
+        Vertical acceleration of the seat point, (m/s^2)^2/Hz (unweighted).
+    tire_load : ndarray (n, nf, 4) or None
+        Dynamic tire force of each corner (dd, di, td, ti), N^2/Hz.
+    travel : ndarray (n, nf, 4) or None
+        Suspension (strut) deflection of each corner, m^2/Hz.
+    """
+
+    freqs_hz: np.ndarray
+    seat_acceleration: np.ndarray | None
+    tire_load: np.ndarray | None
+    travel: np.ndarray | None
+
+
+def check_ride_inputs(road_class: Any, speed_mps: Any, seat_xy_m: Any, freqs_hz: Any,
+                      waviness: Any) -> tuple[str, float, tuple[float, float], np.ndarray, float]:
+    """Validate the road and drive of a stationary ride computation."""
     speed = _number("speed_mps", speed_mps, "a speed in m/s, > 0")
     if not speed > 0:
         raise InputError(f"speed_mps is {speed_mps!r}; it must be > 0")
-    speed_mps = speed
     if not isinstance(road_class, str) or road_class not in ISO8608_GD0:
         raise InputError(f"road_class is {show(road_class)}; it must be one of A..H")
-    waviness = _number("waviness", waviness, "the ISO 8608 exponent w, a number > 0")
-    if not waviness > 0:
-        raise InputError(f"waviness is {waviness:g}; the ISO 8608 exponent w must be > 0")
-    f = check_frequencies(np.geomspace(0.3, 80.0, 2000) if freqs_hz is None else freqs_hz)
+    w = _number("waviness", waviness, "the ISO 8608 exponent w, a number > 0")
+    if not w > 0:
+        raise InputError(f"waviness is {w:g}; the ISO 8608 exponent w must be > 0")
+    f = check_frequencies(np.geomspace(*RIDE_FREQS_HZ) if freqs_hz is None else freqs_hz)
     if f[0] <= 0 or f.size < 2:
         raise InputError("freqs_hz must be at least two frequencies above 0 Hz")
     if np.any(np.diff(f) <= 0):
@@ -178,23 +217,61 @@ def ride_comfort(params: Parameters, road_class: str, speed_mps: float,
     if xy.shape != (2,) or not np.all(np.isfinite(xy)):
         raise InputError(f"seat_xy_m is {show(seat_xy_m)}; it must be two finite numbers "
                          "(x, y) in m")
-    x_s, y_s = float(xy[0]), float(xy[1])
+    return road_class, speed, (float(xy[0]), float(xy[1])), f, w
+
+
+def road_spectra(params: Parameters, road_class: str, speed_mps: float,
+                 seat_xy_m: tuple[float, float] = (0.0, 0.0), freqs_hz=None,
+                 waviness: float = 2.0, responses=("seat", "tire_load", "travel"),
+                 backend: str = "numpy") -> RoadSpectra:
+    """Stationary response spectra to an ISO 8608 road: the rear wheels follow the
+    front ones with the wheelbase delay, the left and right tracks are independent
+    with the same PSD ``S_z(f) = Gd(f / v) / v``.
+
+    For each wheel input ``c`` the FRFs ``H`` of the 7 DOFs give the seat
+    acceleration ``-w^2 (H_ss + y H_xx - x H_yy)``, the dynamic tire force of
+    corner ``k``, ``(Kn_k + i w Rn_k)(delta_kc - H_k)``, and the strut deflection
+    ``H_ss + y_k H_xx - x_k H_yy - H_k``; each track sums its two wheels with their
+    delays ``exp(i w x_c / v)``, and ``S = (|T_right|^2 + |T_left|^2) S_z``.
+    Batched over parameter samples.
+    """
+    _check_params(params)
+    road_class, speed_mps, (x_s, y_s), f, waviness = check_ride_inputs(
+        road_class, speed_mps, seat_xy_m, freqs_hz, waviness)
+    n = params.n_samples or 1
     w = 2 * np.pi * f
-    # Road PSD in time at speed v: S_z(f) = Gd(f / v) / v (m^2/Hz), the same on both tracks.
     S_z = iso8608_psd(road_class, f / speed_mps, waviness) / speed_mps
-    tracks = [np.zeros((params.n_samples or 1, f.size), dtype=complex) for _ in range(2)]
-    for k, c in enumerate(("dd", "di", "td", "ti")):
-        H = frf(params, f, road={f"z0_{c}": 1.0}, output="acceleration").H
+    want = set(responses)
+    seat = [np.zeros((n, f.size), dtype=complex) for _ in range(2)] if "seat" in want else None
+    tire = [np.zeros((n, f.size, 4), dtype=complex) for _ in range(2)] if "tire_load" in want else None
+    travel = [np.zeros((n, f.size, 4), dtype=complex) for _ in range(2)] if "travel" in want else None
+    corner_xy = [tuple(np.atleast_1d(v)[:, None] for v in params.corner_xy(c)) for c in CORNERS]
+    Kn = np.stack([np.broadcast_to(np.atleast_1d(getattr(params, f"Kn_{c}")), (n,))
+                   for c in CORNERS], axis=-1)[:, None, :]
+    Rn = np.stack([np.broadcast_to(np.atleast_1d(getattr(params, f"Rn_{c}")), (n,))
+                   for c in CORNERS], axis=-1)[:, None, :]
+    for k, c in enumerate(CORNERS):
+        H = frf(params, f, road={f"z0_{c}": 1.0}, output="displacement", backend=backend).H
         H = H if H.ndim == 3 else H[None]
-        seat = seat_acceleration(H, x_s, y_s)  # (n, nf)
-        x_c = np.asarray(params.corner_xy(c)[0])
+        x_c = corner_xy[k][0]
         # This wheel meets a point of the road x_c / v earlier than the CG does.
-        delay = np.exp(1j * w[None, :] * (np.atleast_1d(x_c)[:, None] / speed_mps))
-        tracks[TRACK[c]] += seat * delay
-    S_a = (np.abs(tracks[0]) ** 2 + np.abs(tracks[1]) ** 2) * S_z
-    psd_w = np.abs(wk(f)) ** 2 * S_a
-    a_w = np.sqrt(np.trapezoid(psd_w, f, axis=-1))
-    a_rms = np.sqrt(np.trapezoid(S_a, f, axis=-1))
-    if params.n_samples is None:
-        a_w, a_rms, psd_w = a_w[0], a_rms[0], psd_w[0]
-    return ComfortResult(a_w=a_w, a_rms=a_rms, freqs_hz=f, psd_weighted=psd_w)
+        delay = np.exp(1j * w[None, :] * (x_c / speed_mps))
+        t = TRACK[c]
+        if seat is not None:
+            seat[t] += -(w**2)[None, :] * seat_acceleration(H, x_s, y_s) * delay
+        if tire is not None:
+            deflection = -H[..., :4]
+            deflection[..., k] += 1.0
+            tire[t] += (Kn + 1j * w[None, :, None] * Rn) * deflection * delay[..., None]
+        if travel is not None:
+            plate = np.stack([H[..., 4] + y[..., :] * H[..., 5] - x * H[..., 6]
+                              for x, y in corner_xy], axis=-1)
+            travel[t] += (plate - H[..., :4]) * delay[..., None]
+
+    def psd(pair, extra):
+        if pair is None:
+            return None
+        return (np.abs(pair[0]) ** 2 + np.abs(pair[1]) ** 2) * S_z.reshape((1, -1) + extra)
+
+    return RoadSpectra(freqs_hz=f, seat_acceleration=psd(seat, ()),
+                       tire_load=psd(tire, (1,)), travel=psd(travel, (1,)))

@@ -21,10 +21,12 @@ function's analytic indices.
 from __future__ import annotations
 
 import warnings
+from typing import Any
 from dataclasses import dataclass
 import numpy as np
 from scipy.stats import norm
 
+from suspension.analyses import Analysis, check_analysis, response_of
 from suspension.errors import InputError, ResourceError
 from suspension.outputs import available_memory_bytes, size_text
 from suspension.quantities import Quantities
@@ -158,9 +160,35 @@ def _evaluate_rows(model: ProbabilisticModel, quantities: Quantities, values: np
     return quantities.evaluate(model.parameters(values), backend=backend)
 
 
+class AnalysisQuantities:
+    """Any :class:`suspension.Analysis` as quantities: one per component, a scalar
+    when the analysis has one point, else a curve over its points (indices per
+    point, as ``frf:DOF`` gives per frequency)."""
+
+    def __init__(self, analysis: Any) -> None:
+        self.analysis = check_analysis(analysis)
+        self.points = np.asarray(analysis.points)
+        self.freqs_hz = self.points if self.points.size > 1 else np.zeros(1)
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(self.analysis.components)
+
+    def is_curve(self, name: str) -> bool:
+        return self.points.size > 1
+
+    def coords(self, name: str) -> np.ndarray | None:
+        return self.points if self.points.size > 1 else None
+
+    def evaluate(self, params, backend: str = "numpy") -> dict[str, np.ndarray]:
+        y, _ = response_of(self.analysis, params, backend)
+        return {c: (y[:, 0, k] if self.points.size == 1 else y[:, :, k])
+                for k, c in enumerate(self.analysis.components)}
+
+
 def sobol_indices(
     model: ProbabilisticModel,
-    quantities: Quantities,
+    quantities: Quantities | Analysis,
     n_base: int = 1024,
     seed: int = 0,
     bootstrap: int = 200,
@@ -178,8 +206,10 @@ def sobol_indices(
     ----------
     model : ProbabilisticModel
         The variables with delta > 0 are the factors (D of them).
-    quantities : Quantities
-        What to compute for each model run.
+    quantities : Quantities or Analysis
+        What to compute for each model run: quantities by name, or any
+        :class:`suspension.Analysis` (one set of indices per component, over its
+        points when it has several, e.g. a :class:`~suspension.RideAnalysis`).
     n_base : int
         Base sample size N (>= 32; a power of 2 suits the Sobol' sequence);
         ``N (D + 2)`` runs are made.
@@ -205,7 +235,10 @@ def sobol_indices(
     if not isinstance(model, ProbabilisticModel):
         raise TypeError(f"model is a {type(model).__name__}; it must be a ProbabilisticModel")
     if not isinstance(quantities, Quantities):
-        raise TypeError(f"quantities is a {type(quantities).__name__}; it must be a Quantities")
+        if not isinstance(quantities, Analysis):
+            raise TypeError(f"quantities is a {type(quantities).__name__}; it must be a "
+                            "Quantities or an Analysis (suspension.Analysis)")
+        quantities = AnalysisQuantities(quantities)
     if isinstance(n_base, bool) or not isinstance(n_base, (int, np.integer)) or n_base < MIN_BASE:
         raise InputError(f"n_base is {n_base!r}; the estimators need an integer >= {MIN_BASE}")
     seed = check_seed(seed)
@@ -260,4 +293,7 @@ def _memory_estimate(q: Quantities, n: int, d: int, bootstrap: int, batch: int) 
     total += 3 * rows * p * 8 + n * (2 + 2 * d) * p * 8
     total += (bootstrap + 1) * (n + (2 + 2 * d) * p) * 8
     total += 5 * min(batch, rows) * len(q.freqs_hz) * 7 * 16 + 32_000_000
+    if isinstance(q, AnalysisQuantities):  # one batch of the analysis's responses
+        a = q.analysis
+        total += 5 * min(batch, rows) * len(a.points) * len(a.components) * 8
     return int(total)

@@ -1,0 +1,188 @@
+"""Ride measures (comfort, road holding, suspension travel) against independent
+computations: a quarter-car closed form, the time domain on generated roads, statics."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.stats import norm
+
+import suspension as s
+from suspension import InputError, Parameters, transient
+from suspension.comfort import ride_comfort
+from suspension.ride import RideAnalysis, static_tire_loads
+from suspension.road import ISO8608_GD0, N0, iso8608_profile, wheel_inputs
+from suspension.stochastic import BLOCK, ProbabilisticModel
+
+CORNERS = ("dd", "di", "td", "ti")
+
+
+def _quarter_cars(Rn=0.0) -> Parameters:
+    """A platform that is four identical quarter cars for inputs without warp: equal
+    arms, I_xx = M_s b^2 and I_yy = M_s e^2 (roll and pitch see M_s / 4 per corner,
+    as heave does)."""
+    p = Parameters.paper()
+    b, e = 1.0, 1.0
+    return p.replace(e_d=e, e_t=e, I_xx=p.M_s * b**2, I_yy=p.M_s * e**2,
+                     **{f"b_{c}": b for c in CORNERS}, **{f"Rn_{c}": Rn for c in CORNERS})
+
+
+def test_quarter_car_closed_form_for_tire_load_and_travel():
+    """Road velocity white (ISO 8608, w = 2): one-sided PSD S_v = (2 pi)^2 C with
+    S_z = C / f^2, C = Gd(n0) n0^2 v. For the quarter car (m_s, m_u, k, c, k_t, no tire
+    damping) the covariance (Lyapunov) equation gives, with q = S_v / 2,
+
+        E[(z_s - z_u)^2] = q (m_s + m_u) / (2 c),
+        E[F_t^2] = q [c^2 k_t (m_s + m_u)^2 + k^2 (m_s + m_u)^3
+                     - 2 k k_t m_s m_u (m_s + m_u) + k_t^2 m_s^2 m_u] / (2 c m_s^2),
+
+    the classic result that the working space depends on the damper alone. At a speed
+    where the wheelbase delay vanishes (1e7 m/s) the platform's corners are these
+    quarter cars with m_s = M_s / 4; the grid 1e-3..3e4 Hz leaves out < 1e-4 of F_t."""
+    p = _quarter_cars()
+    v = 1e7
+    ride = RideAnalysis("C", v, freqs_hz=np.geomspace(1e-3, 3e4, 40000))
+    m = ride.measures(p)
+    ms, mu, k, c, kt = p.M_s / 4, p.M_dd, p.K_dd, p.R_dd, p.Kn_dd
+    q = 0.5 * (2 * np.pi) ** 2 * ISO8608_GD0["C"] * N0**2 * v
+    travel = np.sqrt(q * (ms + mu) / (2 * c))
+    force = np.sqrt(q * (c**2 * kt * (ms + mu) ** 2 + k**2 * (ms + mu) ** 3
+                         - 2 * k * kt * ms * mu * (ms + mu) + kt**2 * ms**2 * mu)
+                    / (2 * c * ms**2))
+    static = p.g * (ms + mu)
+    for corner in CORNERS:
+        assert float(m[f"travel_{corner}"][0]) == pytest.approx(travel, rel=2e-3)
+        assert float(m[f"tire_load_{corner}"][0]) == pytest.approx(force / static, rel=2e-3)
+
+
+def test_static_tire_loads_carry_the_weight_by_the_lever_rule():
+    p = Parameters.paper()
+    load = static_tire_loads(p)[0]
+    total = p.g * (p.M_s + p.M_dd + p.M_di + p.M_td + p.M_ti)
+    assert load.sum() == pytest.approx(total, rel=1e-12)
+    front = p.g * (p.M_s * p.e_t / (p.e_d + p.e_t) / 2 + p.M_dd)
+    assert load[0] == pytest.approx(front, rel=1e-9)
+
+
+def _drive(p, road_class, v, t, seed, f_lo, f_hi):
+    prof = iso8608_profile(road_class, seed=seed, n_min=f_lo / v, n_max=f_hi / v, n_waves=500)
+    z0, dz0 = wheel_inputs(prof, t, v, p)
+    r = transient(p, t, U0="static", z0=z0, dz0=dz0, derivatives=True)
+    static = static_tire_loads(p)[0]
+    Kn = np.array([getattr(p, f"Kn_{c}") for c in CORNERS])
+    Rn = np.array([getattr(p, f"Rn_{c}") for c in CORNERS])
+    Ln = np.array([getattr(p, f"Ln_{c}") for c in CORNERS])
+    tire = Kn * (Ln - (r.U[:, :4] - z0)) + Rn * (dz0 - r.dU[:, :4])  # compression force
+    plate = np.stack([r.U[:, 4] + p.corner_xy(c)[1] * r.U[:, 5] - p.corner_xy(c)[0] * r.U[:, 6]
+                      for c in CORNERS], axis=-1)
+    travel = plate - r.U[:, :4]
+    return tire - static, travel - travel.mean(axis=0)
+
+
+def test_time_domain_drives_agree_with_the_spectral_measures():
+    """Two 60 s drives over class C at 20 m/s, simulated in the time domain, against
+    the spectral RMS of the same band. A realisation's RMS scatters by about
+    1 / (2 sqrt(B T)), B = (int S)^2 / int S^2; the mean of two must lie within
+    three of its standard errors."""
+    p = Parameters.paper()
+    v, f_lo, f_hi, skip, dt = 20.0, 0.3, 50.0, 10.0, 0.002
+    t = np.arange(0.0, 60.0 + 1e-9, dt)
+    keep = t >= skip
+    runs = [_drive(p, "C", v, t, seed, f_lo, f_hi) for seed in (1, 2)]
+    ride = RideAnalysis("C", v, freqs_hz=np.geomspace(f_lo, f_hi, 4000))
+    m = ride.measures(p)
+    from suspension.comfort import road_spectra
+
+    sp = road_spectra(p, "C", v, freqs_hz=ride.freqs_hz)
+    static = static_tire_loads(p)[0]
+    for k, c in enumerate(CORNERS):
+        for name, series, psd, scale in (
+                ("tire_load", 0, sp.tire_load[0, :, k], static[k]),
+                ("travel", 1, sp.travel[0, :, k], 1.0)):
+            f = sp.freqs_hz
+            B = np.trapezoid(psd, f) ** 2 / np.trapezoid(psd**2, f)
+            sigma = 0.5 / np.sqrt(B * (t[-1] - skip))
+            rms = [np.sqrt(np.mean(run[series][keep, k] ** 2)) / scale for run in runs]
+            ratio = np.mean(rms) / float(m[f"{name}_{c}"][0])
+            assert abs(ratio - 1) < 3 * sigma / np.sqrt(len(runs)), (name, c, ratio, sigma)
+
+
+def test_lift_off_probability_is_the_share_of_time_without_load():
+    """On a poor road (class E at 20 m/s) the tires leave the road a few per cent of
+    the time; the Gaussian probability Phi(-1/ratio) matches the time fraction in
+    which the linear dynamic load falls below minus the static load."""
+    p = Parameters.paper()
+    v, f_lo, f_hi, skip, dt = 20.0, 0.3, 50.0, 5.0, 0.002
+    t = np.arange(0.0, 120.0 + 1e-9, dt)
+    dyn, _ = _drive(p, "E", v, t, 3, f_lo, f_hi)
+    m = RideAnalysis("E", v, freqs_hz=np.geomspace(f_lo, f_hi, 4000)).measures(p)
+    static = static_tire_loads(p)[0]
+    for k, c in enumerate(CORNERS):
+        share = np.mean(dyn[t >= skip, k] < -static[k])
+        prob = float(m[f"lift_off_{c}"][0])
+        assert 0.005 < prob < 0.3
+        # about 1/(B T) independent stretches; generous: a factor 1.5 either way
+        assert prob / 1.5 < share < prob * 1.5, (c, share, prob)
+
+
+def test_comfort_measure_is_ride_comfort_and_probabilities_follow_the_normal_law():
+    p = Parameters.paper()
+    ride = RideAnalysis("D", 25.0, seat_xy_m=(0.5, -0.3), rattle_space_m=0.05)
+    m = ride.measures(p)
+    assert float(m["a_w"][0]) == pytest.approx(
+        float(ride_comfort(p, "D", 25.0, seat_xy_m=(0.5, -0.3)).a_w), rel=1e-12)
+    for c in CORNERS:
+        assert float(m[f"travel_exceed_{c}"][0]) == pytest.approx(
+            2 * norm.sf(0.05 / float(m[f"travel_{c}"][0])), rel=1e-9)
+    # four times the road PSD (one class up): RMS twice, ratios too
+    m_e = RideAnalysis("E", 25.0, seat_xy_m=(0.5, -0.3)).measures(p)
+    for name in ("a_w", "tire_load_dd", "travel_ti"):
+        assert float(m_e[name][0]) == pytest.approx(2 * float(m[name][0]), rel=1e-9)
+
+
+def test_batched_measures_equal_one_by_one():
+    model = ProbabilisticModel.paper(0.1)
+    values = model.sample_values(0, 5, 3, "mc", 5)
+    params = model.parameters(values)
+    ride = RideAnalysis("C", 20.0)
+    batch = ride.evaluate(params)[0]
+    for i in range(5):
+        np.testing.assert_allclose(batch[i], ride.evaluate(params.sample(i))[0][0], rtol=1e-12)
+
+
+def test_ride_analysis_through_the_engine_and_sobol():
+    ride = RideAnalysis("C", 20.0, freqs_hz=np.geomspace(0.3, 80, 400))
+    model = ProbabilisticModel.paper(0.05)
+    a = s.monte_carlo(model, ride, 2 * BLOCK + 10, seed=4, batch_size=250)
+    b = s.monte_carlo(model, ride, 2 * BLOCK + 10, seed=4, batch_size=5000)
+    np.testing.assert_array_equal(a.mean, b.mean)
+    np.testing.assert_array_equal(a.percentiles, b.percentiles)
+    assert a.mean.shape == (1, 13) and a.units[0] == "m/s^2" and a.component_dim == "measure"
+    from suspension.sensitivity import sobol_indices
+
+    r = sobol_indices(model, ride, n_base=64, seed=2, bootstrap=20)
+    st = r.indices["tire_load_dd"].ST
+    assert st.shape == (16,)
+    # The loaded front tire's road holding is governed by its own tire and damper.
+    top = {r.variables[j] for j in np.argsort(-st)[:3]}
+    assert top & {"Kn_dd", "Rn_dd", "R_dd", "K_dd"}
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"road_class": "Z"}, "road_class is 'Z'"),
+    ({"speed_mps": -1.0}, "speed_mps is -1.0"),
+    ({"speed_mps": "20"}, "speed_mps"),
+    ({"rattle_space_m": 0.0}, "rattle_space_m is 0.0"),
+    ({"seat_xy_m": (0.0,)}, "seat_xy_m"),
+])
+def test_bad_ride_settings_are_refused(kwargs, message):
+    args = {"road_class": "C", "speed_mps": 20.0, **kwargs}
+    with pytest.raises(InputError, match=message):
+        RideAnalysis(**args)
+
+
+def test_a_tire_that_carries_nothing_at_rest_has_no_ride_measures():
+    for change in ({"g": 0.0}, {"g": 0.0, "L_dd": 0.0, "Ln_dd": 0.0}):
+        p = Parameters.paper().replace(**change)
+        with pytest.raises(s.ParameterError, match=r"the dd tire carries .* N at rest"):
+            RideAnalysis("C", 20.0).evaluate(p)
