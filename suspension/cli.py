@@ -345,57 +345,63 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
 
 
 def _cmd_comfort(args: argparse.Namespace) -> int:
+    """Ride measures on an ISO 8608 road: nominal, and with dispersions their
+    distribution from the Monte Carlo engine (convergence, bands, checkpoints, Dask)."""
     import xarray as xr
 
-    from suspension.comfort import REACTIONS, reaction, ride_comfort
+    from suspension.comfort import REACTIONS, reaction, road_spectra, wk
+    from suspension.ride import RideAnalysis
 
     sc = _scenario(args)
     out = _outputs(args)
-    nominal = ride_comfort(sc.params(), sc.road_class, sc.speed_mps, seat_xy_m=sc.seat_xy_m)
+    ride = RideAnalysis(sc.road_class, sc.speed_mps, seat_xy_m=sc.seat_xy_m,
+                        rattle_space_m=sc.rattle_space_m)
+    p = sc.params()
+    nominal = {k: float(v[0]) for k, v in ride.measures(p).items()}
     print(f"ISO 8608 class {sc.road_class} at {sc.speed_mps:g} m/s, seat at "
-          f"({sc.seat_xy_m[0]:g}, {sc.seat_xy_m[1]:g}) m: a_w = {float(nominal.a_w):.4f} m/s^2 "
-          f"({reaction(float(nominal.a_w))}), unweighted {float(nominal.a_rms):.4f} m/s^2")
-    data = {"psd_weighted_nominal": (("frequency",), nominal.psd_weighted),
-            "a_w_nominal": ((), float(nominal.a_w))}
-    samples = model = None
+          f"({sc.seat_xy_m[0]:g}, {sc.seat_xy_m[1]:g}) m: a_w = {nominal['a_w']:.4f} m/s^2 "
+          f"({reaction(nominal['a_w'])})")
+    for c in ("dd", "di", "td", "ti"):
+        print(f"  {c}: dynamic tire load {nominal[f'tire_load_{c}']:.4f} of static "
+              f"(lift-off {nominal[f'lift_off_{c}']:.2e}), travel "
+              f"{1000 * nominal[f'travel_{c}']:.2f} mm RMS"
+              + (f" (P > {1000 * sc.rattle_space_m:g} mm: {nominal[f'travel_exceed_{c}']:.2e})"
+                 if sc.rattle_space_m is not None else ""))
+    written = [out]
+    r = None
     if sc.dispersions:  # a distribution only when dispersions are declared
         model = sc.model()
-        values = model.sample_values(0, sc.samples, sc.seed, sc.sampler, sc.samples)
-        params = model.parameters(values)
-        samples = ride_comfort(params, sc.road_class, sc.speed_mps, seat_xy_m=sc.seat_xy_m).a_w
-        lo, hi = np.percentile(samples, [2.5, 97.5])
-        print(f"{sc.samples} samples ({', '.join(model.variables)} uncertain): mean "
-              f"{samples.mean():.4f}, std {samples.std(ddof=1):.4f}, 95 % band "
-              f"[{lo:.4f}, {hi:.4f}] m/s^2")
+        r = suspension.monte_carlo(
+            model, ride, sc.samples, sc.seed, sampler=sc.sampler, batch_size=sc.batch_size,
+            keep_responses=True, confidence=sc.confidence, stop_rtol=sc.stop_rtol, output=out,
+            resume=args.resume, progress=False if args.no_progress else None,
+            scheduler=args.scheduler, address=args.address, n_workers=args.workers,
+            overwrite=args.overwrite, checkpoint_s=args.checkpoint_s,
+            log=lambda line: print(f"suspension comfort: {line}", file=sys.stderr))
+        print(f"{r.n_samples} samples ({', '.join(model.variables)} uncertain), "
+              f"conv(N) = {r.conv[-1]:.6g}; mean, std and {100 * r.confidence:g} % band:")
+        for k, name in enumerate(r.components):
+            print(f"  {name:18s} {r.mean[0, k]:.4g} +- {r.std[0, k]:.3g} "
+                  f"[{r.band_low[0, k]:.4g}, {r.band_high[0, k]:.4g}] {r.units[k]}")
+        a_w = np.asarray(r.responses[:, 0, 0])
         for bound, words in REACTIONS[:-1]:
-            print(f"  P(a_w >= {bound:g} m/s^2, worse than '{words}') = {np.mean(samples >= bound):.3f}")
-        data["a_w"] = (("sample",), samples)
-        data["samples"] = (("sample", "parameter"), values)
-    ds = xr.Dataset(data, coords={"frequency": nominal.freqs_hz,
-                                  **({"parameter": list(model.variables)} if model is not None else {})},
-                    attrs={"road_class": sc.road_class, "speed_mps": sc.speed_mps,
-                           "seat_xy_m": list(sc.seat_xy_m), "seed": sc.seed,
-                           "weighting": "ISO 2631-1 Wk (ISO 8041 parameters)"})
-    write_netcdf(ds, out, overwrite=args.overwrite, recover=True)
-    written = [out]
+            print(f"  P(a_w >= {bound:g} m/s^2, worse than '{words}') = {np.mean(a_w >= bound):.3f}")
+    else:
+        sp = road_spectra(p, sc.road_class, sc.speed_mps, sc.seat_xy_m, responses=("seat",))
+        ds = xr.Dataset(
+            {**{f"{k}_nominal": ((), v) for k, v in nominal.items()},
+             "psd_weighted_nominal": (("frequency",),
+                                      np.abs(wk(sp.freqs_hz)) ** 2 * sp.seat_acceleration[0])},
+            coords={"frequency": sp.freqs_hz},
+            attrs={"road_class": sc.road_class, "speed_mps": sc.speed_mps,
+                   "seat_xy_m": list(sc.seat_xy_m),
+                   "weighting": "ISO 2631-1 Wk (ISO 8041 parameters)"})
+        write_netcdf(ds, out, overwrite=args.overwrite, recover=True)
     if args.plot:
         from suspension import plots
 
-        plt = plots._pyplot()
-        fig, axes = plt.subplots(1, 2 if samples is not None else 1, figsize=(11, 4), squeeze=False)
-        ax = axes[0][0]
-        ax.loglog(nominal.freqs_hz, nominal.psd_weighted)
-        ax.set_xlabel("frequency (Hz)")
-        ax.set_ylabel("Wk-weighted seat acceleration PSD ((m/s^2)^2/Hz)")
-        ax.grid(alpha=0.3, which="both")
-        if samples is not None:
-            ax = axes[0][1]
-            ax.hist(samples, bins=40, alpha=0.7)
-            ax.axvline(float(nominal.a_w), color="k", ls="--", label="nominal")
-            ax.set_xlabel("a_w (m/s^2)")
-            ax.legend()
-        written.append(_write_figure(fig, out))
-    _done(written, "ride comfort done")
+        written.append(_write_figure(plots.ride_measures(ride, nominal, r), out))
+    _done(written, "ride measures done")
     return 0
 
 
@@ -524,10 +530,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=_positive_int, metavar="N")
     p.set_defaults(func=_cmd_sensitivity)
 
-    p = sub.add_parser("comfort", help="ISO 2631-1 ride comfort on an ISO 8608 road",
-                       description="Wk-weighted RMS vertical seat acceleration (m/s^2) for a "
-                       "drive at constant speed over an ISO 8608 random road, and its "
-                       "distribution when dispersions are given (table [comfort]).")
+    p = sub.add_parser("comfort", help="ride comfort, road holding and suspension travel on "
+                       "an ISO 8608 road",
+                       description="Stationary ride measures for a drive at constant speed "
+                       "over an ISO 8608 random road: the ISO 2631-1 Wk-weighted RMS seat "
+                       "acceleration a_w (m/s^2), the RMS dynamic tire load over the static "
+                       "load and its lift-off probability, the RMS suspension travel (m); "
+                       "with dispersions, their distribution from the Monte Carlo engine "
+                       "(tables [comfort], [dispersions], [monte_carlo]).")
     _common(p, "comfort.nc")
     p.add_argument("--road-class", choices=list("ABCDEFGH"), help="ISO 8608 road class")
     p.add_argument("--speed", type=float, metavar="M_PER_S", help="vehicle speed, m/s")
@@ -535,6 +545,16 @@ def build_parser() -> argparse.ArgumentParser:
                    help="dispersion of a variable (paper=0.05 for all 16): adds the distribution")
     p.add_argument("--samples", type=int, metavar="N", help="samples of the distribution")
     p.add_argument("--seed", type=int, metavar="S", help="random seed")
+    p.add_argument("--sampler", choices=["mc", "lhs", "sobol"])
+    p.add_argument("--batch-size", type=int, metavar="N", help="samples per solver call")
+    p.add_argument("--resume", action="store_true",
+                   help="continue an interrupted run, or extend a finished one")
+    p.add_argument("--checkpoint-s", type=float, default=30.0, metavar="SECONDS",
+                   help="minimum seconds between checkpoints (default 30)")
+    p.add_argument("--scheduler", choices=["local", "dask"], default="local")
+    p.add_argument("--address", metavar="tcp://HOST:PORT")
+    p.add_argument("--workers", type=_positive_int, metavar="N")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_comfort)
 
     p = sub.add_parser("derive", help="regenerate or check generated/ (source checkouts)")

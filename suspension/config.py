@@ -46,6 +46,7 @@ Every table and key is optional; anything not given takes the paper's value::
     road_class = "C"    # A..H
     speed_mps = 20.0
     seat_xy_m = [0.0, 0.0]   # seat on the plate, from the CG (x forward, y left)
+    rattle_space_m = 0.08    # optional: suspension working space, m
 
     [monte_carlo]
     analysis = "frf"    # "frf", "transient" or "modal"
@@ -90,7 +91,8 @@ _SCHEMA: dict[str, dict[str, tuple]] = {
                     "batch_size": (int,), "keep_responses": (bool,), "confidence": (_NUMBER,),
                     "stop_rtol": (_NUMBER,), "backend": (str,)},
     "initial": {"U0": (str, list), "dU0": (list,)},
-    "comfort": {"road_class": (str,), "speed_mps": (_NUMBER,), "seat_xy_m": (list,)},
+    "comfort": {"road_class": (str,), "speed_mps": (_NUMBER,), "seat_xy_m": (list,),
+                "rattle_space_m": (_NUMBER,)},
     "sensitivity": {"quantities": (list,), "n_base": (int,), "seed": (int,),
                     "bootstrap": (int,), "band_hz": (list,), "local": (bool,)},
 }
@@ -137,6 +139,7 @@ class Scenario:
     road_class: str = "C"
     speed_mps: float = 20.0
     seat_xy_m: tuple[float, float] = (0.0, 0.0)
+    rattle_space_m: float | None = None
 
     # -- building blocks of the analyses --------------------------------------
     def params(self) -> Parameters:
@@ -362,6 +365,8 @@ def _validate(sc: Scenario) -> None:
     if sc.road_class not in tuple("ABCDEFGH"):
         raise ConfigError(f"[comfort] road_class is {sc.road_class!r}; it must be one of A..H")
     positive("[comfort] speed_mps", sc.speed_mps)
+    if sc.rattle_space_m is not None:
+        positive("[comfort] rattle_space_m", sc.rattle_space_m)
     if sc.n_base < 32:
         raise ConfigError(f"[sensitivity] n_base is {sc.n_base}; the estimators need >= 32")
     if sc.bootstrap < 2:

@@ -220,3 +220,32 @@ def sobol_vs_frequency(result, curves: Sequence[str], top: int = 5):
         ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
     return fig
+
+
+def ride_measures(ride, nominal: dict, result=None):
+    """The three ride measures: a_w, dynamic tire load / static and RMS travel per
+    corner; nominal values, and the mean with its band when a Monte Carlo ``result``
+    is given."""
+    plt = _pyplot()
+    corners = ("dd", "di", "td", "ti")
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.8))
+    groups = [("comfort: a_w (m/s^2)", ["a_w"], 1.0),
+              ("road holding: RMS dynamic / static tire load", [f"tire_load_{c}" for c in corners], 1.0),
+              ("suspension travel: RMS (mm)", [f"travel_{c}" for c in corners], 1000.0)]
+    for ax, (title, names, scale) in zip(axes, groups):
+        x = np.arange(len(names))
+        ax.bar(x - 0.18, [nominal[n] * scale for n in names], width=0.36, label="nominal")
+        if result is not None:
+            k = [result.components.index(n) for n in names]
+            mean = result.mean[0, k] * scale
+            err = np.vstack([mean - result.band_low[0, k] * scale,
+                             result.band_high[0, k] * scale - mean])
+            ax.bar(x + 0.18, mean, width=0.36, yerr=err, capsize=3,
+                   label=f"mean, {100 * result.confidence:g} % band")
+        ax.set_xticks(x, [n.split("_")[-1] if n != "a_w" else "seat" for n in names])
+        ax.set_title(title, fontsize=9)
+        ax.grid(alpha=0.3, axis="y")
+    axes[0].legend(fontsize=7)
+    fig.suptitle(f"ISO 8608 class {ride.road_class} at {ride.speed_mps:g} m/s", fontsize=10)
+    fig.tight_layout()
+    return fig

@@ -124,16 +124,27 @@ def test_sensitivity_command_matches_the_library(tmp_path):
 
 def test_comfort_command_matches_the_library(tmp_path):
     (tmp_path / "c.toml").write_text("[comfort]\nroad_class = 'D'\nspeed_mps = 25.0\n"
-                                     "seat_xy_m = [0.5, 0.3]\n[dispersions]\nK_dd = 0.1\n"
+                                     "seat_xy_m = [0.5, 0.3]\nrattle_space_m = 0.05\n"
+                                     "[dispersions]\nK_dd = 0.1\n"
                                      "[monte_carlo]\nsamples = 300\nseed = 9\n")
-    out = run("comfort", "--config", "c.toml", "--out", "c.nc", cwd=tmp_path)
-    assert "a_w" in out.stdout and "95 % band" in out.stdout
-    ds = xr.open_dataset(tmp_path / "c.nc", engine="h5netcdf")
+    out = run("comfort", "--config", "c.toml", "--out", "c.nc", "--plot", cwd=tmp_path)
+    assert "a_w" in out.stdout and "95 % band" in out.stdout and "lift-off" in out.stdout
+    r = MonteCarloResult.from_netcdf(tmp_path / "c.nc")
     from suspension.comfort import ride_comfort
 
     p = suspension.Parameters.paper()
-    nominal = ride_comfort(p, "D", 25.0, seat_xy_m=(0.5, 0.3))
-    assert float(ds["a_w_nominal"]) == float(nominal.a_w)
+    assert r.kind == "ride" and r.n_samples == 300 and r.units[0] == "m/s^2"
+    assert float(r.nominal[0, 0]) == float(ride_comfort(p, "D", 25.0, seat_xy_m=(0.5, 0.3)).a_w)
+    # independently: the stored samples through ride_comfort
+    params = p.replace(K_dd=r.samples[:, 0])
+    np.testing.assert_allclose(r.responses[:, 0, 0], ride_comfort(
+        params, "D", 25.0, seat_xy_m=(0.5, 0.3)).a_w, rtol=1e-12)
     model = suspension.ProbabilisticModel(p, {"K_dd": 0.1})
-    samples = ride_comfort(model.sample(300, seed=9), "D", 25.0, seat_xy_m=(0.5, 0.3)).a_w
-    np.testing.assert_array_equal(ds["a_w"].values, samples)
+    direct = suspension.monte_carlo(model, suspension.RideAnalysis(
+        "D", 25.0, seat_xy_m=(0.5, 0.3), rattle_space_m=0.05), 300, 9, keep_responses=True)
+    np.testing.assert_array_equal(r.mean, direct.mean)
+    assert (tmp_path / "c.png").exists()
+    (tmp_path / "n.toml").write_text("[comfort]\nroad_class = 'C'\n")
+    run("comfort", "--config", "n.toml", "--out", "n.nc", cwd=tmp_path)
+    ds = xr.open_dataset(tmp_path / "n.nc", engine="h5netcdf")
+    assert float(ds["a_w_nominal"]) == float(ride_comfort(p, "C", 20.0).a_w)

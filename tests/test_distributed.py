@@ -313,3 +313,20 @@ def test_pass_through_protocols_are_not_probed():
 def test_bad_timeout_is_an_input_error(timeout_s):
     with pytest.raises(InputError, match="timeout_s is .* finite number of seconds > 0"):
         connect("tcp://127.0.0.1:1", None, timeout_s=timeout_s)
+
+
+def test_a_user_analysis_runs_on_dask_bit_identical_to_local(cluster):
+    import cloudpickle
+    import user_analysis
+
+    cloudpickle.register_pickle_by_value(user_analysis)  # workers need not import it
+    try:
+        model = ProbabilisticModel.paper(0.1)
+        local = monte_carlo(model, user_analysis.StrutSag(), 3 * BLOCK, seed=5, batch_size=BLOCK)
+        remote = monte_carlo(model, user_analysis.StrutSag(), 3 * BLOCK, seed=5,
+                             batch_size=BLOCK, scheduler="dask",
+                             address=cluster.scheduler_address)
+        for name in ("mean", "std", "percentiles", "conv", "samples"):
+            np.testing.assert_array_equal(getattr(remote, name), getattr(local, name))
+    finally:
+        cloudpickle.unregister_pickle_by_value(user_analysis)
