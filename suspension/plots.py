@@ -249,3 +249,27 @@ def ride_measures(ride, nominal: dict, result=None):
     fig.suptitle(f"ISO 8608 class {ride.road_class} at {ride.speed_mps:g} m/s", fontsize=10)
     fig.tight_layout()
     return fig
+
+
+def ride_tradeoff(sweep: dict, stats: dict):
+    """Comfort (a_w) against road holding (rear dynamic/static tire load) over a sweep
+    of damper rates: means with their bands in both directions, and the nominal
+    (deterministic) curve."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 5))
+    aw, tl = stats["a_w"], stats["tire_load_td"]
+    x, y = np.array(aw["mean"]), np.array(tl["mean"])
+    xerr = np.vstack([x - np.array(aw["low"]), np.array(aw["high"]) - x])
+    yerr = np.vstack([y - np.array(tl["low"]), np.array(tl["high"]) - y])
+    ax.plot(aw["nominal"], tl["nominal"], "k--", lw=1, label="nominal (deterministic)")
+    ax.errorbar(x, y, xerr=xerr, yerr=yerr, fmt="o-", capsize=3,
+                label="mean with 95 % bands (paper's dispersions)")
+    for s, xi, yi in zip(sweep["scale"], x, y):
+        ax.annotate(f"{s:g}x", (xi, yi), textcoords="offset points", xytext=(5, 5), fontsize=7)
+    ax.set_xlabel("comfort: a_w at the CG (m/s^2)")
+    ax.set_ylabel("road holding: RMS dynamic / static load, rear tire")
+    ax.set_title("Damper sweep: comfort against road holding", fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig

@@ -41,10 +41,14 @@ T_END_S, DT_S = 5.0, 1e-3
 
 _FIGURES = ("fig2_multibody", "fig3_convergence", "fig4_histograms", "fig5_frf_front",
             "fig6_frf_plate", "fig7a_frf_front", "fig8a_frf_plate", "fig7b_frf_front",
-            "fig8b_frf_plate", "sensitivity_bars", "sensitivity_vs_frequency")
+            "fig8b_frf_plate", "sensitivity_bars", "sensitivity_vs_frequency",
+            "ride_measures", "ride_tradeoff")
 _RESULTS = ("fig2_release.nc", "frf_delta_0.05.nc", "frf_high_damping_uncertainty_a.nc",
             "frf_high_damping_uncertainty_b.nc", "transient_release_delta_0.05.nc",
-            "sobol_indices.nc")
+            "sobol_indices.nc", "ride_delta_0.05.nc", "ride_tradeoff.nc", "ride_sobol.nc")
+#: The road of the ride section, and the damper sweep of its trade-off figure.
+RIDE_ROAD, RIDE_SPEED_MPS = "C", 20.0
+DAMPER_SCALES = (0.25, 0.35, 0.5, 0.7, 1.0, 1.4, 2.0, 2.8, 4.0)
 #: Every file the study may write, relative to its directory.
 STUDY_FILES = ("report.md", *(f"figures/{f}.{ext}" for f in _FIGURES for ext in ("png", "pdf")),
                *(f"results/{r}" for r in _RESULTS))
@@ -322,6 +326,11 @@ def _study(target: OutputDirectory, n: int, seed: int, progress, log, t_start: f
     lines += _sensitivity_section(target, seed)
     timings["sensitivity (Sobol', 18432 runs; AD)"] = time.perf_counter() - t0
 
+    t0 = time.perf_counter()
+    log(f"ride: comfort, road holding and travel on an ISO 8608 road, {n} samples per design")
+    lines += _ride_section(target, n, seed, progress)
+    timings[f"ride (Monte Carlo x {1 + len(DAMPER_SCALES)}, Sobol')"] = time.perf_counter() - t0
+
     elapsed = time.perf_counter() - t_start
     head = ["# The paper's study, reproduced", "",
             f"suspension {package_version()}, commit {r5.attrs['commit']}; "
@@ -408,6 +417,100 @@ def _sensitivity_section(target: OutputDirectory, seed: int,
               "The unloaded left side carries "
               f"{100 * share('peak:u_dd', left):.0f} % of the loaded wheel's peak and "
               f"{100 * share('rms:u_dd', left):.0f} % of its band response.", ""]
+    return lines
+
+
+def _ride_section(target: OutputDirectory, n: int, seed: int, progress) -> list[str]:
+    """The three ride measures under the paper's dispersions, their Sobol' indices,
+    and the comfort / road-holding trade-off over a sweep of the damper rates."""
+    import xarray as xr
+
+    from suspension.comfort import reaction
+    from suspension.ride import RideAnalysis
+    from suspension.sensitivity import sobol_indices
+
+    grid = np.geomspace(0.3, 80.0, 400)
+    ride = RideAnalysis(RIDE_ROAD, RIDE_SPEED_MPS, freqs_hz=grid, rattle_space_m=0.08)
+    base = ProbabilisticModel.paper(0.05)
+    r = monte_carlo(base, ride, n, seed, keep_responses=True, progress=progress)
+    _netcdf(target, r.to_xarray(), "ride_delta_0.05.nc")
+    nominal = dict(zip(r.components, r.nominal[0]))
+    _figure(target, plots.ride_measures(ride, nominal, r), "ride_measures")
+    lines = [f"## Ride: comfort, road holding and suspension travel (beyond the paper)", "",
+             f"The platform driving at {RIDE_SPEED_MPS:g} m/s over an ISO 8608 class "
+             f"{RIDE_ROAD} road (left and right tracks independent, the rear wheels on the "
+             "front wheels' track one wheelbase later), stationary and spectral, with the "
+             f"paper's dispersions (delta = 0.05 on V1-V16, {n} samples). a_w is the ISO "
+             "2631-1 Wk-weighted RMS acceleration at the plate's CG; the tire load is the RMS "
+             "dynamic load over the static one, with the Gaussian probability that the tire "
+             "leaves the road; travel is the RMS strut deflection, with the probability of "
+             "exceeding 80 mm.", "",
+             "| measure | nominal | mean | std | 95 % band | unit |", "|---|---|---|---|---|---|"]
+    for k, name in enumerate(r.components):
+        lines.append(f"| {name} | {r.nominal[0, k]:.4g} | {r.mean[0, k]:.4g} | "
+                     f"{r.std[0, k]:.3g} | [{r.band_low[0, k]:.4g}, {r.band_high[0, k]:.4g}] | "
+                     f"{r.units[k]} |")
+    a_w = np.asarray(r.responses[:, 0, 0])
+    lines += ["", f"The nominal a_w is {nominal['a_w']:.3f} m/s^2 ({reaction(nominal['a_w'])}); "
+              f"{100 * np.mean(a_w >= 0.315):.1f} % of the sampled platforms exceed 0.315 m/s^2.",
+              "", "![ride measures](figures/ride_measures.png)", ""]
+    which = ["a_w", "tire_load_td", "travel_dd"]
+    sob = sobol_indices(base, ride, n_base=256, seed=seed, bootstrap=100)
+    ds = xr.Dataset({f"{kind}_{name}": (("parameter",), getattr(sob.indices[name], kind))
+                     for name in r.components for kind in ("S1", "ST")},
+                    coords={"parameter": list(sob.variables)},
+                    attrs={"n_base": sob.n_base, "seed": seed, "road_class": RIDE_ROAD,
+                           "speed_mps": RIDE_SPEED_MPS})
+    _netcdf(target, ds, "ride_sobol.nc")
+    lines += ["Sobol' indices of the ride measures (base N = 256, 4608 runs), three largest "
+              "total indices:", "", "| measure | largest ST |", "|---|---|"]
+    for name in which:
+        rows = sob.ranking(name)[:3]
+        lines.append(f"| {name} | " + ", ".join(f"{v} {st:.2f}" for v, _, _, st, _ in rows)
+                     + " |")
+    # The trade-off: every suspension damper scaled together, same dispersions.
+    mean_p = Parameters.paper()
+    sweep = {"scale": [], "R_Ns_per_m": []}
+    stats = {name: {"mean": [], "low": [], "high": [], "nominal": []} for name in which}
+    for scale in DAMPER_SCALES:
+        m = ProbabilisticModel(mean_p.replace(**{f"R_{c}": scale * getattr(mean_p, f"R_{c}")
+                                                 for c in CORNERS}), base.dispersions)
+        rs = monte_carlo(m, ride, n, seed, keep_responses=True, progress=progress)
+        sweep["scale"].append(scale)
+        sweep["R_Ns_per_m"].append(scale * mean_p.R_dd)
+        for name in which:
+            k = rs.components.index(name)
+            for key, arr in (("mean", rs.mean), ("low", rs.band_low), ("high", rs.band_high),
+                             ("nominal", rs.nominal)):
+                stats[name][key].append(float(arr[0, k]))
+    data = {f"{name}_{key}": (("design",), np.array(v)) for name, d in stats.items()
+            for key, v in d.items()}
+    _netcdf(target, xr.Dataset({**data, "R_Ns_per_m": (("design",), np.array(sweep["R_Ns_per_m"]))},
+                               coords={"design": np.array(sweep["scale"])},
+                               attrs={"road_class": RIDE_ROAD, "speed_mps": RIDE_SPEED_MPS,
+                                      "samples_per_design": n, "seed": seed}),
+            "ride_tradeoff.nc")
+    _figure(target, plots.ride_tradeoff(sweep, stats), "ride_tradeoff")
+    aw, tl = stats["a_w"], stats["tire_load_td"]
+    best_comfort = int(np.argmin(aw["high"]))
+    best_holding = int(np.argmin(tl["high"]))
+    lines += ["", "**The classic trade-off, with its uncertainty.** All four suspension dampers "
+              f"scaled together from {DAMPER_SCALES[0]:g}x to {DAMPER_SCALES[-1]:g}x the "
+              f"paper's {mean_p.R_dd:g} N s/m, each design with the paper's dispersions "
+              f"({n} samples): at the 97.5th percentile, comfort is best at "
+              f"{DAMPER_SCALES[best_comfort]:g}x (a_w {aw['high'][best_comfort]:.3f} m/s^2) and "
+              f"the rear road holding at {DAMPER_SCALES[best_holding]:g}x (dynamic/static "
+              f"{tl['high'][best_holding]:.3f}); the paper's dampers give "
+              f"{aw['high'][DAMPER_SCALES.index(1.0)]:.3f} m/s^2 and "
+              f"{tl['high'][DAMPER_SCALES.index(1.0)]:.3f}.", "",
+              "| damper scale | R (N s/m) | a_w mean [95 % band] | rear tire load mean "
+              "[95 % band] | front travel mean (mm) |", "|---|---|---|---|---|"]
+    for j, scale in enumerate(DAMPER_SCALES):
+        tr = stats["travel_dd"]
+        lines.append(f"| {scale:g} | {sweep['R_Ns_per_m'][j]:.0f} | {aw['mean'][j]:.3f} "
+                     f"[{aw['low'][j]:.3f}, {aw['high'][j]:.3f}] | {tl['mean'][j]:.3f} "
+                     f"[{tl['low'][j]:.3f}, {tl['high'][j]:.3f}] | {1000 * tr['mean'][j]:.1f} |")
+    lines += ["", "![comfort against road holding](figures/ride_tradeoff.png)", ""]
     return lines
 
 
