@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from suspension.errors import InputError
-from suspension.frf import check_frequencies, frf
+from suspension.frf import check_frequencies, road_frf
 from suspension.model import _check_params
 from suspension.parameters import Parameters, real_array, show
 from suspension.road import ISO8608_GD0, TRACK, iso8608_psd
@@ -241,37 +241,37 @@ def road_spectra(params: Parameters, road_class: str, speed_mps: float,
     n = params.n_samples or 1
     w = 2 * np.pi * f
     S_z = iso8608_psd(road_class, f / speed_mps, waviness) / speed_mps
-    want = set(responses)
-    seat = [np.zeros((n, f.size), dtype=complex) for _ in range(2)] if "seat" in want else None
-    tire = [np.zeros((n, f.size, 4), dtype=complex) for _ in range(2)] if "tire_load" in want else None
-    travel = [np.zeros((n, f.size, 4), dtype=complex) for _ in range(2)] if "travel" in want else None
-    corner_xy = [tuple(np.atleast_1d(v)[:, None] for v in params.corner_xy(c)) for c in CORNERS]
-    Kn = np.stack([np.broadcast_to(np.atleast_1d(getattr(params, f"Kn_{c}")), (n,))
-                   for c in CORNERS], axis=-1)[:, None, :]
-    Rn = np.stack([np.broadcast_to(np.atleast_1d(getattr(params, f"Rn_{c}")), (n,))
-                   for c in CORNERS], axis=-1)[:, None, :]
+    # Every response is a linear map of the DOFs, applied inside the modal sum: rows
+    # seat point, the four strut deflections, minus the four corner masses.
+    L = np.zeros((n, 9, 7))
+    L[:, 0, 4], L[:, 0, 5], L[:, 0, 6] = 1.0, y_s, -x_s
+    xs = []
     for k, c in enumerate(CORNERS):
-        H = frf(params, f, road={f"z0_{c}": 1.0}, output="displacement", backend=backend).H
-        H = H if H.ndim == 3 else H[None]
-        x_c = corner_xy[k][0]
-        # This wheel meets a point of the road x_c / v earlier than the CG does.
-        delay = np.exp(1j * w[None, :] * (x_c / speed_mps))
-        t = TRACK[c]
-        if seat is not None:
-            seat[t] += -(w**2)[None, :] * seat_acceleration(H, x_s, y_s) * delay
-        if tire is not None:
-            deflection = -H[..., :4]
-            deflection[..., k] += 1.0
-            tire[t] += (Kn + 1j * w[None, :, None] * Rn) * deflection * delay[..., None]
-        if travel is not None:
-            plate = np.stack([H[..., 4] + y[..., :] * H[..., 5] - x * H[..., 6]
-                              for x, y in corner_xy], axis=-1)
-            travel[t] += (plate - H[..., :4]) * delay[..., None]
-
-    def psd(pair, extra):
-        if pair is None:
-            return None
-        return (np.abs(pair[0]) ** 2 + np.abs(pair[1]) ** 2) * S_z.reshape((1, -1) + extra)
-
-    return RoadSpectra(freqs_hz=f, seat_acceleration=psd(seat, ()),
-                       tire_load=psd(tire, (1,)), travel=psd(travel, (1,)))
+        x_k, y_k = (np.broadcast_to(np.atleast_1d(v), (n,)) for v in params.corner_xy(c))
+        xs.append(x_k[:, None])
+        L[:, 1 + k, 4], L[:, 1 + k, 5], L[:, 1 + k, 6] = 1.0, y_k, -x_k
+        L[:, 1 + k, k] -= 1.0
+        L[:, 5 + k, k] = -1.0
+    Y = road_frf(params, f, backend=backend, outputs=L)  # (n, nf, 4 inputs, 9)
+    for k in range(4):
+        Y[:, :, k, 5 + k] += 1.0  # the road under this tire
+    Y[..., 0] *= -(w**2)[None, :, None]  # seat acceleration
+    Z = np.stack([np.broadcast_to(np.atleast_1d(getattr(params, f"Kn_{c}")), (n,))[:, None]
+                  + 1j * w[None, :]
+                  * np.broadcast_to(np.atleast_1d(getattr(params, f"Rn_{c}")), (n,))[:, None]
+                  for c in CORNERS], axis=-1)  # (n, nf, 4): tire impedance
+    Y[..., 5:] *= Z[:, :, None, :]
+    S = np.zeros((n, f.size, 9))
+    for track in (0, 1):
+        front, rear = (k for k, c in enumerate(CORNERS) if TRACK[c] == track)
+        # The rear wheel meets the front wheel's road (x_f - x_r) / v later; only
+        # the relative delay matters in |T|^2.
+        lag = np.exp(-1j * w[None, :] * ((xs[front] - xs[rear]) / speed_mps))
+        T = Y[:, :, front] + lag[..., None] * Y[:, :, rear]
+        S += T.real**2 + T.imag**2
+    S *= S_z[None, :, None]
+    want = set(responses)
+    return RoadSpectra(freqs_hz=f,
+                       seat_acceleration=S[..., 0] if "seat" in want else None,
+                       tire_load=S[..., 5:] if "tire_load" in want else None,
+                       travel=S[..., 1:5] if "travel" in want else None)

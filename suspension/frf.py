@@ -171,14 +171,18 @@ def frf(
 
 
 def _direct(M, R, K, f0, f1, w):
-    """Solve ``(K - w^2 M + i w R) H = f0 + i w f1`` for every sample and frequency."""
+    """Solve ``(K - w^2 M + i w R) H = f0 + i w f1`` for every sample and frequency;
+    ``f0``, ``f1`` are ``(n, 7)`` (one input) or ``(n, 7, m)`` (m inputs)."""
     iw = 1j * w[None, :, None, None]
     Z = K[:, None] + iw * R[:, None] + iw**2 * M[:, None]  # (n, nf, 7, 7)
-    rhs = f0[:, None, :] + iw[..., 0] * f1[:, None, :]
-    return np.linalg.solve(Z, rhs[..., None])[..., 0]
+    multi = f0.ndim == 3
+    F0, F1 = (f0, f1) if multi else (f0[..., None], f1[..., None])
+    rhs = F0[:, None] + iw * F1[:, None]  # (n, nf, 7, m)
+    H = np.swapaxes(np.linalg.solve(Z, rhs), -1, -2)  # (n, nf, m, 7)
+    return H if multi else H[..., 0, :]
 
 
-def _modal(M, R, K, f0, f1, w):
+def _modal(M, R, K, f0, f1, w, outputs=None):
     """Modal sum for one chunk of samples, in real arithmetic.
 
     With ``b = V^-1 B f0``, ``b' = V^-1 B f1`` the displacement response is
@@ -186,27 +190,35 @@ def _modal(M, R, K, f0, f1, w):
     part's constant term vanishes because B has no displacement rows). Real
     and imaginary parts of ``1 / (i w - lambda)`` go side by side into one real
     matrix product whose columns interleave Re and Im of each DOF, so the
-    product's memory *is* the complex result.
+    product's memory *is* the complex result. ``f0``, ``f1`` of shape
+    ``(n, 7, m)`` give ``m`` inputs at the cost of one elementwise pass (the
+    product grows by m): ``(n, nf, m, 7)``. ``outputs`` ``(n, r, 7)`` maps the DOFs
+    to r linear outputs inside the modal sum (rows of ``outputs @ V``): ``(n, nf, m, r)``.
     """
+    multi = f0.ndim == 3 or outputs is not None
+    F0, F1 = (f0, f1) if f0.ndim == 3 else (f0[..., None], f1[..., None])
+    m = F0.shape[-1]
+    r = NDOF if outputs is None else outputs.shape[1]
     A, B = state_matrices(M, R, K)
     lam, V = np.linalg.eig(A)
     Vinv = np.linalg.inv(V)
     # 1-norm condition number of V, from the inverse we need anyway.
     cond = np.abs(V).sum(axis=1).max(axis=1) * np.abs(Vinv).sum(axis=1).max(axis=1)
     good = np.isfinite(cond) & (cond < _COND_LIMIT)
-    H = np.empty((M.shape[0], w.size, NDOF), dtype=complex) if not good.all() else None
+    H = (np.empty((M.shape[0], w.size, m, r), dtype=complex) if not good.all() else None)
     if np.any(good):
         Vg, lg = V[good], lam[good]
         VinvB = Vinv[good] @ B[good]
-        c = np.einsum("nij,nj->ni", VinvB, f0[good]) + lg * np.einsum(
-            "nij,nj->ni", VinvB, f1[good]
-        )
-        C = c[:, :, None] * np.swapaxes(Vg[:, :NDOF, :], 1, 2)  # (n, 14, 7)
+        c = VinvB @ F0[good] + lg[:, :, None] * (VinvB @ F1[good])  # (n, 14, m)
+        Vout = Vg[:, :NDOF, :] if outputs is None else outputs[good] @ Vg[:, :NDOF, :]
+        C = (c[:, :, :, None] * np.swapaxes(Vout, 1, 2)[:, :, None, :]).reshape(
+            c.shape[0], c.shape[1], m * r)  # (n, 14, m r)
         ns = C.shape[1]
-        big = np.empty((C.shape[0], 2 * ns, 2 * NDOF))
+        big = np.empty((C.shape[0], 2 * ns, 2 * m * r))
         big[:, :ns, 0::2], big[:, :ns, 1::2] = C.real, C.imag
         big[:, ns:, 0::2], big[:, ns:, 1::2] = -C.imag, C.real
-        Hg = np.empty((C.shape[0], w.size, NDOF), dtype=complex)
+        Hg = np.empty((C.shape[0], w.size, m, r), dtype=complex)
+        flat = Hg.reshape(C.shape[0], w.size, m * r)
         # Cache-sized chunks of samples keep the elementwise work in cache.
         step = max(1, _CACHE_ENTRIES // (w.size * ns))
         for s0 in range(0, C.shape[0], step):
@@ -219,11 +231,44 @@ def _modal(M, R, K, f0, f1, w):
             np.divide(a, den, out=U[..., :ns])
             np.divide(b, den, out=U[..., ns:])
             np.negative(U[..., ns:], out=U[..., ns:])
-            np.matmul(U, big[sl], out=Hg[sl].view(float))
+            np.matmul(U, big[sl], out=flat[sl].view(float))
         if good.all():
-            return Hg
+            return Hg if multi else Hg[..., 0, :]
         H[good] = Hg
     if not np.all(good):
         bad = ~good
-        H[bad] = _direct(M[bad], R[bad], K[bad], f0[bad], f1[bad], w)
+        Hd = _direct(M[bad], R[bad], K[bad], F0[bad], F1[bad], w)
+        H[bad] = Hd if outputs is None else np.einsum("nfmk,nrk->nfmr", Hd, outputs[bad])
+    return H if multi else H[..., 0, :]
+
+
+def road_frf(params: Parameters, freqs_hz: Any, backend: str = "numpy",
+             outputs: np.ndarray | None = None) -> np.ndarray:
+    """Displacement FRFs of the 7 DOFs to a unit road elevation under each tire in
+    turn, from one modal decomposition per sample: ``(n, n_freqs, 4, 7)`` (inputs
+    in the order dd, di, td, ti). The same numbers as four :func:`frf` calls with
+    ``road={"z0_<corner>": 1.0}``, at about the cost of one. ``outputs`` ``(n, r, 7)``
+    gives r linear combinations of the DOFs instead: ``(n, n_freqs, 4, r)``."""
+    params = _check_params(params)
+    f_hz = check_frequencies(freqs_hz)
+    batch = params.n_samples or 1
+    M, R, K = matrices(params, backend=backend)
+    check_conditioning(params, M, K, R)
+    M, R, K = (np.broadcast_to(a, (batch, NDOF, NDOF)) for a in (M, R, K))
+    Kz, Rz = (np.ascontiguousarray(np.broadcast_to(a, (batch, NDOF, 4)))
+              for a in road_input_matrices(params))
+    w = 2 * np.pi * f_hz
+    r = NDOF if outputs is None else outputs.shape[1]
+    if outputs is not None:
+        outputs = np.broadcast_to(outputs, (batch, r, NDOF))
+    H = np.empty((batch, w.size, 4, r), dtype=complex)
+    chunk = max(1, _CHUNK_ENTRIES // (w.size * 2 * r * 4))
+
+    def part(rng: slice) -> None:
+        for s0 in range(rng.start, rng.stop, chunk):
+            sl = slice(s0, min(rng.stop, s0 + chunk))
+            H[sl] = _modal(M[sl], R[sl], K[sl], Kz[sl], Rz[sl], w,
+                           None if outputs is None else outputs[sl])
+
+    for_chunks(part, batch, min_chunk=8)
     return H
