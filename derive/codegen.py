@@ -249,10 +249,12 @@ def render() -> dict[Path, str]:
     }
 
 
-def stale(files: dict[Path, str] | None = None) -> list[Path]:
-    """Generated files whose checked-in text differs from what derive gives now."""
+def stale(files: dict[Path, str] | None = None, directory: Path | None = None) -> list[Path]:
+    """Generated files whose text differs from what derive gives now: the checked-in
+    ones, or those of the same names in ``directory`` (a copy, for tests)."""
     files = render() if files is None else files
+    where = (lambda p: p) if directory is None else (lambda p: Path(directory) / p.name)
     return [
-        path for path, text in files.items()
-        if not path.exists() or path.read_text() != text
+        where(path) for path, text in files.items()
+        if not where(path).exists() or where(path).read_text() != text
     ]

@@ -21,23 +21,45 @@ def test_generated_code_is_current():
     assert not stale, f"generated/ is stale: run python -m derive ({stale})"
 
 
-def test_generation_is_deterministic():
-    assert codegen.render() == codegen.render()
+def test_generation_is_deterministic(tmp_path):
+    """Two fresh processes with different hash seeds (set and dict orders) write
+    byte-identical files, equal to this process's render (no cache shared)."""
+    import os
+    import shutil
+
+    for seed in ("1", "2"):
+        out = tmp_path / seed
+        out.mkdir()
+        r = subprocess.run([sys.executable, "-m", "derive", "--generated", str(out)],
+                           cwd=codegen.ROOT, capture_output=True, text=True,
+                           env={**os.environ, "PYTHONHASHSEED": seed})
+        assert r.returncode == 0, r.stderr
+    for path, text in codegen.render().items():
+        assert (tmp_path / "1" / path.name).read_text() == text
+        assert (tmp_path / "2" / path.name).read_bytes() == (tmp_path / "1" / path.name).read_bytes()
+    shutil.rmtree(tmp_path / "2")
 
 
-def test_check_command_reports_stale_file(tmp_path, monkeypatch):
-    target = codegen.GENERATED / "numpy_model.py"
-    original = target.read_text()
-    try:
-        target.write_text(original + "\n# hand edit\n")
-        out = subprocess.run([sys.executable, "-m", "derive", "--check"], cwd=codegen.ROOT,
-                             capture_output=True, text=True)
-        assert out.returncode == 1
-        assert "generated/numpy_model.py" in out.stderr and "stale" in out.stderr
-    finally:
-        target.write_text(original)
-    ok = subprocess.run([sys.executable, "-m", "derive", "--check"], cwd=codegen.ROOT,
-                        capture_output=True, text=True)
+def test_check_command_reports_stale_file(tmp_path):
+    """On a copy of generated/ (the checked-in files are never edited by tests)."""
+    import shutil
+
+    copy = tmp_path / "generated"
+    shutil.copytree(codegen.GENERATED, copy)
+    target = copy / "numpy_model.py"
+    target.write_text(target.read_text() + "\n# hand edit\n")
+    out = subprocess.run([sys.executable, "-m", "derive", "--check", "--generated", str(copy)],
+                         cwd=codegen.ROOT, capture_output=True, text=True)
+    assert out.returncode == 1
+    assert "numpy_model.py" in out.stderr and "stale" in out.stderr
+    target.unlink()
+    out = subprocess.run([sys.executable, "-m", "derive", "--check", "--generated", str(copy)],
+                         cwd=codegen.ROOT, capture_output=True, text=True)
+    assert out.returncode == 1 and "numpy_model.py" in out.stderr  # missing is stale too
+    subprocess.run([sys.executable, "-m", "derive", "--generated", str(copy)],
+                   cwd=codegen.ROOT, capture_output=True, text=True, check=True)
+    ok = subprocess.run([sys.executable, "-m", "derive", "--check", "--generated", str(copy)],
+                        cwd=codegen.ROOT, capture_output=True, text=True)
     assert ok.returncode == 0, ok.stderr
 
 
