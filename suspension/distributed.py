@@ -39,6 +39,7 @@ import time
 from collections.abc import Iterator, Sequence
 
 from suspension.errors import InputError, SchedulerError
+from suspension.validate import integer
 
 #: Tasks kept in flight per worker (bounds client and worker memory).
 IN_FLIGHT_PER_WORKER = 2
@@ -326,9 +327,8 @@ def connect(address: str | None, n_workers: int | None, *, timeout_s: float | No
                     "; it speaks the Dask protocol, so it may be a worker's or a nanny's address")
             raise SchedulerError(f"cannot reach the Dask scheduler at {address}: "
                                  f"{type(exc).__name__}: {exc}{hint}") from None
-    if n_workers is not None and (isinstance(n_workers, bool) or not isinstance(n_workers, int)
-                                  or n_workers < 1):
-        raise SchedulerError(f"workers is {n_workers!r}; it must be an integer >= 1")
+    if n_workers is not None:
+        integer("workers", n_workers, 1, error=SchedulerError)
     n = n_workers or max(1, len(os.sched_getaffinity(0)))
     # One process per worker, one task at a time each; inside a task the solvers
     # use one thread, so n workers use n cores.

@@ -22,7 +22,6 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import json
-import math
 import os
 import sys
 import time
@@ -57,6 +56,7 @@ from suspension.outputs import (
 from suspension.provenance import commit_id, package_version
 from suspension.statistics import conv_curve, histogram_edges
 from suspension.stochastic import BLOCK, ProbabilisticModel, check_sampler, check_seed
+from suspension.validate import integer, real
 
 DEFAULT_PERCENTILES = (1.0, 2.5, 5.0, 25.0, 50.0, 75.0, 95.0, 97.5, 99.0)
 
@@ -78,23 +78,6 @@ class RunInterrupted(KeyboardInterrupt):
         self.n_done, self.n_total, self.checkpoint = n_done, n_total, checkpoint
 
 
-def _check_int(name: str, value: Any, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise InputError(f"{name} is {value!r}; it must be an integer >= {minimum}")
-    return int(value)
-
-
-def _check_real(name: str, value: Any, allowed: str, ok) -> float:
-    """A real number (not a bool, not a string) that satisfies ``ok``."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer,
-                                                                     np.floating)):
-        raise InputError(f"{name} is {value!r}; it must be a number {allowed}")
-    v = float(value)
-    if not math.isfinite(v) or not ok(v):
-        raise InputError(f"{name} is {value!r}; it must be {allowed}")
-    return v
-
-
 def _levels(percentiles: Any, confidence: float) -> np.ndarray:
     """The percentile levels to report: the requested ones and the band's two.
 
@@ -103,7 +86,7 @@ def _levels(percentiles: Any, confidence: float) -> np.ndarray:
     if isinstance(percentiles, (str, bytes)) or not isinstance(percentiles, Iterable):
         raise InputError(f"percentiles is {percentiles!r}; it must be a sequence of numbers "
                          "in [0, 100]")
-    chosen = [_check_real("percentiles", q, "in [0, 100]", lambda v: 0.0 <= v <= 100.0)
+    chosen = [real("percentiles", q, "in [0, 100]", lambda v: 0.0 <= v <= 100.0)
               for q in percentiles]
     band = [50.0 * (1 - confidence), 50.0 * (1 + confidence)]
     return np.asarray(sorted({round(q, 10) for q in chosen + band}))
@@ -230,7 +213,7 @@ def monte_carlo(
         address, n_workers)
     n_total = spec.n_total
     if memory_limit_bytes is not None:
-        _check_int("memory_limit_bytes", memory_limit_bytes, 1)
+        integer("memory_limit_bytes", memory_limit_bytes, 1)
     check_memory(model, analysis, n_total, batch_size, spec.keep, to_disk=output is not None,
                  memory_limit_bytes=memory_limit_bytes)
     run = dict(stop_rtol=stop_rtol, checkpoint_s=float(checkpoint_s), progress=progress,
@@ -298,22 +281,22 @@ def _check_run(model, analysis, n_samples, seed, sampler, batch_size, backend, k
     if not isinstance(model, ProbabilisticModel):
         raise TypeError(f"model is a {type(model).__name__}; it must be a ProbabilisticModel")
     check_analysis(analysis)
-    n_total = _check_int("n_samples", n_samples, 1)
+    n_total = integer("n_samples", n_samples, 1)
     seed = check_seed(seed)
     check_sampler(sampler)
-    batch_size = _check_int("batch_size", batch_size, 1)
+    batch_size = integer("batch_size", batch_size, 1)
     _check_backend(backend)
-    bins = _check_int("bins", bins, 1)
+    bins = integer("bins", bins, 1)
     if not isinstance(keep_responses, (bool, np.bool_)):
         raise InputError(f"keep_responses is {keep_responses!r}; it must be True or False")
-    confidence = _check_real("confidence", confidence, "in (0, 1)", lambda v: 0.0 < v < 1.0)
+    confidence = real("confidence", confidence, "in (0, 1)", lambda v: 0.0 < v < 1.0)
     levels = _levels(percentiles, confidence)
     if stop_rtol is not None:
-        _check_real("stop_rtol", stop_rtol, "> 0", lambda v: v > 0)
+        real("stop_rtol", stop_rtol, "> 0", lambda v: v > 0)
         if sampler != "mc":
             raise InputError(f"stop_rtol needs sampler='mc'; a {sampler!r} design cut short "
                              "is no longer that design")
-    _check_real("checkpoint_s", checkpoint_s, ">= 0 (seconds)", lambda v: v >= 0)
+    real("checkpoint_s", checkpoint_s, ">= 0 (seconds)", lambda v: v >= 0)
     if scheduler not in ("local", "dask"):
         raise InputError(f"scheduler is {scheduler!r}; it must be 'local' or 'dask'")
     if scheduler == "dask" and address is not None:
@@ -324,7 +307,7 @@ def _check_run(model, analysis, n_samples, seed, sampler, batch_size, backend, k
         raise InputError("address and n_workers are for scheduler='dask'; the local "
                          "scheduler uses the threads of this process (SUSPENSION_THREADS)")
     if n_workers is not None:
-        _check_int("n_workers", n_workers, 1)
+        integer("n_workers", n_workers, 1)
     if resume and output is None:
         raise InputError("resume=True needs output, the file whose checkpoint to resume")
     spec = RunSpec(model, analysis, seed, sampler, n_total, backend, bins, bool(keep_responses))

@@ -20,6 +20,7 @@ import numpy as np
 
 from suspension.errors import InputError
 from suspension.parameters import Parameters
+from suspension.validate import integer
 
 #: Gd(n0) of the ISO 8608 classes (geometric mean), m^3, at n0 = 0.1 cycles/m.
 ISO8608_GD0 = {c: 16e-6 * 4.0**k for k, c in enumerate("ABCDEFGH")}
@@ -88,8 +89,7 @@ def iso8608_profile(road_class: str, seed: int, n_min: float = 0.011, n_max: flo
     """
     if not 0 < n_min < n_max:
         raise InputError(f"n_min, n_max are {n_min!r}, {n_max!r}; they must satisfy 0 < n_min < n_max")
-    if isinstance(n_waves, bool) or not isinstance(n_waves, int) or n_waves < 2:
-        raise InputError(f"n_waves is {n_waves!r}; it must be an integer >= 2")
+    n_waves = integer("n_waves", n_waves, 2)
     edges = np.geomspace(n_min, n_max, n_waves + 1)
     n = np.sqrt(edges[:-1] * edges[1:])
     amplitude = np.sqrt(2 * iso8608_psd(road_class, n, waviness) * np.diff(edges))

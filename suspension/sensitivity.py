@@ -31,6 +31,7 @@ from suspension.errors import InputError, ResourceError
 from suspension.outputs import available_memory_bytes, size_text
 from suspension.quantities import Quantities
 from suspension.stochastic import ProbabilisticModel, check_seed
+from suspension.validate import integer, real
 
 #: Smallest base size accepted: below it the bootstrap intervals mean little.
 MIN_BASE = 32
@@ -239,13 +240,13 @@ def sobol_indices(
             raise TypeError(f"quantities is a {type(quantities).__name__}; it must be a "
                             "Quantities or an Analysis (suspension.Analysis)")
         quantities = AnalysisQuantities(quantities)
-    if isinstance(n_base, bool) or not isinstance(n_base, (int, np.integer)) or n_base < MIN_BASE:
-        raise InputError(f"n_base is {n_base!r}; the estimators need an integer >= {MIN_BASE}")
+    n_base = integer("n_base", n_base, MIN_BASE)  # the estimators need this many
     seed = check_seed(seed)
-    if isinstance(bootstrap, bool) or not isinstance(bootstrap, int) or bootstrap < 2:
-        raise InputError(f"bootstrap is {bootstrap!r}; it must be an integer >= 2")
-    if not 0 < confidence < 1:
-        raise InputError(f"confidence is {confidence!r}; it must lie in (0, 1)")
+    bootstrap = integer("bootstrap", bootstrap, 2)
+    confidence = real("confidence", confidence, "in (0, 1)", lambda v: 0.0 < v < 1.0)
+    batch_size = integer("batch_size", batch_size, 1)
+    if scheduler not in ("local", "dask"):
+        raise InputError(f"scheduler is {scheduler!r}; it must be 'local' or 'dask'")
     names = model.variables
     d = len(names)
     if d < 1:

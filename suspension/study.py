@@ -20,7 +20,6 @@ import numpy as np
 from suspension import plots
 from suspension._generated import DOF_NAMES
 from suspension.analyses import FrequencyAnalysis, TransientAnalysis
-from suspension.errors import InputError
 from suspension.frf import PAPER_LOAD
 from suspension.modal import modes
 from suspension.montecarlo import MonteCarloResult, check_memory, monte_carlo
@@ -29,6 +28,7 @@ from suspension.outputs import OutputDirectory, check_free_space
 from suspension.parameters import Parameters
 from suspension.provenance import package_version
 from suspension.stochastic import DELTA_MAX, ProbabilisticModel, check_seed
+from suspension.validate import integer
 from suspension.transient import transient
 
 CORNERS = ("dd", "di", "td", "ti")
@@ -128,8 +128,7 @@ def run_paper_study(out: str | os.PathLike = "paper-study", n_samples: int = 100
         ``out`` is a file, cannot be written, or holds files the package did
         not write (without ``overwrite``).
     """
-    if isinstance(n_samples, bool) or not isinstance(n_samples, int) or n_samples < 2:
-        raise InputError(f"samples is {n_samples!r}; it must be an integer >= 2")
+    n_samples = integer("samples", n_samples, 2)
     seed = check_seed(seed)
     # The largest study keeps every FRF response in memory: refuse it now if it cannot.
     check_memory(ProbabilisticModel.paper(0.05), FrequencyAnalysis(FREQS_HZ), n_samples,
@@ -436,7 +435,7 @@ def _ride_section(target: OutputDirectory, n: int, seed: int, progress) -> list[
     _netcdf(target, r.to_xarray(), "ride_delta_0.05.nc")
     nominal = dict(zip(r.components, r.nominal[0]))
     _figure(target, plots.ride_measures(ride, nominal, r), "ride_measures")
-    lines = [f"## Ride: comfort, road holding and suspension travel (beyond the paper)", "",
+    lines = ["## Ride: comfort, road holding and suspension travel (beyond the paper)", "",
              f"The platform driving at {RIDE_SPEED_MPS:g} m/s over an ISO 8608 class "
              f"{RIDE_ROAD} road (left and right tracks independent, the rear wheels on the "
              "front wheels' track one wheelbase later), stationary and spectral, with the "

@@ -96,7 +96,7 @@ def test_platform_indices_are_sensible(platform_study):
 def test_bad_input():
     model = ProbabilisticModel.paper(0.05)
     q = Quantities(["peak:u_dd"])
-    with pytest.raises(InputError, match="n_base is 8; the estimators need an integer >= 32"):
+    with pytest.raises(InputError, match="n_base is 8; it must be an integer >= 32"):
         sobol_indices(model, q, n_base=8)
     with pytest.raises(InputError, match="unknown kind 'max'"):
         Quantities(["max:u_dd"])
