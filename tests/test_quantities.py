@@ -1,0 +1,60 @@
+"""Quantities of interest: the grammar, and each kind against a direct computation."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import suspension as s
+from suspension import InputError
+from suspension.quantities import Quantities, _parse, refine_peak
+
+
+def test_refined_peak_of_a_log_parabola_is_exact():
+    """A curve that is a parabola in (log f, log |H|) has its peak found exactly, also
+    between grid points."""
+    f = np.geomspace(0.5, 20.0, 41)
+    x0, y0 = np.log(3.1), np.log(2.0)
+    mag = np.exp(y0 - 0.7 * (np.log(f) - x0) ** 2)
+    fp, mp = refine_peak(f, mag[None])
+    assert float(fp[0]) == pytest.approx(3.1, rel=1e-12)
+    assert float(mp[0]) == pytest.approx(2.0, rel=1e-12)
+
+
+def test_each_kind_equals_its_direct_computation():
+    p = s.Parameters.paper()
+    f = np.geomspace(0.2, 30.0, 600)
+    q = Quantities(["peak:u_dd", "peak_frequency:u_ss", "rms:u_dd", "frf:u_ss",
+                    "frequency:2", "transient_peak:u_ss"], freqs_hz=f, band_hz=(4.0, 20.0),
+                   t=np.linspace(0.0, 2.0, 2001))
+    out = q.evaluate(p)
+    mag = np.abs(s.frf(p, f, load=s.PAPER_LOAD).H)
+    assert float(out["peak:u_dd"][0]) >= mag[:, 0].max()          # refined above the grid
+    assert float(out["peak:u_dd"][0]) == pytest.approx(mag[:, 0].max(), rel=1e-3)
+    band = (f >= 4.0) & (f <= 20.0)
+    rms = np.sqrt(np.trapezoid(mag[band, 0] ** 2, f[band]) / (f[band][-1] - f[band][0]))
+    assert float(out["rms:u_dd"][0]) == pytest.approx(rms, rel=1e-12)
+    np.testing.assert_allclose(out["frf:u_ss"][0], mag[:, 4], rtol=1e-12)
+    assert float(out["frequency:2"][0]) == pytest.approx(float(s.modes(p).freqs_hz[1]), rel=1e-12)
+    u = s.transient(p, np.linspace(0.0, 2.0, 2001)).U
+    assert float(out["transient_peak:u_ss"][0]) == pytest.approx(np.abs(u[:, 4]).max(), rel=1e-12)
+    i = int(np.argmax(mag[:, 4]))
+    assert f[i - 1] <= float(out["peak_frequency:u_ss"][0]) <= f[i + 1]
+
+
+@pytest.mark.parametrize("spec, message", [
+    ("peak", "is not 'KIND:ARGUMENT'"), ("height:u_dd", "unknown kind 'height'"),
+    ("peak:u_zz", "'u_zz' is not a DOF"), ("frequency:8", "the mode must be 1..7"),
+    ("frequency:²", "the mode must be 1..7"), (42, "is not 'KIND:ARGUMENT'"),
+])
+def test_the_grammar_refuses_what_it_does_not_know(spec, message):
+    with pytest.raises(InputError, match=message):
+        _parse(spec)
+
+
+def test_user_quantities_must_be_one_number_per_sample():
+    q = Quantities([("twice_K", lambda p: 2 * np.atleast_1d(p.K_dd)), ("bad", lambda p: [1, 2, 3])])
+    model = s.ProbabilisticModel.paper(0.1)
+    params = model.parameters(model.sample_values(0, 5, 1, "mc", 5))
+    with pytest.raises(InputError, match="returned shape \\(3,\\)"):
+        q.evaluate(params)
