@@ -46,12 +46,11 @@ from suspension.mcresult import MonteCarloResult
 from suspension.model import BACKENDS, _check_backend
 from suspension.netcdf import write_netcdf
 from suspension.outputs import (
-    available_memory_bytes,
     check_free_space,
     check_output_file,
     output_lock,
     remove_stale_temporaries,
-    size_text,
+    require_memory,
 )
 from suspension.provenance import commit_id, package_version
 from suspension.statistics import conv_curve, histogram_edges
@@ -341,15 +340,13 @@ def check_memory(model: ProbabilisticModel, analysis: Analysis, n_samples: int,
     allocated; callers that run several studies call it up front."""
     spec = RunSpec(model, analysis, 0, "mc", int(n_samples), "numpy", 256, bool(keep_responses))
     need = _memory_estimate(spec, max(1, int(batch_size) // BLOCK), to_disk)
-    limit = available_memory_bytes() if memory_limit_bytes is None else int(memory_limit_bytes)
-    if need > limit:
-        raise ResourceError(
-            f"this run needs about {size_text(need)} of memory ({n_samples} samples x "
-            f"{len(analysis.points)} points x {len(analysis.components)} components"
-            f"{', responses kept' if keep_responses else ''}), more than the "
-            f"{size_text(limit)} available; lower n_samples or batch_size, or do not keep "
-            "the responses"
-            f"{' (or give an output: kept responses then go to disk)' if keep_responses and not to_disk else ''}")
+    disk = " (or give an output: kept responses then go to disk)"
+    require_memory(
+        need, "this run needs",
+        f"{n_samples} samples x {len(analysis.points)} points x {len(analysis.components)} "
+        f"components{', responses kept' if keep_responses else ''}",
+        "lower n_samples or batch_size, or do not keep the responses"
+        + (disk if keep_responses and not to_disk else ""), memory_limit_bytes)
     return need
 
 

@@ -200,6 +200,18 @@ def check_free_space(path: str | os.PathLike, need_bytes: int, what: str = "outp
                             "elsewhere")
 
 
+def require_memory(need_bytes: int, needs: str, detail: str, advice: str,
+                   limit_bytes: int | None = None) -> int:
+    """Refuse (:class:`ResourceError`) work whose estimated memory exceeds the limit
+    (default: the memory available now), before anything is allocated. ``needs`` is
+    the subject and verb ("this run needs"), ``detail`` what the estimate is made of."""
+    limit = available_memory_bytes() if limit_bytes is None else int(limit_bytes)
+    if need_bytes > limit:
+        raise ResourceError(f"{needs} about {_size(need_bytes)} of memory ({detail}), more than "
+                            f"the {_size(limit)} available; {advice}")
+    return need_bytes
+
+
 def available_memory_bytes() -> int:
     """Memory available to a new allocation (``MemAvailable``), in bytes."""
     try:
@@ -592,5 +604,6 @@ class OutputDirectory:
 
 __all__ = ["MANIFEST", "OWNER", "OWNER_ATTR", "OutputDirectory", "atomic_write",
            "available_memory_bytes", "check_free_space", "check_output_file", "free_bytes",
-           "is_own_result", "output_lock", "remove_stale_temporaries", "size_text",
+           "is_own_result", "output_lock", "remove_stale_temporaries", "require_memory",
+           "size_text",
            "write_or_recover"]

@@ -27,8 +27,8 @@ import numpy as np
 from scipy.stats import norm
 
 from suspension.analyses import Analysis, check_analysis, response_of
-from suspension.errors import InputError, ResourceError
-from suspension.outputs import available_memory_bytes, size_text
+from suspension.errors import InputError
+from suspension.outputs import require_memory
 from suspension.quantities import Quantities
 from suspension.stochastic import ProbabilisticModel, check_seed
 from suspension.validate import integer, real
@@ -251,14 +251,11 @@ def sobol_indices(
     d = len(names)
     if d < 1:
         raise InputError("the model has no uncertain variable (every delta is 0)")
-    need = _memory_estimate(quantities, int(n_base), d, int(bootstrap), int(batch_size))
-    limit = available_memory_bytes() if memory_limit_bytes is None else int(memory_limit_bytes)
-    if need > limit:
-        raise ResourceError(
-            f"these Sobol' indices need about {size_text(need)} of memory (n_base = {n_base}, "
-            f"{n_base * (d + 2)} runs, {len(quantities.freqs_hz)} frequencies, bootstrap = "
-            f"{bootstrap}), more than the {size_text(limit)} available; lower n_base, the "
-            "frequency grid or bootstrap")
+    require_memory(_memory_estimate(quantities, int(n_base), d, int(bootstrap), int(batch_size)),
+                   "these Sobol' indices need",
+                   f"n_base = {n_base}, {n_base * (d + 2)} runs, {len(quantities.freqs_hz)} "
+                   f"frequencies, bootstrap = {bootstrap}",
+                   "lower n_base, the frequency grid or bootstrap", memory_limit_bytes)
     values = model.quantile(saltelli_uniforms(d, int(n_base), seed))
     rows = [values[s:s + batch_size] for s in range(0, values.shape[0], batch_size)]
     if scheduler == "local":
