@@ -25,7 +25,7 @@ import numpy as np
 
 from suspension._generated import DOF_NAMES, LOAD_NAMES, PARAMETER_NAMES
 from suspension.errors import InputError
-from suspension.frf import PAPER_LOAD, frf
+from suspension.frf import PAPER_LOAD, check_frequencies, frf
 from suspension.model import _check_params, as_vector
 from suspension.parameters import Parameters
 
@@ -90,12 +90,14 @@ def _parse(spec: str) -> tuple[str, Any]:
                          "frf, peak, peak_frequency")
     kind, arg = spec.split(":", 1)
     if kind == "frequency":
-        if not arg.isdigit() or not 1 <= int(arg) <= 7:
+        if not (arg.isascii() and arg.isdigit()) or not 1 <= int(arg) <= 7:
             raise InputError(f"quantity {spec!r}: the mode must be 1..7")
         return kind, int(arg) - 1
     if kind == "frf":
-        if "@" not in arg:
-            raise InputError(f"quantity {spec!r} must be 'frf:DOF@FREQUENCY_HZ'")
+        if "@" not in arg:  # the whole curve, as in Quantities: one entry per frequency
+            if arg not in DOF_NAMES:
+                raise InputError(f"quantity {spec!r}: {arg!r} is not a DOF")
+            return "curve", DOF_NAMES.index(arg)
         dof, freq = arg.split("@", 1)
         try:
             f_hz = float(freq)
@@ -115,7 +117,8 @@ def _parse(spec: str) -> tuple[str, Any]:
 
 
 def local_sensitivity(params: Parameters, quantities, load: Any = None,
-                      peak_range_hz: tuple[float, float] = (0.1, 30.0)) -> LocalSensitivity:
+                      peak_range_hz: tuple[float, float] = (0.1, 30.0),
+                      freqs_hz: Any = None) -> LocalSensitivity:
     """Derivatives and elasticities of ``quantities`` at one parameter set.
 
     Parameters
@@ -124,11 +127,16 @@ def local_sensitivity(params: Parameters, quantities, load: Any = None,
         One parameter set (scalars).
     quantities : sequence of str
         ``frequency:k``, ``frf:DOF@F_HZ``, ``peak:DOF``, ``peak_frequency:DOF``
-        (peak frequency in Hz).
+        (peak frequency in Hz), and ``frf:DOF``: the whole curve over ``freqs_hz``,
+        as in :class:`~suspension.quantities.Quantities` (one entry ``frf:DOF@F``
+        per frequency).
     load : mapping or array, optional
         Load pattern of the FRF quantities (default: the paper's).
     peak_range_hz : (float, float)
         Where to look for peaks.
+    freqs_hz : array_like, optional
+        The grid of ``frf:DOF`` curves (default 0.1-30 Hz, 400 log-spaced, as the
+        quantities of the Sobol' indices).
 
     Returns
     -------
@@ -139,7 +147,14 @@ def local_sensitivity(params: Parameters, quantities, load: Any = None,
         raise InputError("local sensitivity takes one parameter set, not samples")
     if isinstance(quantities, str) or not len(quantities):
         raise InputError("quantities must be a non-empty sequence of quantity names")
-    parsed = [(q, *_parse(q)) for q in quantities]
+    grid = check_frequencies(np.geomspace(0.1, 30.0, 400) if freqs_hz is None else freqs_hz)
+    parsed = []
+    for q in quantities:
+        kind, arg = _parse(q)
+        if kind == "curve":
+            parsed += [(f"{q}@{f:.6g}", "frf", (arg, float(f))) for f in grid]
+        else:
+            parsed.append((q, kind, arg))
     f_load = as_vector("load", PAPER_LOAD if load is None else load, LOAD_NAMES, None)
     casadi, f = _casadi()
     p0 = params.as_array()[0]

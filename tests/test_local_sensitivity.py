@@ -79,11 +79,27 @@ def test_elasticities_and_ranking():
 
 def test_bad_input():
     p = Parameters.paper()
-    with pytest.raises(InputError, match="must be 'frf:DOF@FREQUENCY_HZ'"):
-        local_sensitivity(p, ["frf:u_dd"])
+    with pytest.raises(InputError, match="'u_zz' is not a DOF"):
+        local_sensitivity(p, ["frf:u_zz"])
+    with pytest.raises(InputError, match="the mode must be 1..7"):
+        local_sensitivity(p, ["frequency:²"])
     with pytest.raises(InputError, match="the mode must be 1..7"):
         local_sensitivity(p, ["frequency:9"])
     with pytest.raises(InputError, match="not samples"):
         local_sensitivity(p.replace(K_dd=[1e5, 2e5]), ["frequency:1"])
     with pytest.raises(InputError, match="unknown kind 'rms'"):
         local_sensitivity(p, ["rms:u_dd"])
+
+
+def test_a_frf_curve_reads_as_in_the_sobol_quantities():
+    """``frf:u_dd`` is the whole curve in both consumers: here one entry per frequency of
+    the grid, each equal to ``frf:u_dd@F``."""
+    from suspension import Parameters
+
+    p = Parameters.paper()
+    f = np.array([1.0, 5.0, 12.0])
+    curve = local_sensitivity(p, ["frf:u_dd"], freqs_hz=f)
+    assert curve.quantities == ("frf:u_dd@1", "frf:u_dd@5", "frf:u_dd@12")
+    points = local_sensitivity(p, ["frf:u_dd@1", "frf:u_dd@5", "frf:u_dd@12"])
+    np.testing.assert_array_equal(curve.gradient, points.gradient)
+    np.testing.assert_array_equal(curve.values, points.values)
