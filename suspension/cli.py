@@ -198,15 +198,7 @@ def _cmd_modes(args: argparse.Namespace) -> int:
     if args.plot:
         from suspension import plots
 
-        plt = plots._pyplot()
-        fig, ax = plt.subplots(figsize=(8, 4))
-        im = ax.imshow(m.shapes, cmap="RdBu", aspect="auto",
-                       vmin=-np.abs(m.shapes).max(), vmax=np.abs(m.shapes).max())
-        ax.set_yticks(range(7), [plots.DOF_WORDS[d] for d in suspension.DOF_NAMES])
-        ax.set_xticks(range(7), [f"{f:.2f} Hz\n{lab}" for f, lab in zip(m.freqs_hz, m.labels)],
-                      fontsize=6)
-        fig.colorbar(im, label="mass-normalised shape")
-        written.append(_write_figure(fig, out))
+        written.append(_write_figure(plots.mode_shapes(m), out))
     _done(written, "modal analysis done")
     return 0
 
@@ -245,15 +237,7 @@ def _cmd_frf(args: argparse.Namespace) -> int:
     if args.plot:
         from suspension import plots
 
-        plt = plots._pyplot()
-        fig, ax = plt.subplots(figsize=(7, 4.5))
-        for k, name in enumerate(suspension.DOF_NAMES):
-            ax.loglog(r.freqs_hz, mag[:, k], label=plots.DOF_WORDS[name])
-        ax.set_xlabel("frequency (Hz)")
-        ax.set_ylabel(f"|H| ({plots.FRF_UNITS[sc.output]})")
-        ax.legend(fontsize=7)
-        ax.grid(alpha=0.3, which="both")
-        written.append(_write_figure(fig, out))
+        written.append(_write_figure(plots.frf_curves(r), out))
     _done(written, "frequency response done")
     return 0
 

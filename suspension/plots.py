@@ -273,3 +273,38 @@ def ride_tradeoff(sweep: dict, stats: dict):
     ax.legend(fontsize=8)
     fig.tight_layout()
     return fig
+
+
+def mode_shapes(m):
+    """Mass-normalised mode shapes as a map: DOFs against modes (``modes(p)`` of one
+    platform)."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(8, 4))
+    lim = np.abs(m.shapes).max()
+    im = ax.imshow(m.shapes, cmap="RdBu", aspect="auto", vmin=-lim, vmax=lim)
+    ax.set_yticks(range(7), [DOF_WORDS[d] for d in DOF_NAMES])
+    ax.set_xticks(range(7), [f"{f:.2f} Hz\n{lab}" for f, lab in zip(m.freqs_hz, m.labels)],
+                  fontsize=6)
+    fig.colorbar(im, label="mass-normalised shape")
+    return fig
+
+
+def frf_curves(r):
+    """|H| of every DOF against frequency (``frf(p, ...)`` of one platform), each in
+    its own unit: translations in m per unit input, rotations in rad."""
+    plt = _pyplot()
+    fig, (ax_t, ax_r) = plt.subplots(1, 2, figsize=(11, 4.2))
+    mag = np.abs(r.H)
+    for k, name in enumerate(DOF_NAMES):
+        ax = ax_r if DOF_UNITS[name] == "rad" else ax_t
+        ax.loglog(r.freqs_hz, mag[:, k], label=DOF_WORDS[name])
+    per = FRF_UNITS[r.output]
+    ax_t.set_ylabel(f"|H| ({per})")
+    ax_r.set_ylabel(f"|H| ({per.replace('m', 'rad', 1)})")
+    for ax, title in ((ax_t, "translations"), (ax_r, "rotations")):
+        ax.set_xlabel("frequency (Hz)")
+        ax.set_title(title, fontsize=9)
+        ax.legend(fontsize=7)
+        ax.grid(alpha=0.3, which="both")
+    fig.tight_layout()
+    return fig
