@@ -275,7 +275,7 @@ def _study(target: OutputDirectory, n: int, seed: int, progress, log, t_start: f
     lines += ["## Figs. 5-6: FRFs, delta = 0.05 on all 16 variables", "",
               "Unit forces on the right front and right rear masses (the paper's load case); "
               f"{n} samples; the band is the central 95 % of the samples (exact percentiles).", "",
-              "| DOF | nominal peak (Hz) | nominal peak |H| (m/N) | mean peak (Hz) | mean peak |H| "
+              "| DOF | nominal peak (Hz) | nominal peak \\|H\\| (m/N) | mean peak (Hz) | mean peak \\|H\\| "
               "(m/N) | 95 % band at the mean peak |", "|---|---|---|---|---|---|"]
     lines += [_peak_row(r5, name) for name in ("u_dd", "u_di", "u_ss")]
     lines += ["", "![Fig. 5](figures/fig5_frf_front.png)", "",
@@ -316,8 +316,8 @@ def _study(target: OutputDirectory, n: int, seed: int, progress, log, t_start: f
                   f"![Fig. 8{tag}](figures/fig8{tag}_frf_plate.png)", ""]
     for k, r in enumerate(high.values()):
         lines += [f"Peaks, reading {'ab'[k]}:", "",
-                  "| DOF | nominal peak (Hz) | nominal peak |H| (m/N) | mean peak (Hz) | mean "
-                  "peak |H| (m/N) | 95 % band at the mean peak |", "|---|---|---|---|---|---|",
+                  "| DOF | nominal peak (Hz) | nominal peak \\|H\\| (m/N) | mean peak (Hz) | mean "
+                  "peak \\|H\\| (m/N) | 95 % band at the mean peak |", "|---|---|---|---|---|---|",
                   _peak_row(r, "u_dd"), _peak_row(r, "u_ss"), ""]
 
     t0 = time.perf_counter()

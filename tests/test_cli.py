@@ -44,6 +44,9 @@ def test_paper_study_small(tmp_path):
         assert (study / "figures" / f"{fig}.pdf").exists()
         assert f"figures/{fig}.png" in report
     assert "Reading that matches the paper's description" in report
+    from test_study import check_tables
+
+    assert check_tables(report) >= 15  # every table renders
     # the NetCDF numbers are the library's
     r = MonteCarloResult.from_netcdf(study / "results" / "frf_delta_0.05.nc")
     direct = suspension.monte_carlo(suspension.ProbabilisticModel.paper(0.05),

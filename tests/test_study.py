@@ -33,3 +33,33 @@ def test_planned_files_are_unique_and_inside_the_study():
     # every figure in both formats
     stems = {f.rsplit(".", 1)[0] for f in files if f.startswith("figures/")}
     assert all(f"{s}.png" in files and f"{s}.pdf" in files for s in stems)
+
+
+
+def check_tables(report: str) -> int:
+    """Every markdown table of ``report`` has as many cells per row as its separator
+    (GFM splits a row at every unescaped '|': a header holding |H| once broke three
+    tables of the report); returns the number of tables."""
+    import re
+
+    lines = report.splitlines()
+    cells = lambda row: len(re.split(r"(?<!\\)\|", row.strip().strip("|")))  # noqa: E731
+    tables = 0
+    for i, line in enumerate(lines):
+        if re.fullmatch(r"\|(---\|)+", line.strip()):
+            tables += 1
+            width = line.strip().count("---")
+            assert cells(lines[i - 1]) == width, lines[i - 1]
+            for row in lines[i + 1:]:
+                if not row.startswith("|"):
+                    break
+                assert cells(row) == width, row
+    return tables
+
+
+def test_the_table_check_catches_a_bare_bar():
+    assert check_tables("| a | b |\n|---|---|\n| 1 | 2 |\n") == 1
+    import pytest
+
+    with pytest.raises(AssertionError):
+        check_tables("| a | peak |H| |\n|---|---|\n")
