@@ -42,7 +42,7 @@ def main() -> None:
     # estimation alone, one curve, ours vs SALib per frequency
     names = model.variables
     params = model.parameters(model.quantile(saltelli_uniforms(len(names), a.n_base, seed=1)))
-    Y = Quantities(["frf:u_dd"], freqs_hz=f).evaluate(params)["frf:u_dd"]
+    Y = Quantities(["frf:u_dd"], freqs_hz=f).values(params)["frf:u_dd"]
     t0 = time.perf_counter()
     ours = estimate(*split_design(Y, len(names)), bootstrap=100)
     ours_s = time.perf_counter() - t0

@@ -136,7 +136,57 @@ class Quantities:
     def coords(self, name: str) -> np.ndarray | None:
         return self.freqs_hz if self.is_curve(name) else None
 
-    def evaluate(self, params: Parameters, backend: str = "numpy") -> dict[str, np.ndarray]:
+    # -- the Analysis contract: one case, a component per scalar (and per frequency
+    # of each curve, named "frf:DOF@F") -------------------------------------------
+    kind = "quantities"
+    point_dim = "case"
+    component_dim = "quantity"
+
+    @property
+    def points(self) -> np.ndarray:
+        return np.array(["value"])
+
+    @property
+    def components(self) -> tuple[str, ...]:
+        out = []
+        for name, kind, _ in self._parsed:
+            out += ([f"{name}@{f:.6g}" for f in self.freqs_hz] if kind == "frf" else [name])
+        return tuple(out)
+
+    @property
+    def units(self) -> tuple[str, ...]:
+        per = "N" if self.road is None else ("m" if self.load is None else "input")
+        time = {"displacement": "", "velocity": "/s", "acceleration": "/s^2"}[self.output]
+        out = []
+        for _, kind, arg in self._parsed:
+            dof_unit = ("rad" if isinstance(arg, int) and DOF_NAMES[arg].startswith("phi")
+                        else "m") if kind not in ("frequency", "user") else ""
+            unit = {"peak": f"{dof_unit}{time}/{per}", "rms": f"{dof_unit}{time}/{per}",
+                    "frf": f"{dof_unit}{time}/{per}", "peak_frequency": "Hz", "frequency": "Hz",
+                    "transient_peak": dof_unit, "user": ""}[kind]
+            out += [unit] * (self.freqs_hz.size if kind == "frf" else 1)
+        return tuple(out)
+
+    def evaluate(self, params: Parameters, backend: str = "numpy") -> np.ndarray:
+        """The quantities as an :class:`~suspension.Analysis` response ``(n, 1, C)``."""
+        v = self.values(params, backend)
+        cols = [v[name] if v[name].ndim == 2 else v[name][:, None] for name in self.names]
+        return np.concatenate(cols, axis=1)[:, None, :]
+
+    def energy(self, response: np.ndarray) -> np.ndarray:
+        """Sum of the squared quantities (each in its own unit): what conv(N) follows."""
+        return (response**2).sum(axis=(1, 2))
+
+    def describe(self) -> dict[str, str]:
+        from suspension.analyses import describe_value
+
+        return {"analysis": "quantities", "specs": repr(self.names),
+                "freqs_hz": describe_value(self.freqs_hz), "load": describe_value(self.load),
+                "road": describe_value(self.road), "output": self.output,
+                "band_hz": repr(tuple(float(b) for b in self.band_hz)),
+                "t": describe_value(self.t), "transient": repr(self.transient_kwargs)}
+
+    def values(self, params: Parameters, backend: str = "numpy") -> dict[str, np.ndarray]:
         """Every quantity for a batch of samples: ``(n,)``, or ``(n, n_freqs)`` for curves."""
         kinds = {k for _, k, _ in self._parsed}
         n = params.n_samples or 1

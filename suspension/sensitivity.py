@@ -158,7 +158,7 @@ def estimate(A: np.ndarray, B: np.ndarray, AB: np.ndarray, bootstrap: int = 200,
 
 def _evaluate_rows(model: ProbabilisticModel, quantities: Quantities, values: np.ndarray,
                    backend: str) -> dict[str, np.ndarray]:
-    return quantities.evaluate(model.parameters(values), backend=backend)
+    return quantities.values(model.parameters(values), backend=backend)
 
 
 class AnalysisQuantities:
@@ -181,7 +181,7 @@ class AnalysisQuantities:
     def coords(self, name: str) -> np.ndarray | None:
         return self.points if self.points.size > 1 else None
 
-    def evaluate(self, params, backend: str = "numpy") -> dict[str, np.ndarray]:
+    def values(self, params, backend: str = "numpy") -> dict[str, np.ndarray]:
         y, _ = response_of(self.analysis, params, backend)
         return {c: (y[:, 0, k] if self.points.size == 1 else y[:, :, k])
                 for k, c in enumerate(self.analysis.components)}
@@ -235,7 +235,7 @@ def sobol_indices(
     """
     if not isinstance(model, ProbabilisticModel):
         raise TypeError(f"model is a {type(model).__name__}; it must be a ProbabilisticModel")
-    if not isinstance(quantities, Quantities):
+    if not isinstance(quantities, Quantities):  # (Quantities is an Analysis too)
         if not isinstance(quantities, Analysis):
             raise TypeError(f"quantities is a {type(quantities).__name__}; it must be a "
                             "Quantities or an Analysis (suspension.Analysis)")

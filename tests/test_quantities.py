@@ -27,7 +27,7 @@ def test_each_kind_equals_its_direct_computation():
     q = Quantities(["peak:u_dd", "peak_frequency:u_ss", "rms:u_dd", "frf:u_ss",
                     "frequency:2", "transient_peak:u_ss"], freqs_hz=f, band_hz=(4.0, 20.0),
                    t=np.linspace(0.0, 2.0, 2001))
-    out = q.evaluate(p)
+    out = q.values(p)
     mag = np.abs(s.frf(p, f, load=s.PAPER_LOAD).H)
     assert float(out["peak:u_dd"][0]) >= mag[:, 0].max()          # refined above the grid
     assert float(out["peak:u_dd"][0]) == pytest.approx(mag[:, 0].max(), rel=1e-3)
@@ -57,4 +57,20 @@ def test_user_quantities_must_be_one_number_per_sample():
     model = s.ProbabilisticModel.paper(0.1)
     params = model.parameters(model.sample_values(0, 5, 1, "mc", 5))
     with pytest.raises(InputError, match="returned shape \\(3,\\)"):
-        q.evaluate(params)
+        q.values(params)
+
+
+def test_quantities_are_an_analysis_for_the_engine():
+    """The same quantities through monte_carlo: one case, a component per scalar and per
+    frequency of each curve, equal to values() on the same samples."""
+    f = np.geomspace(0.5, 20.0, 5)
+    q = Quantities(["peak:u_dd", "frequency:1", "frf:phi_xx"], freqs_hz=f)
+    assert isinstance(q, s.Analysis)
+    assert q.components[:3] == ("peak:u_dd", "frequency:1", "frf:phi_xx@0.5")
+    assert q.units[:3] == ("m/N", "Hz", "rad/N")
+    model = s.ProbabilisticModel.paper(0.1)
+    r = s.monte_carlo(model, q, 300, seed=2, keep_responses=True)
+    params = model.mean.replace(**{v: r.samples[:, j] for j, v in enumerate(r.variables)})
+    direct = q.values(params)
+    np.testing.assert_allclose(r.responses[:, 0, 0], direct["peak:u_dd"], rtol=1e-12)
+    np.testing.assert_allclose(r.responses[:, 0, 2:], direct["frf:phi_xx"], rtol=1e-12)
