@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import os
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 from pathlib import Path
 
 import numpy as np
@@ -164,11 +165,61 @@ def _netcdf(target: OutputDirectory, ds, name: str) -> None:
     target.write(f"results/{name}", netcdf_writer(ds))
 
 
+@dataclass
+class _Study:
+    """What the study's steps share: where they write, the settings, and the results
+    a later step (or the report) needs."""
+
+    target: OutputDirectory
+    n: int
+    seed: int
+    progress: bool | None
+    log: Any
+    results: dict = field(default_factory=dict)
+
+
 def _study(target: OutputDirectory, n: int, seed: int, progress, log, t_start: float) -> str:
+    """The study as a table of contents: each step computes, saves its figures and
+    results, and returns its part of the report; the report is rendered last."""
+    ctx = _Study(target, n, seed, progress, log)
+    steps = [
+        (None, _model_section),
+        ("Fig. 2 (release, two engines)", _fig2_section),
+        ("FRF studies (3 x Monte Carlo)", _frf_studies),
+        ("transient study (Monte Carlo)", _transient_study),
+        (None, _convergence_section),
+        (None, _frf_sections),
+        ("sensitivity (Sobol', 18432 runs; AD)", _sensitivity_step),
+        (f"ride (Monte Carlo x {1 + len(DAMPER_SCALES)}, Sobol')", _ride_step),
+    ]
     lines: list[str] = []
     timings: dict[str, float] = {}
+    for label, step in steps:
+        t0 = time.perf_counter()
+        lines += step(ctx)
+        if label is not None:
+            timings[label] = time.perf_counter() - t0
+    text = _render_report(ctx, lines, timings, time.perf_counter() - t_start)
+    target.write("report.md", lambda tmp: Path(tmp).write_text(text))
+    return ctx.results["verdict"]
 
-    # -- deterministic model ----------------------------------------------------
+
+def _render_report(ctx: _Study, lines: list[str], timings: dict[str, float],
+                   elapsed: float) -> str:
+    head = ["# The paper's study, reproduced", "",
+            f"suspension {package_version()}, commit {ctx.results['r5'].attrs['commit']}; "
+            f"{ctx.n} Monte Carlo samples per study, seed {ctx.seed}, sampler mc; "
+            f"run time {elapsed:.1f} s.", "",
+            "| step | seconds |", "|---|---|",
+            *[f"| {k} | {v:.2f} |" for k, v in timings.items()], "",
+            "Files: `figures/` (PNG and PDF), `results/` (NetCDF, statistics per frequency "
+            "or time and DOF, sampled parameters, conv(N)).", ""]
+    return "\n".join(head + lines) + "\n"
+
+
+def _model_section(ctx: _Study) -> list[str]:
+    """The deterministic model's modes (paper's Sec. 4 values)."""
+    lines: list[str] = []
     p = Parameters.paper()
     m = modes(p)
     lines += ["## The deterministic model (paper's Sec. 4 values)", "",
@@ -179,9 +230,13 @@ def _study(target: OutputDirectory, n: int, seed: int, progress, log, t_start: f
                      f"{m.mode_damped_freqs_hz[j]:.4f} | {m.mode_damping_ratios[j]:.3f} |")
     lines += ["", "Damped modes are paired with the undamped ones by shape (modal assurance "
               f"criterion >= {m.mode_mac.min():.3f}).", ""]
+    return lines
 
-    # -- Fig. 2: release vs Exudyn ---------------------------------------------------
-    t0 = time.perf_counter()
+
+def _fig2_section(ctx: _Study) -> list[str]:
+    """Fig. 2: the release against the Exudyn multibody model."""
+    lines: list[str] = []
+    target = ctx.target
     rp = release_parameters()
     t = np.linspace(0.0, T_END_S, int(round(T_END_S / DT_S)) + 1)
     ours = transient(rp, t)
@@ -209,10 +264,13 @@ def _study(target: OutputDirectory, n: int, seed: int, progress, log, t_start: f
     else:
         lines += ["Exudyn is not installed (`pip install 'suspension[multibody]'`); "
                   "Fig. 2 was skipped.", ""]
-    timings["Fig. 2 (release, two engines)"] = time.perf_counter() - t0
+    ctx.results["release"] = (rp, t)
+    return lines
 
-    # -- Monte Carlo studies ------------------------------------------------------
-    t0 = time.perf_counter()
+
+def _frf_studies(ctx: _Study) -> list[str]:
+    """The three FRF Monte Carlo studies of Figs. 5-8 (results only)."""
+    target, n, seed, progress, log = ctx.target, ctx.n, ctx.seed, ctx.progress, ctx.log
     freq = FrequencyAnalysis(FREQS_HZ, load=dict(PAPER_LOAD))
     base = ProbabilisticModel.paper(0.05)
     log(f"FRF study, delta = 0.05, {n} samples")
@@ -225,17 +283,29 @@ def _study(target: OutputDirectory, n: int, seed: int, progress, log, t_start: f
         high[label] = monte_carlo(model, freq, n, seed, keep_responses=True, progress=progress)
         _netcdf(target, high[label].to_xarray(responses=False),
                 f"frf_high_damping_uncertainty_{'ab'[k]}.nc")
-    timings["FRF studies (3 x Monte Carlo)"] = time.perf_counter() - t0
+    ctx.results.update(r5=r5, high=high, base=base)
+    return []
 
-    t0 = time.perf_counter()
+
+def _transient_study(ctx: _Study) -> list[str]:
+    """The transient release study of Fig. 3 (results only)."""
+    target, n, seed, progress, log = ctx.target, ctx.n, ctx.seed, ctx.progress, ctx.log
+    base = ctx.results["base"]
+    rp, t = ctx.results["release"]
     release_model = ProbabilisticModel(
         rp, {v: 0.05 for v in base.variables if not v.startswith("Rn")})
     log(f"transient release study, delta = 0.05, {n} samples")
     rt = monte_carlo(release_model, TransientAnalysis(t), n, seed, progress=progress)
     _netcdf(target, rt.to_xarray(), "transient_release_delta_0.05.nc")
-    timings["transient study (Monte Carlo)"] = time.perf_counter() - t0
+    ctx.results["rt"] = rt
+    return []
 
-    # -- Fig. 3 and 4 ----------------------------------------------------------------
+
+def _convergence_section(ctx: _Study) -> list[str]:
+    """Figs. 3-4: conv(N) of Eq. (12) and the sampled parameters."""
+    target, n = ctx.target, ctx.n
+    r5, rt, base = (ctx.results[k] for k in ("r5", "rt", "base"))
+    lines: list[str] = []
     _figure(target, plots.convergence(
         {"transient release, delta = 0.05": rt.conv, "FRF, delta = 0.05": r5.conv},
         {"transient release, delta = 0.05": "conv(N) (m s^0.5)",
@@ -258,8 +328,14 @@ def _study(target: OutputDirectory, n: int, seed: int, progress, log, t_start: f
               "![Fig. 3](figures/fig3_convergence.png)", "",
               "## Fig. 4: sampled parameters against the maximum-entropy density (Eq. 10)", "",
               "![Fig. 4](figures/fig4_histograms.png)", ""]
+    return lines
 
-    # -- Figs. 5-8 -------------------------------------------------------------------
+
+def _frf_sections(ctx: _Study) -> list[str]:
+    """Figs. 5-8: the FRF bands and the two readings of Figs. 7-8."""
+    target, n = ctx.target, ctx.n
+    r5, high = ctx.results["r5"], ctx.results["high"]
+    lines: list[str] = []
     _figure(target, plots.frf_band(r5, ["u_dd", "u_di"],
                                    "Fig. 5: front wheels, delta = 0.05, unit forces on the "
                                    "right front and right rear masses"), "fig5_frf_front")
@@ -319,29 +395,19 @@ def _study(target: OutputDirectory, n: int, seed: int, progress, log, t_start: f
                   "| DOF | nominal peak (Hz) | nominal peak \\|H\\| (m/N) | mean peak (Hz) | mean "
                   "peak \\|H\\| (m/N) | 95 % band at the mean peak |", "|---|---|---|---|---|---|",
                   _peak_row(r, "u_dd"), _peak_row(r, "u_ss"), ""]
+    ctx.results["verdict"] = verdict
+    return lines
 
-    t0 = time.perf_counter()
-    log("sensitivity: Sobol' indices (N = 1024) and AD elasticities")
-    lines += _sensitivity_section(target, seed)
-    timings["sensitivity (Sobol', 18432 runs; AD)"] = time.perf_counter() - t0
 
-    t0 = time.perf_counter()
-    log(f"ride: comfort, road holding and travel on an ISO 8608 road, {n} samples per design")
-    lines += _ride_section(target, n, seed, progress)
-    timings[f"ride (Monte Carlo x {1 + len(DAMPER_SCALES)}, Sobol')"] = time.perf_counter() - t0
+def _sensitivity_step(ctx: _Study) -> list[str]:
+    ctx.log("sensitivity: Sobol' indices (N = 1024) and AD elasticities")
+    return _sensitivity_section(ctx.target, ctx.seed)
 
-    elapsed = time.perf_counter() - t_start
-    head = ["# The paper's study, reproduced", "",
-            f"suspension {package_version()}, commit {r5.attrs['commit']}; "
-            f"{n} Monte Carlo samples per study, seed {seed}, sampler mc; "
-            f"run time {elapsed:.1f} s.", "",
-            "| step | seconds |", "|---|---|",
-            *[f"| {k} | {v:.2f} |" for k, v in timings.items()], "",
-            "Files: `figures/` (PNG and PDF), `results/` (NetCDF, statistics per frequency "
-            "or time and DOF, sampled parameters, conv(N)).", ""]
-    text = "\n".join(head + lines) + "\n"
-    target.write("report.md", lambda tmp: Path(tmp).write_text(text))
-    return verdict
+
+def _ride_step(ctx: _Study) -> list[str]:
+    ctx.log(f"ride: comfort, road holding and travel on an ISO 8608 road, {ctx.n} samples "
+            "per design")
+    return _ride_section(ctx.target, ctx.n, ctx.seed, ctx.progress)
 
 
 #: Quantities of the sensitivity section.
