@@ -125,11 +125,14 @@ def local_sensitivity(params: Parameters, quantities, load: Any = None,
     ----------
     params : Parameters
         One parameter set (scalars).
-    quantities : sequence of str
+    quantities : sequence of str, or an Analysis
         ``frequency:k``, ``frf:DOF@F_HZ``, ``peak:DOF``, ``peak_frequency:DOF``
         (peak frequency in Hz), and ``frf:DOF``: the whole curve over ``freqs_hz``,
         as in :class:`~suspension.quantities.Quantities` (one entry ``frf:DOF@F``
-        per frequency).
+        per frequency). Any :class:`suspension.Analysis` (a
+        :class:`~suspension.RideAnalysis`, a user's) is differentiated by central
+        differences instead, all 76 perturbed platforms in one batched evaluation
+        (forward differences for parameters at 0, whose lower bound is 0).
     load : mapping or array, optional
         Load pattern of the FRF quantities (default: the paper's).
     peak_range_hz : (float, float)
@@ -145,6 +148,10 @@ def local_sensitivity(params: Parameters, quantities, load: Any = None,
     params = _check_params(params)
     if params.n_samples is not None:
         raise InputError("local sensitivity takes one parameter set, not samples")
+    from suspension.analyses import Analysis
+
+    if isinstance(quantities, Analysis) and not isinstance(quantities, (list, tuple)):
+        return _finite_differences(params, quantities)
     if isinstance(quantities, str) or not len(quantities):
         raise InputError("quantities must be a non-empty sequence of quantity names")
     grid = check_frequencies(np.geomspace(0.1, 30.0, 400) if freqs_hz is None else freqs_hz)
@@ -192,6 +199,36 @@ def local_sensitivity(params: Parameters, quantities, load: Any = None,
         elasticity = np.where(values[:, None] != 0, gradient * p0[None, :] / values[:, None], 0.0)
     return LocalSensitivity(quantities=tuple(q for q, _, _ in parsed), parameters=PARAMETER_NAMES,
                             values=values, gradient=gradient, elasticity=elasticity)
+
+
+#: Relative step of the central differences (about the cube root of the round-off).
+FD_STEP = 1e-5
+
+
+def _finite_differences(params: Parameters, analysis) -> LocalSensitivity:
+    """Gradients of every (point, component) of ``analysis`` by central differences."""
+    from suspension.analyses import check_analysis, response_of
+
+    check_analysis(analysis)
+    p0 = params.as_array()[0]
+    d = p0.size
+    h = FD_STEP * np.where(p0 != 0, np.abs(p0), 1.0)
+    central = p0 != 0
+    up = np.tile(p0, (d, 1)) + np.diag(h)
+    down = np.tile(p0, (d, 1)) - np.diag(np.where(central, h, 0.0))
+    batch = Parameters.from_dict({name: np.concatenate([[p0[j]], up[:, j], down[:, j]])
+                                  for j, name in enumerate(PARAMETER_NAMES)})
+    y, _ = response_of(analysis, batch, "numpy")
+    y = y.reshape(y.shape[0], -1)
+    values, y_up, y_down = y[0], y[1:d + 1], y[d + 1:]
+    step = np.where(central, 2 * h, h)[:, None]
+    gradient = ((y_up - y_down) / step).T  # (q, 38)
+    points = list(analysis.points)
+    names = [c if len(points) == 1 else f"{c}@{pt}" for pt in points for c in analysis.components]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        elasticity = np.where(values[:, None] != 0, gradient * p0[None, :] / values[:, None], 0.0)
+    return LocalSensitivity(quantities=tuple(names), parameters=PARAMETER_NAMES, values=values,
+                            gradient=gradient, elasticity=elasticity)
 
 
 def _modal_derivatives(params: Parameters, p0: np.ndarray):

@@ -103,3 +103,29 @@ def test_a_frf_curve_reads_as_in_the_sobol_quantities():
     points = local_sensitivity(p, ["frf:u_dd@1", "frf:u_dd@5", "frf:u_dd@12"])
     np.testing.assert_array_equal(curve.gradient, points.gradient)
     np.testing.assert_array_equal(curve.values, points.values)
+
+
+def test_any_analysis_by_central_differences_agrees_with_ad():
+    """An Analysis (here the quantities' own) differentiated by central differences in
+    one batch agrees with CasADi's AD of the same quantities."""
+    from suspension import Parameters
+    from suspension.quantities import Quantities
+
+    p = Parameters.paper()
+    ad = local_sensitivity(p, ["frequency:1", "frequency:2"])  # simple eigenvalues
+    fd = local_sensitivity(p, Quantities(["frequency:1", "frequency:2"]))
+    assert fd.quantities == ("frequency:1", "frequency:2")
+    np.testing.assert_allclose(fd.values, ad.values, rtol=1e-12)
+    scale = np.abs(ad.gradient).max(axis=1, keepdims=True)
+    np.testing.assert_allclose(fd.gradient / scale, ad.gradient / scale, atol=1e-6)
+
+
+def test_ride_measures_have_elasticities():
+    from suspension import Parameters, RideAnalysis
+
+    r = local_sensitivity(Parameters.paper(), RideAnalysis("C", 20.0))
+    assert r.quantities[0] == "a_w" and r.gradient.shape == (13, 38)
+    # comfort: a softer suspension spring rides softer (positive elasticity of a_w in K)
+    assert dict(r.ranking("a_w"))["K_dd"] > 0
+    # the rear tire's dynamic load relative to its static load falls with more rear mass
+    assert dict(r.ranking("tire_load_td"))["M_s"] < 0
