@@ -255,6 +255,9 @@ def _cmd_mc(args: argparse.Namespace) -> int:
         analysis = suspension.TransientAnalysis(sc.times(), U0=sc.U0, dU0=sc.dU0,
                                                 loads=sc.loads or None, z0=sc.road or None,
                                                 part=sc.part, conv_window=sc.conv_window_s)
+    elif sc.analysis == "ride":
+        analysis = suspension.RideAnalysis(sc.road_class, sc.speed_mps, seat_xy_m=sc.seat_xy_m,
+                                           rattle_space_m=sc.rattle_space_m)
     else:
         analysis = suspension.ModalAnalysis()
     out = _outputs(args)
@@ -275,6 +278,8 @@ def _cmd_mc(args: argparse.Namespace) -> int:
                                  output=sc.output)
         elif r.kind == "transient":
             fig = plots.transient_band(r, ["u_dd", "u_ss"], f"Monte Carlo, {r.n_samples} samples")
+        elif r.kind == "ride":
+            fig = plots.ride_measures(analysis, dict(zip(r.components, r.nominal[0])), r)
         else:
             fig = plots.modal_histograms(r)
         written.append(_write_figure(fig, out))
@@ -467,7 +472,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("mc", help="Monte Carlo study (frf, transient or modal)")
     _common(p, "mc.nc")
-    p.add_argument("--analysis", choices=["frf", "transient", "modal"])
+    p.add_argument("--analysis", choices=["frf", "transient", "modal", "ride"],
+                   help="what each sample computes (ride: the [comfort] road and drive)")
     p.add_argument("--delta", metavar="NAME=VALUE", type=_kv, action="append",
                    help="dispersion of a variable in [0, 1/sqrt(3)] (paper=0.05 for all 16, "
                         "the default when no dispersion is given); repeatable")

@@ -49,7 +49,7 @@ Every table and key is optional; anything not given takes the paper's value::
     rattle_space_m = 0.08    # optional: suspension working space, m
 
     [monte_carlo]
-    analysis = "frf"    # "frf", "transient" or "modal"
+    analysis = "frf"    # "frf", "transient", "modal" or "ride" ([comfort] road)
     samples = 1000
     seed = 1            # integer in [0, 2**63 - 1]
     sampler = "mc"      # "mc", "lhs", "sobol"
@@ -343,9 +343,9 @@ def _validate(sc: Scenario) -> None:
     if sc.output not in OUTPUTS:
         raise ConfigError(f"[frequency] output is {sc.output!r}; it must be one of "
                           f"{', '.join(OUTPUTS)}")
-    if sc.analysis not in ("frf", "transient", "modal"):
+    if sc.analysis not in ("frf", "transient", "modal", "ride"):
         raise ConfigError(f"[monte_carlo] analysis is {sc.analysis!r}; it must be 'frf', "
-                          "'transient' or 'modal'")
+                          "'transient', 'modal' or 'ride' (the [comfort] road and drive)")
     if sc.samples < 1:
         raise ConfigError(f"[monte_carlo] samples is {sc.samples}; it must be >= 1")
     if not 0 <= sc.seed <= SEED_MAX:

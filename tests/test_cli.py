@@ -151,3 +151,14 @@ def test_comfort_command_matches_the_library(tmp_path):
     run("comfort", "--config", "n.toml", "--out", "n.nc", cwd=tmp_path)
     ds = xr.open_dataset(tmp_path / "n.nc", engine="h5netcdf")
     assert float(ds["a_w_nominal"]) == float(ride_comfort(p, "C", 20.0).a_w)
+
+
+def test_mc_command_runs_any_builtin_analysis_including_ride(tmp_path):
+    (tmp_path / "r.toml").write_text("[comfort]\nroad_class = 'D'\nspeed_mps = 15.0\n"
+                                     "[monte_carlo]\nanalysis = 'ride'\nsamples = 260\nseed = 4\n")
+    run("mc", "--config", "r.toml", "--out", "r.nc", "--no-progress", cwd=tmp_path)
+    r = MonteCarloResult.from_netcdf(tmp_path / "r.nc")
+    direct = suspension.monte_carlo(suspension.ProbabilisticModel.paper(0.05),
+                                    suspension.RideAnalysis("D", 15.0), 260, seed=4)
+    assert r.kind == "ride" and r.components == direct.components
+    np.testing.assert_array_equal(r.mean, direct.mean)
