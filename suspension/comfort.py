@@ -256,19 +256,24 @@ def road_spectra(params: Parameters, road_class: str, speed_mps: float,
     for k in range(4):
         Y[:, :, k, 5 + k] += 1.0  # the road under this tire
     Y[..., 0] *= -(w**2)[None, :, None]  # seat acceleration
-    Z = np.stack([np.broadcast_to(np.atleast_1d(getattr(params, f"Kn_{c}")), (n,))[:, None]
-                  + 1j * w[None, :]
-                  * np.broadcast_to(np.atleast_1d(getattr(params, f"Rn_{c}")), (n,))[:, None]
-                  for c in CORNERS], axis=-1)  # (n, nf, 4): tire impedance
-    Y[..., 5:] *= Z[:, :, None, :]
+    Kn = np.stack([np.broadcast_to(np.atleast_1d(getattr(params, f"Kn_{c}")), (n,))
+                   for c in CORNERS], axis=-1)
+    Rn = np.stack([np.broadcast_to(np.atleast_1d(getattr(params, f"Rn_{c}")), (n,))
+                   for c in CORNERS], axis=-1)
+    Z = np.empty((n, f.size, 1, 4), dtype=complex)  # tire impedance Kn + i w Rn
+    Z.real = Kn[:, None, None, :]
+    Z.imag = w[None, :, None, None] * Rn[:, None, None, :]
+    Y[..., 5:] *= Z
     S = np.zeros((n, f.size, 9))
     for track in (0, 1):
         front, rear = (k for k, c in enumerate(CORNERS) if TRACK[c] == track)
         # The rear wheel meets the front wheel's road (x_f - x_r) / v later; only
         # the relative delay matters in |T|^2.
         lag = np.exp(-1j * w[None, :] * ((xs[front] - xs[rear]) / speed_mps))
-        T = Y[:, :, front] + lag[..., None] * Y[:, :, rear]
-        S += T.real**2 + T.imag**2
+        T = Y[:, :, rear] * lag[..., None]
+        T += Y[:, :, front]
+        S += T.real**2
+        S += T.imag**2
     S *= S_z[None, :, None]
     want = set(responses)
     return RoadSpectra(freqs_hz=f,
