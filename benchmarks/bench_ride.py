@@ -5,7 +5,8 @@ on the same frequency grid, and the engine's overhead over the bare evaluation.
 
 Rows (medians of --repeat runs, in one process):
 1. RideAnalysis Monte Carlo (10^4 samples by default): all 13 measures, exact
-   percentiles off (histograms), 1000-sample batches;
+   percentiles off (histograms), 1000-sample batches (the fused kernel when Numba is
+   installed, else the NumPy spectra);
 2. FrequencyAnalysis Monte Carlo on the same grid, the paper's load case;
 3. the bare batched evaluation of the same ride batches (sampling + evaluate, no
    statistics), to give the engine's overhead;

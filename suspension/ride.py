@@ -34,6 +34,7 @@ from scipy.special import ndtr
 
 from suspension.analyses import describe_value
 from suspension.comfort import CORNERS, check_ride_inputs, road_spectra, wk
+from suspension.road import iso8608_psd
 from suspension.errors import InputError, ParameterError
 from suspension.parameters import Parameters, real_array, show
 from suspension.statics import equilibrium
@@ -112,14 +113,12 @@ class RideAnalysis:
         return ("m/s^2", *("1",) * 8, *("m",) * 4,
                 *(("1",) * 4 if self.rattle_space_m is not None else ()))
 
-    def measures(self, params: Parameters, backend: str = "numpy") -> dict[str, np.ndarray]:
-        """Every measure by name, ``(n,)`` each."""
-        sp = road_spectra(params, self.road_class, self.speed_mps, self.seat_xy_m,
-                          self.freqs_hz, self.waviness, backend=backend)
-        f = sp.freqs_hz
-        a_w = np.sqrt(np.trapezoid(np.abs(wk(f)) ** 2 * sp.seat_acceleration, f, axis=-1))
-        load_rms = np.sqrt(np.trapezoid(sp.tire_load, f, axis=1))      # (n, 4), N
-        travel_rms = np.sqrt(np.trapezoid(sp.travel, f, axis=1))       # (n, 4), m
+    def measures(self, params: Parameters, backend: str = "numpy",
+                 kernel: bool | None = None) -> dict[str, np.ndarray]:
+        """Every measure by name, ``(n,)`` each. ``kernel``: use the fused compiled
+        kernel (default: when Numba is installed) or the NumPy spectra (False); the two
+        agree to round-off."""
+        a_w, load_rms, travel_rms = self._rms(params, backend, kernel)
         static = static_tire_loads(params)                              # (n, 4), N
         ratio = load_rms / static
         out = {"a_w": a_w}
@@ -133,6 +132,31 @@ class RideAnalysis:
             for k, c in enumerate(CORNERS):
                 out[f"travel_exceed_{c}"] = 2.0 * ndtr(-self.rattle_space_m / travel_rms[:, k])
         return out
+
+    def _rms(self, params: Parameters, backend: str, kernel: bool | None):
+        """a_w (n,), RMS tire force (n, 4) in N and RMS travel (n, 4) in m."""
+        from suspension import ride_kernel
+
+        use = ride_kernel.available() if kernel is None else bool(kernel)
+        if use and not ride_kernel.available():
+            raise InputError("kernel=True needs Numba: pip install 'suspension[fast]'")
+        f = self.freqs_hz
+        if use:
+            S_z = iso8608_psd(self.road_class, f / self.speed_mps, self.waviness) / self.speed_mps
+            I, good = ride_kernel.ride_integrals(params, f, S_z, np.abs(wk(f)) ** 2,
+                                                 self.seat_xy_m, self.speed_mps, backend)
+            if not good.all():  # ill-conditioned modal bases: the NumPy route, as frf() does
+                sub = params.replace(**{k: v[~good] for k, v in params.to_dict().items()
+                                        if np.ndim(v)})
+                a, t, r = self._rms(sub, backend, kernel=False)
+                I[~good] = np.column_stack([a**2, r**2, t**2])
+            return np.sqrt(I[:, 0]), np.sqrt(I[:, 5:]), np.sqrt(I[:, 1:5])
+        sp = road_spectra(params, self.road_class, self.speed_mps, self.seat_xy_m, f,
+                          self.waviness, backend=backend)
+        a_w = np.sqrt(np.trapezoid(np.abs(wk(f)) ** 2 * sp.seat_acceleration, f, axis=-1))
+        load_rms = np.sqrt(np.trapezoid(sp.tire_load, f, axis=1))      # (n, 4), N
+        travel_rms = np.sqrt(np.trapezoid(sp.travel, f, axis=1))       # (n, 4), m
+        return a_w, load_rms, travel_rms
 
     def evaluate(self, params: Parameters, backend: str = "numpy"):
         m = self.measures(params, backend)

@@ -186,3 +186,23 @@ def test_a_tire_that_carries_nothing_at_rest_has_no_ride_measures():
         p = Parameters.paper().replace(**change)
         with pytest.raises(s.ParameterError, match=r"the dd tire carries .* N at rest"):
             RideAnalysis("C", 20.0).evaluate(p)
+
+
+def test_fused_kernel_and_numpy_spectra_give_the_same_measures(monkeypatch):
+    """Both routes of RideAnalysis: the compiled kernel (Numba) and the NumPy spectra,
+    on sampled platforms with an off-centre seat, to round-off."""
+    from suspension import ride_kernel
+
+    if not ride_kernel.available():
+        pytest.skip("Numba is not installed: only the NumPy route exists here")
+    model = ProbabilisticModel.paper(0.2)
+    params = model.parameters(model.sample_values(0, 40, 5, "mc", 40))
+    ride = RideAnalysis("D", 17.0, seat_xy_m=(0.4, -0.2), rattle_space_m=0.05)
+    fast, slow = ride.measures(params, kernel=True), ride.measures(params, kernel=False)
+    for name in ride.components:
+        np.testing.assert_allclose(fast[name], slow[name], rtol=1e-10, atol=1e-300,
+                                   err_msg=name)
+    monkeypatch.setattr(ride_kernel, "numba", None)
+    with pytest.raises(InputError, match="kernel=True needs Numba"):
+        ride.measures(params, kernel=True)
+    np.testing.assert_array_equal(ride.measures(params)["a_w"], slow["a_w"])  # falls back

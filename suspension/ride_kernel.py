@@ -1,0 +1,131 @@
+"""A fused kernel for the ride measures: modal sums, wheelbase delays, track sums and
+the frequency integrals in one pass per sample, with nothing of size
+``n x n_freqs`` ever stored.
+
+:func:`ride_integrals` gives the same numbers as integrating
+:func:`suspension.comfort.road_spectra` (checked in ``tests/test_ride.py``), about
+twice as fast and in a fraction of the memory. It uses Numba when it is installed
+(``pip install "suspension[fast]"``); without it, or for platforms whose modal basis
+is ill-conditioned, :class:`~suspension.ride.RideAnalysis` uses the NumPy route.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from suspension.frf import _COND_LIMIT, road_input_matrices
+from suspension.model import check_conditioning, matrices
+from suspension.parameters import Parameters
+from suspension.road import TRACK
+from suspension.statespace import NDOF, state_matrices
+
+CORNERS = ("dd", "di", "td", "ti")
+
+try:  # an optional accelerator: the NumPy route gives the same numbers
+    import numba
+    from numba import prange
+except ImportError:  # pragma: no cover - exercised where numba is absent
+    numba = None
+    prange = range
+
+
+def available() -> bool:
+    """Whether the compiled kernel can run here (Numba installed)."""
+    return numba is not None
+
+
+def _integrals_py(lam, coef, lag_tau, Kn, Rn, front, rear, w, weight, wk2, out):
+    """Per sample: ``out[i, r] = int S_r`` over the grid (trapezoidal ``weight``
+    includes the road PSD); r = seat acceleration (Wk-weighted), 4 strut deflections,
+    4 tire forces. ``coef[i, j, m, r]``: modal coefficient of input m, output r."""
+    n, ns = lam.shape
+    nf = w.size
+    for i in prange(n):
+        acc = np.zeros(9)
+        u = np.empty(ns, dtype=np.complex128)
+        p = np.zeros(9)
+        for f in range(nf):
+            wf = w[f]
+            for j in range(ns):
+                u[j] = 1.0 / (1j * wf - lam[i, j])
+            p[:] = 0.0
+            for t in range(2):
+                fi, ri = front[t], rear[t]
+                lag = np.exp(-1j * wf * lag_tau[i, t])
+                for r in range(9):
+                    s = 0j
+                    for j in range(ns):
+                        s += u[j] * (coef[i, j, fi, r] + lag * coef[i, j, ri, r])
+                    if r >= 5:
+                        k = r - 5
+                        if k == fi:
+                            s += 1.0
+                        elif k == ri:
+                            s += lag
+                        s *= Kn[i, k] + 1j * wf * Rn[i, k]
+                    elif r == 0:
+                        s *= -wf * wf
+                    p[r] += s.real * s.real + s.imag * s.imag
+            acc[0] += weight[f] * wk2[f] * p[0]
+            for r in range(1, 9):
+                acc[r] += weight[f] * p[r]
+        for r in range(9):
+            out[i, r] = acc[r]
+
+
+_kernel = (numba.njit(parallel=True, cache=True)(_integrals_py) if numba is not None else None)
+
+
+def ride_integrals(params: Parameters, f: np.ndarray, S_z: np.ndarray, wk2: np.ndarray,
+                   seat_xy: tuple[float, float], speed_mps: float,
+                   backend: str = "numpy") -> tuple[np.ndarray, np.ndarray]:
+    """``(I, good)``: the integrals ``(n, 9)`` (seat a_w^2, strut deflection^2 x 4, tire
+    force^2 x 4) for the samples whose modal basis is well conditioned (``good``),
+    NaN elsewhere (the caller uses the NumPy route for those)."""
+    n = params.n_samples or 1
+    M, R, K = matrices(params, backend=backend)
+    check_conditioning(params, M, K, R)
+    M, R, K = (np.broadcast_to(a, (n, NDOF, NDOF)) for a in (M, R, K))
+    Kz, Rz = (np.broadcast_to(a, (n, NDOF, 4)) for a in road_input_matrices(params))
+    A, B = state_matrices(M, R, K)
+    lam, V = np.linalg.eig(A)
+    Vinv = np.linalg.inv(V)
+    cond = np.abs(V).sum(axis=1).max(axis=1) * np.abs(Vinv).sum(axis=1).max(axis=1)
+    good = np.isfinite(cond) & (cond < _COND_LIMIT)
+    x_s, y_s = seat_xy
+    L = np.zeros((n, 9, 7))
+    L[:, 0, 4], L[:, 0, 5], L[:, 0, 6] = 1.0, y_s, -x_s
+    xs = []
+    for k, c in enumerate(CORNERS):
+        x_k, y_k = (np.broadcast_to(np.atleast_1d(v), (n,)) for v in params.corner_xy(c))
+        xs.append(x_k)
+        L[:, 1 + k, 4], L[:, 1 + k, 5], L[:, 1 + k, 6] = 1.0, y_k, -x_k
+        L[:, 1 + k, k] -= 1.0
+        L[:, 5 + k, k] = -1.0
+    VinvB = Vinv @ B
+    c = VinvB @ Kz + lam[:, :, None] * (VinvB @ Rz)                # (n, 14, 4)
+    Vout = L @ V[:, :NDOF, :]                                       # (n, 9, 14)
+    coef = np.ascontiguousarray(c[:, :, :, None] * np.swapaxes(Vout, 1, 2)[:, :, None, :])
+    front = np.array([next(k for k, c_ in enumerate(CORNERS) if TRACK[c_] == t and c_[0] == "d")
+                      for t in (0, 1)])
+    rear = np.array([next(k for k, c_ in enumerate(CORNERS) if TRACK[c_] == t and c_[0] == "t")
+                     for t in (0, 1)])
+    xs = np.stack(xs, axis=-1)
+    tau = np.stack([(xs[:, front[t]] - xs[:, rear[t]]) / speed_mps for t in (0, 1)], axis=-1)
+    Kn = np.ascontiguousarray(np.stack([np.broadcast_to(np.atleast_1d(getattr(params, f"Kn_{c}")),
+                                                        (n,)) for c in CORNERS], axis=-1))
+    Rn = np.ascontiguousarray(np.stack([np.broadcast_to(np.atleast_1d(getattr(params, f"Rn_{c}")),
+                                                        (n,)) for c in CORNERS], axis=-1))
+    w = 2 * np.pi * f
+    trap = np.zeros(f.size)
+    d = np.diff(f)
+    trap[:-1] += d / 2
+    trap[1:] += d / 2
+    weight = trap * S_z
+    out = np.full((n, 9), np.nan)
+    if np.any(good):
+        sub = np.empty((int(good.sum()), 9))
+        _kernel(np.ascontiguousarray(lam[good]), coef[good], np.ascontiguousarray(tau[good]),
+                Kn[good], Rn[good], front, rear, w, weight, np.ascontiguousarray(wk2), sub)
+        out[good] = sub
+    return out, good
