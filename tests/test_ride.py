@@ -206,3 +206,18 @@ def test_fused_kernel_and_numpy_spectra_give_the_same_measures(monkeypatch):
     with pytest.raises(InputError, match="kernel=True needs Numba"):
         ride.measures(params, kernel=True)
     np.testing.assert_array_equal(ride.measures(params)["a_w"], slow["a_w"])  # falls back
+
+
+def test_kernel_falls_back_to_numpy_for_ill_conditioned_modal_bases(monkeypatch):
+    from suspension import ride_kernel
+
+    if not ride_kernel.available():
+        pytest.skip("Numba is not installed")
+    model = ProbabilisticModel.paper(0.2)
+    params = model.parameters(model.sample_values(0, 6, 2, "mc", 6))
+    ride = RideAnalysis("C", 20.0)
+    slow = ride.measures(params, kernel=False)
+    monkeypatch.setattr(ride_kernel, "_COND_LIMIT", 0.0)  # every basis "ill-conditioned"
+    fell_back = ride.measures(params, kernel=True)
+    for name in ride.components:
+        np.testing.assert_allclose(fell_back[name], slow[name], rtol=1e-12, err_msg=name)
