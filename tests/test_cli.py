@@ -137,7 +137,9 @@ def test_comfort_command_matches_the_library(tmp_path):
 
     p = suspension.Parameters.paper()
     assert r.kind == "ride" and r.n_samples == 300 and r.units[0] == "m/s^2"
-    assert float(r.nominal[0, 0]) == float(ride_comfort(p, "D", 25.0, seat_xy_m=(0.5, 0.3)).a_w)
+    # (the fused kernel and the NumPy spectra agree to round-off)
+    assert float(r.nominal[0, 0]) == pytest.approx(
+        float(ride_comfort(p, "D", 25.0, seat_xy_m=(0.5, 0.3)).a_w), rel=1e-12)
     # independently: the stored samples through ride_comfort
     params = p.replace(K_dd=r.samples[:, 0])
     np.testing.assert_allclose(r.responses[:, 0, 0], ride_comfort(
@@ -150,7 +152,8 @@ def test_comfort_command_matches_the_library(tmp_path):
     (tmp_path / "n.toml").write_text("[comfort]\nroad_class = 'C'\n")
     run("comfort", "--config", "n.toml", "--out", "n.nc", cwd=tmp_path)
     ds = xr.open_dataset(tmp_path / "n.nc", engine="h5netcdf")
-    assert float(ds["a_w_nominal"]) == float(ride_comfort(p, "C", 20.0).a_w)
+    assert float(ds["a_w_nominal"]) == pytest.approx(float(ride_comfort(p, "C", 20.0).a_w),
+                                                     rel=1e-12)
 
 
 def test_mc_command_runs_any_builtin_analysis_including_ride(tmp_path):
