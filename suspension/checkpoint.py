@@ -338,13 +338,16 @@ class ResponseSpool:
     #: Memory for one pass of the exact percentiles (a group of points, all samples).
     PERCENTILE_BYTES = 256_000_000
 
-    def __init__(self, base: Path, n_total: int, P: int, C: int, complex_raw: bool) -> None:
+    def __init__(self, base: Path, n_total: int, P: int, C: int, complex_raw: bool,
+                 fresh: bool = False) -> None:
         self.paths = [base.with_name(f".{base.name}.responses.bin")]
         if complex_raw:
             self.paths.append(base.with_name(f".{base.name}.H.bin"))
         self.shape = (P, C)
         self.complex_raw = complex_raw
         self.dtypes = [np.dtype("<f8")] + ([np.dtype("<c16")] if complex_raw else [])
+        if fresh:  # a new run: nothing of an earlier one's files survives
+            self.remove()
         self.resize(n_total)
 
     def _row(self, dt: np.dtype) -> int:

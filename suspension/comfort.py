@@ -172,6 +172,35 @@ def ride_comfort(params: Parameters, road_class: str, speed_mps: float,
     return ComfortResult(a_w=a_w, a_rms=a_rms, freqs_hz=f, psd_weighted=psd_w)
 
 
+#: (front, rear) corner index of each track: the right track, then the left.
+TRACK_WHEELS = tuple(tuple(k for k, c in enumerate(CORNERS) if TRACK[c] == t) for t in (0, 1))
+
+
+def corner_values(params: Parameters, stem: str) -> np.ndarray:
+    """The four corners' values of parameter ``stem`` (``"Kn"``, ``"Rn"``, ...), ``(n, 4)``."""
+    n = params.n_samples or 1
+    return np.stack([np.broadcast_to(np.atleast_1d(getattr(params, f"{stem}_{c}")), (n,))
+                     for c in CORNERS], axis=-1)
+
+
+def ride_outputs(params: Parameters, seat_xy: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
+    """The ride responses as linear maps of the 7 DOFs, ``L (n, 9, 7)``: rows the seat
+    point, the four strut deflections, minus the four corner masses (the tire
+    deflections before the road's own term); and the corners' x, ``(n, 4)``."""
+    n = params.n_samples or 1
+    x_s, y_s = seat_xy
+    L = np.zeros((n, 9, 7))
+    L[:, 0, 4], L[:, 0, 5], L[:, 0, 6] = 1.0, y_s, -x_s
+    xs = np.empty((n, 4))
+    for k, c in enumerate(CORNERS):
+        x_k, y_k = (np.broadcast_to(np.atleast_1d(v), (n,)) for v in params.corner_xy(c))
+        xs[:, k] = x_k
+        L[:, 1 + k, 4], L[:, 1 + k, 5], L[:, 1 + k, 6] = 1.0, y_k, -x_k
+        L[:, 1 + k, k] -= 1.0
+        L[:, 5 + k, k] = -1.0
+    return L, xs
+
+
 #: Default integration grid of the stationary ride responses, Hz.
 RIDE_FREQS_HZ = (0.3, 80.0, 2000)
 
@@ -241,35 +270,21 @@ def road_spectra(params: Parameters, road_class: str, speed_mps: float,
     n = params.n_samples or 1
     w = 2 * np.pi * f
     S_z = iso8608_psd(road_class, f / speed_mps, waviness) / speed_mps
-    # Every response is a linear map of the DOFs, applied inside the modal sum: rows
-    # seat point, the four strut deflections, minus the four corner masses.
-    L = np.zeros((n, 9, 7))
-    L[:, 0, 4], L[:, 0, 5], L[:, 0, 6] = 1.0, y_s, -x_s
-    xs = []
-    for k, c in enumerate(CORNERS):
-        x_k, y_k = (np.broadcast_to(np.atleast_1d(v), (n,)) for v in params.corner_xy(c))
-        xs.append(x_k[:, None])
-        L[:, 1 + k, 4], L[:, 1 + k, 5], L[:, 1 + k, 6] = 1.0, y_k, -x_k
-        L[:, 1 + k, k] -= 1.0
-        L[:, 5 + k, k] = -1.0
+    L, xs = ride_outputs(params, (x_s, y_s))
     Y = road_frf(params, f, backend=backend, outputs=L)  # (n, nf, 4 inputs, 9)
     for k in range(4):
         Y[:, :, k, 5 + k] += 1.0  # the road under this tire
     Y[..., 0] *= -(w**2)[None, :, None]  # seat acceleration
-    Kn = np.stack([np.broadcast_to(np.atleast_1d(getattr(params, f"Kn_{c}")), (n,))
-                   for c in CORNERS], axis=-1)
-    Rn = np.stack([np.broadcast_to(np.atleast_1d(getattr(params, f"Rn_{c}")), (n,))
-                   for c in CORNERS], axis=-1)
+    Kn, Rn = corner_values(params, "Kn"), corner_values(params, "Rn")
     Z = np.empty((n, f.size, 1, 4), dtype=complex)  # tire impedance Kn + i w Rn
     Z.real = Kn[:, None, None, :]
     Z.imag = w[None, :, None, None] * Rn[:, None, None, :]
     Y[..., 5:] *= Z
     S = np.zeros((n, f.size, 9))
-    for track in (0, 1):
-        front, rear = (k for k, c in enumerate(CORNERS) if TRACK[c] == track)
+    for front, rear in TRACK_WHEELS:
         # The rear wheel meets the front wheel's road (x_f - x_r) / v later; only
         # the relative delay matters in |T|^2.
-        lag = np.exp(-1j * w[None, :] * ((xs[front] - xs[rear]) / speed_mps))
+        lag = np.exp(-1j * w[None, :] * ((xs[:, front] - xs[:, rear]) / speed_mps)[:, None])
         T = Y[:, :, rear] * lag[..., None]
         T += Y[:, :, front]
         S += T.real**2

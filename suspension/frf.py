@@ -182,6 +182,18 @@ def _direct(M, R, K, f0, f1, w):
     return H if multi else H[..., 0, :]
 
 
+def modal_basis(M, R, K):
+    """Eigenvalues ``lam`` and vectors ``V`` of the state matrix, ``V^-1``, the input
+    matrix ``B`` and the samples whose ``V`` is well conditioned (1-norm condition
+    number below the limit; the others are solved directly)."""
+    A, B = state_matrices(M, R, K)
+    lam, V = np.linalg.eig(A)
+    Vinv = np.linalg.inv(V)
+    # 1-norm condition number of V, from the inverse we need anyway.
+    cond = np.abs(V).sum(axis=1).max(axis=1) * np.abs(Vinv).sum(axis=1).max(axis=1)
+    return lam, V, Vinv, B, np.isfinite(cond) & (cond < _COND_LIMIT)
+
+
 def _modal(M, R, K, f0, f1, w, outputs=None):
     """Modal sum for one chunk of samples, in real arithmetic.
 
@@ -199,12 +211,7 @@ def _modal(M, R, K, f0, f1, w, outputs=None):
     F0, F1 = (f0, f1) if f0.ndim == 3 else (f0[..., None], f1[..., None])
     m = F0.shape[-1]
     r = NDOF if outputs is None else outputs.shape[1]
-    A, B = state_matrices(M, R, K)
-    lam, V = np.linalg.eig(A)
-    Vinv = np.linalg.inv(V)
-    # 1-norm condition number of V, from the inverse we need anyway.
-    cond = np.abs(V).sum(axis=1).max(axis=1) * np.abs(Vinv).sum(axis=1).max(axis=1)
-    good = np.isfinite(cond) & (cond < _COND_LIMIT)
+    lam, V, Vinv, B, good = modal_basis(M, R, K)
     H = (np.empty((M.shape[0], w.size, m, r), dtype=complex) if not good.all() else None)
     if np.any(good):
         Vg, lg = V[good], lam[good]

@@ -243,10 +243,8 @@ def monte_carlo(
         P, C = len(analysis.points), len(analysis.components)
         spool = None
         if spec.keep:  # responses go to disk block by block, not to memory
-            spool = ResponseSpool(output, n_total, P, C, complex_raw=has_raw(analysis))
-            if state.n_done == 0:
-                spool.remove()
-                spool = ResponseSpool(output, n_total, P, C, complex_raw=has_raw(analysis))
+            spool = ResponseSpool(output, n_total, P, C, complex_raw=has_raw(analysis),
+                                  fresh=state.n_done == 0)
             state.attach_spool(spool, output)
         state = _execute(spec, state, checkpoint, fingerprint, **run)
         # Every block is merged: checkpoint it, so that an interruption or a failure

@@ -195,8 +195,8 @@ def check_free_space(path: str | os.PathLike, need_bytes: int, what: str = "outp
     """Refuse (``ResourceError``) when ``need_bytes`` will not fit beside ``path``."""
     have = free_bytes(path)
     if need_bytes > have:
-        raise ResourceError(f"{what} {path} needs about {_size(need_bytes)} but its file "
-                            f"system has {_size(have)} free; free some space or write "
+        raise ResourceError(f"{what} {path} needs about {size_text(need_bytes)} but its file "
+                            f"system has {size_text(have)} free; free some space or write "
                             "elsewhere")
 
 
@@ -207,8 +207,8 @@ def require_memory(need_bytes: int, needs: str, detail: str, advice: str,
     the subject and verb ("this run needs"), ``detail`` what the estimate is made of."""
     limit = available_memory_bytes() if limit_bytes is None else int(limit_bytes)
     if need_bytes > limit:
-        raise ResourceError(f"{needs} about {_size(need_bytes)} of memory ({detail}), more than "
-                            f"the {_size(limit)} available; {advice}")
+        raise ResourceError(f"{needs} about {size_text(need_bytes)} of memory ({detail}), more than "
+                            f"the {size_text(limit)} available; {advice}")
     return need_bytes
 
 
@@ -224,17 +224,13 @@ def available_memory_bytes() -> int:
     return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
 
 
-def _size(n: float) -> str:
+def size_text(n: float) -> str:
+    """Bytes in words (decimal units), for messages."""
     for unit in ("B", "kB", "MB", "GB", "TB", "PB", "EB"):
         if abs(n) < 1000 or unit == "EB":
             return f"{n:.3g} {unit}"
         n /= 1000
     return f"{n:.3g} EB"  # pragma: no cover
-
-
-def size_text(n: float) -> str:
-    """Bytes in words (decimal units), for messages."""
-    return _size(n)
 
 
 def temporary_name(path: Path) -> Path:

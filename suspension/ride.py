@@ -33,7 +33,7 @@ import numpy as np
 from scipy.special import ndtr
 
 from suspension.analyses import describe_value
-from suspension.comfort import CORNERS, check_ride_inputs, road_spectra, wk
+from suspension.comfort import CORNERS, check_ride_inputs, corner_values, road_spectra, wk
 from suspension.road import iso8608_psd
 from suspension.errors import InputError, ParameterError
 from suspension.parameters import Parameters, real_array, show
@@ -181,11 +181,8 @@ def static_tire_loads(params: Parameters) -> np.ndarray:
     not press on the road at rest has no ride measures and is refused."""
     eq = equilibrium(params, check=False)
     comp = np.atleast_2d(eq.tire_compression_m)
-    Kn = np.stack([np.broadcast_to(np.atleast_1d(getattr(params, f"Kn_{c}")), comp.shape[:1])
-                   for c in CORNERS], axis=-1)
+    Kn, Ln = corner_values(params, "Kn"), corner_values(params, "Ln")
     load = Kn * comp
-    Ln = np.stack([np.broadcast_to(np.atleast_1d(getattr(params, f"Ln_{c}")), comp.shape[:1])
-                   for c in CORNERS], axis=-1)
     nothing = load <= 1e-9 * Kn * np.maximum(Ln, 1e-3)  # zero up to round-off
     if np.any(nothing):
         i, k = np.argwhere(nothing)[0]

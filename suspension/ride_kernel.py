@@ -13,13 +13,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from suspension.frf import _COND_LIMIT, road_input_matrices
+from suspension.comfort import TRACK_WHEELS, corner_values, ride_outputs
+from suspension.frf import modal_basis, road_input_matrices
 from suspension.model import check_conditioning, matrices
 from suspension.parameters import Parameters
-from suspension.road import TRACK
-from suspension.statespace import NDOF, state_matrices
-
-CORNERS = ("dd", "di", "td", "ti")
+from suspension.statespace import NDOF
 
 try:  # an optional accelerator: the NumPy route gives the same numbers
     import numba
@@ -87,35 +85,15 @@ def ride_integrals(params: Parameters, f: np.ndarray, S_z: np.ndarray, wk2: np.n
     check_conditioning(params, M, K, R)
     M, R, K = (np.broadcast_to(a, (n, NDOF, NDOF)) for a in (M, R, K))
     Kz, Rz = (np.broadcast_to(a, (n, NDOF, 4)) for a in road_input_matrices(params))
-    A, B = state_matrices(M, R, K)
-    lam, V = np.linalg.eig(A)
-    Vinv = np.linalg.inv(V)
-    cond = np.abs(V).sum(axis=1).max(axis=1) * np.abs(Vinv).sum(axis=1).max(axis=1)
-    good = np.isfinite(cond) & (cond < _COND_LIMIT)
-    x_s, y_s = seat_xy
-    L = np.zeros((n, 9, 7))
-    L[:, 0, 4], L[:, 0, 5], L[:, 0, 6] = 1.0, y_s, -x_s
-    xs = []
-    for k, c in enumerate(CORNERS):
-        x_k, y_k = (np.broadcast_to(np.atleast_1d(v), (n,)) for v in params.corner_xy(c))
-        xs.append(x_k)
-        L[:, 1 + k, 4], L[:, 1 + k, 5], L[:, 1 + k, 6] = 1.0, y_k, -x_k
-        L[:, 1 + k, k] -= 1.0
-        L[:, 5 + k, k] = -1.0
+    lam, V, Vinv, B, good = modal_basis(M, R, K)
+    L, xs = ride_outputs(params, seat_xy)
     VinvB = Vinv @ B
     c = VinvB @ Kz + lam[:, :, None] * (VinvB @ Rz)                # (n, 14, 4)
     Vout = L @ V[:, :NDOF, :]                                       # (n, 9, 14)
     coef = np.ascontiguousarray(c[:, :, :, None] * np.swapaxes(Vout, 1, 2)[:, :, None, :])
-    front = np.array([next(k for k, c_ in enumerate(CORNERS) if TRACK[c_] == t and c_[0] == "d")
-                      for t in (0, 1)])
-    rear = np.array([next(k for k, c_ in enumerate(CORNERS) if TRACK[c_] == t and c_[0] == "t")
-                     for t in (0, 1)])
-    xs = np.stack(xs, axis=-1)
-    tau = np.stack([(xs[:, front[t]] - xs[:, rear[t]]) / speed_mps for t in (0, 1)], axis=-1)
-    Kn = np.ascontiguousarray(np.stack([np.broadcast_to(np.atleast_1d(getattr(params, f"Kn_{c}")),
-                                                        (n,)) for c in CORNERS], axis=-1))
-    Rn = np.ascontiguousarray(np.stack([np.broadcast_to(np.atleast_1d(getattr(params, f"Rn_{c}")),
-                                                        (n,)) for c in CORNERS], axis=-1))
+    front, rear = (np.array(side) for side in zip(*TRACK_WHEELS))
+    tau = (xs[:, front] - xs[:, rear]) / speed_mps                  # (n, 2 tracks)
+    Kn, Rn = corner_values(params, "Kn"), corner_values(params, "Rn")
     w = 2 * np.pi * f
     trap = np.zeros(f.size)
     d = np.diff(f)
@@ -126,6 +104,7 @@ def ride_integrals(params: Parameters, f: np.ndarray, S_z: np.ndarray, wk2: np.n
     if np.any(good):
         sub = np.empty((int(good.sum()), 9))
         _kernel(np.ascontiguousarray(lam[good]), coef[good], np.ascontiguousarray(tau[good]),
-                Kn[good], Rn[good], front, rear, w, weight, np.ascontiguousarray(wk2), sub)
+                np.ascontiguousarray(Kn[good]), np.ascontiguousarray(Rn[good]), front, rear,
+                w, weight, np.ascontiguousarray(wk2), sub)
         out[good] = sub
     return out, good

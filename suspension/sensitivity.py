@@ -267,8 +267,6 @@ def sobol_indices(
             futures = client.map(_evaluate_rows, [model] * len(rows), [quantities] * len(rows),
                                  rows, [backend] * len(rows), pure=False, retries=RETRIES)
             parts = client.gather(futures)
-    else:
-        raise InputError(f"scheduler is {scheduler!r}; it must be 'local' or 'dask'")
     rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(1,)))
     out = {}
     for name in quantities.names:
