@@ -1,4 +1,5 @@
-"""Symbolic derivation of the 7-DOF platform and the code generator.
+"""Symbolic derivation of the 7-DOF platform (and its variant with a seated occupant)
+and the code generator.
 
 Data flows one way: ``derive`` (SymPy) -> ``generated/`` (checked-in NumPy and
 CasADi code) -> ``suspension`` (the runtime, which never imports SymPy).

@@ -19,7 +19,8 @@ def _shown(path: Path) -> str:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m derive",
-        description="Derive the 7-DOF platform model with SymPy and emit generated/.",
+        description="Derive the 7-DOF platform model (and its variant with a seated "
+                    "occupant) with SymPy and emit generated/.",
     )
     parser.add_argument(
         "--check",

@@ -61,6 +61,12 @@ def _expr(expr: sp.Expr, allowed: set[sp.Symbol], where: str) -> str:
                 f"{where} contains {node}; only rational expressions can be "
                 "emitted for both NumPy and CasADi"
             )
+    if not isinstance(expr, sp.Add) and expr.could_extract_minus_sign():
+        # A lone negative term, written as a subtraction from zero: a zero parameter
+        # then gives +0.0 (like the entries that are structurally zero) rather than
+        # -0.0, whose sign would change LAPACK's Householder reflectors and with
+        # them the round-off of every eigen-solver downstream.
+        return f"0.0 - {pycode(-expr, fully_qualified_modules=False)}"
     return pycode(expr, fully_qualified_modules=False)
 
 
@@ -68,11 +74,19 @@ def _expr(expr: sp.Expr, allowed: set[sp.Symbol], where: str) -> str:
 # What gets emitted: name, docstring summary, SymPy matrix, argument groups.
 # ----------------------------------------------------------------------------
 
-def _outputs() -> list[tuple[str, str, sp.Matrix, tuple[str, ...]]]:
-    d = derive()
-    Kz, Rz = road_input_matrices()
-    _, _, rhs = state_space_rhs()
-    inputs = s.LOAD_NAMES + s.ROAD_NAMES + s.ROAD_RATE_NAMES
+#: The generated module of each variant: (NumPy module, CasADi module).
+MODULES = {"platform": ("numpy_model", "casadi_model"),
+           "platform+seat": ("numpy_seat_model", "casadi_seat_model")}
+
+_TITLES = {"platform": "7-DOF platform model",
+           "platform+seat": "8-DOF platform-and-seat model"}
+
+
+def _outputs(variant: str = "platform") -> list[tuple[str, str, sp.Matrix, tuple[str, ...]]]:
+    d = derive(variant)
+    Kz, Rz = road_input_matrices(variant)
+    _, _, rhs = state_space_rhs(variant)
+    inputs = s.load_names(variant) + s.ROAD_NAMES + s.ROAD_RATE_NAMES
     return [
         ("mass_matrix", "Mass matrix M of Eq. (1).", d.M, ()),
         ("damping_matrix", "Damping matrix R of Eq. (1).", d.R, ()),
@@ -83,8 +97,9 @@ def _outputs() -> list[tuple[str, str, sp.Matrix, tuple[str, ...]]]:
     ], rhs
 
 
-def _numpy_function(name: str, summary: str, mat: sp.Matrix, extra: tuple[str, ...]) -> str:
-    args = s.PARAMETER_NAMES + extra
+def _numpy_function(name: str, summary: str, mat: sp.Matrix, extra: tuple[str, ...],
+                    variant: str) -> str:
+    args = s.parameter_names(variant) + extra
     allowed = {
         **s.params, **s.loads, **s.road, **s.road_rate
     }
@@ -119,10 +134,10 @@ def _numpy_function(name: str, summary: str, mat: sp.Matrix, extra: tuple[str, .
     return "\n".join(lines) + "\n"
 
 
-def numpy_module() -> str:
-    outputs, _ = _outputs()
+def numpy_module(variant: str = "platform") -> str:
+    outputs, _ = _outputs(variant)
     parts = [
-        _header("NumPy functions of the linearised 7-DOF platform model."),
+        _header(f"NumPy functions of the linearised {_TITLES[variant]}."),
         "",
         "import numpy",
         "",
@@ -133,18 +148,20 @@ def numpy_module() -> str:
     ]
     for name, summary, mat, extra in outputs:
         parts.append("")
-        parts.append(_numpy_function(name, summary, mat, extra))
+        parts.append(_numpy_function(name, summary, mat, extra, variant))
     return "\n".join(parts)
 
 
-def casadi_module() -> str:
-    outputs, rhs = _outputs()
-    x_names = [f"q{i}" for i in range(7)] + [f"dq{i}" for i in range(7)]
-    d = derive()
-    u_names = s.LOAD_NAMES + s.ROAD_NAMES + s.ROAD_RATE_NAMES
-    n_p, n_u = len(s.PARAMETER_NAMES), len(u_names)
+def casadi_module(variant: str = "platform") -> str:
+    outputs, rhs = _outputs(variant)
+    nd = len(s.dof_names(variant))
+    x_names = [f"q{i}" for i in range(nd)] + [f"dq{i}" for i in range(nd)]
+    d = derive(variant)
+    p_names = s.parameter_names(variant)
+    u_names = s.load_names(variant) + s.ROAD_NAMES + s.ROAD_RATE_NAMES
+    n_p, n_u = len(p_names), len(u_names)
     lines = [
-        _header("CasADi functions of the linearised 7-DOF platform model."),
+        _header(f"CasADi functions of the linearised {_TITLES[variant]}."),
         "",
         "from functools import cache",
         "",
@@ -167,29 +184,29 @@ def casadi_module() -> str:
         "    dict of str to casadi.Function",
         "        ``mass_matrix``, ``damping_matrix``, ``stiffness_matrix``,",
         f"        ``road_stiffness_matrix``, ``road_damping_matrix``: ``p`` ({n_p}) ->",
-        "        dense matrix (7 x 7 or 7 x 4);",
-        f"        ``force_vector``: ``p`` ({n_p}), ``u`` ({n_u}) -> ``F`` (7 x 1);",
-        f"        ``rhs``: ``x`` (14), ``u`` ({n_u}), ``p`` ({n_p}) -> ``xdot`` (14), the",
+        f"        dense matrix ({nd} x {nd} or {nd} x 4);",
+        f"        ``force_vector``: ``p`` ({n_p}), ``u`` ({n_u}) -> ``F`` ({nd} x 1);",
+        f"        ``rhs``: ``x`` ({2 * nd}), ``u`` ({n_u}), ``p`` ({n_p}) -> ``xdot`` ({2 * nd}), the",
         "        first-order form of Eq. (1) with ``x = [q, dq]``.",
         "",
-        "        ``p`` holds the parameters in the order of ``PARAMETER_NAMES``, ``u`` the",
-        "        loads, road elevations and road rates in the order of ``LOAD_NAMES``,",
-        "        ``ROAD_NAMES``, ``ROAD_RATE_NAMES``, and ``q`` the DOFs in the order of",
-        "        ``DOF_NAMES``.",
+        f"        ``p`` holds the parameters in the order of ``VARIANTS[{variant!r}]``'s",
+        "        ``parameter_names``, ``u`` the loads, road elevations and road rates in the",
+        "        order of its ``load_names``, ``ROAD_NAMES``, ``ROAD_RATE_NAMES``, and ``q``",
+        "        the DOFs in the order of its ``dof_names``.",
         '    """',
         f'    p = casadi.SX.sym("p", {n_p})',
         f'    u = casadi.SX.sym("u", {n_u})',
-        '    x = casadi.SX.sym("x", 14)',
-        f"    ({', '.join(s.PARAMETER_NAMES)},) = casadi.vertsplit(p)",
+        f'    x = casadi.SX.sym("x", {2 * nd})',
+        f"    ({', '.join(p_names)},) = casadi.vertsplit(p)",
         f"    ({', '.join(u_names)},) = casadi.vertsplit(u)",
         f"    ({', '.join(x_names)},) = casadi.vertsplit(x)",
         "    f = {}",
     ]
     allowed = {**s.params, **s.loads, **s.road, **s.road_rate}
-    all_syms = set(allowed.values())
+    all_syms = {allowed[a] for a in p_names + u_names}
     for name, _summary, mat, extra in outputs:
         rows, cols = mat.shape
-        syms = {allowed[a] for a in s.PARAMETER_NAMES + extra}
+        syms = {allowed[a] for a in p_names + extra}
         entries = []
         for i in range(rows):
             for j in range(cols):
@@ -205,16 +222,16 @@ def casadi_module() -> str:
             lines.append(
                 f'    f["{name}"] = casadi.Function("{name}", [p], [{name}], ["p"], ["out"])'
             )
-    rename = {**{q: sp.Symbol(n) for q, n in zip(d.q, x_names[:7])},
-              **{v: sp.Symbol(n) for v, n in zip(d.dq, x_names[7:])}}
+    rename = {**{q: sp.Symbol(n) for q, n in zip(d.q, x_names[:nd])},
+              **{v: sp.Symbol(n) for v, n in zip(d.dq, x_names[nd:])}}
     x_syms = set(rename.values())
     entries = []
-    for i in range(14):
+    for i in range(2 * nd):
         e = rhs[i].xreplace(rename)
         if e != 0:
             entries.append(f"({i}, 0): {_expr(e, all_syms | x_syms, f'rhs[{i}]')}")
     body = ",\n        ".join(entries)
-    lines.append(f"    rhs = _matrix(14, 1, {{\n        {body},\n    }})")
+    lines.append(f"    rhs = _matrix({2 * nd}, 1, {{\n        {body},\n    }})")
     lines.append(
         '    f["rhs"] = casadi.Function("rhs", [x, u, p], [rhs], ["x", "u", "p"], ["xdot"])'
     )
@@ -227,26 +244,59 @@ def init_module() -> str:
     def tup(name: str, values: tuple[str, ...], doc: str) -> str:
         body = "".join(f"    {v!r},\n" for v in values)
         return f"#: {doc}\n{name} = (\n{body})\n"
+    variants = []
+    for v in s.VARIANTS:
+        variants.append(
+            f"    {v!r}: Variant(\n"
+            f"        name={v!r},\n"
+            f"        dof_names={s.dof_names(v)!r},\n"
+            f"        parameter_names={s.parameter_names(v)!r},\n"
+            f"        load_names={s.load_names(v)!r},\n"
+            f"        numpy_module={MODULES[v][0]!r},\n"
+            f"        casadi_module={MODULES[v][1]!r},\n"
+            "    ),"
+        )
     return "\n".join([
-        _header("The generated 7-DOF platform model: names, nominal values, functions."),
+        _header("The generated suspension models: names, nominal values, variants."),
+        "from typing import NamedTuple",
+        "",
         tup("DOF_NAMES", s.DOF_NAMES, "Degrees of freedom, in the order of the model's vectors."),
         tup("PARAMETER_NAMES", s.PARAMETER_NAMES, "Parameters, in the generated functions' argument order."),
         tup("LOAD_NAMES", s.LOAD_NAMES, "Applied loads (N, and N m for M_xx, M_yy)."),
         tup("ROAD_NAMES", s.ROAD_NAMES, "Road elevations under the tires (m, positive up)."),
         tup("ROAD_RATE_NAMES", s.ROAD_RATE_NAMES, "Road elevation rates (m/s)."),
+        tup("SEAT_PARAMETER_NAMES", s.SEAT_PARAMETER_NAMES,
+            "Parameters of the seated occupant (variant 'platform+seat'), after PARAMETER_NAMES."),
         "#: Nominal parameter values of the paper's Sec. 4, SI units.",
         f"PAPER_NOMINAL = {{\n{nominal}\n}}",
+        "",
+        "",
+        "class Variant(NamedTuple):",
+        '    """One generated model: its names and the modules holding its functions."""',
+        "",
+        "    name: str",
+        "    dof_names: tuple",
+        "    parameter_names: tuple",
+        "    load_names: tuple",
+        "    numpy_module: str",
+        "    casadi_module: str",
+        "",
+        "",
+        "#: The model variants, by name.",
+        "VARIANTS = {",
+        *variants,
+        "}",
         "",
     ])
 
 
 def render() -> dict[Path, str]:
     """Every generated file's path and text."""
-    return {
-        GENERATED / "__init__.py": init_module(),
-        GENERATED / "numpy_model.py": numpy_module(),
-        GENERATED / "casadi_model.py": casadi_module(),
-    }
+    files = {GENERATED / "__init__.py": init_module()}
+    for variant, (numpy_name, casadi_name) in MODULES.items():
+        files[GENERATED / f"{numpy_name}.py"] = numpy_module(variant)
+        files[GENERATED / f"{casadi_name}.py"] = casadi_module(variant)
+    return files
 
 
 def stale(files: dict[Path, str] | None = None, directory: Path | None = None) -> list[Path]:

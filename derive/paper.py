@@ -117,4 +117,7 @@ NOMINAL: dict[str, float] = {
     **{f"L_{c}": 0.5 for c in s.CORNERS},
     **{f"Ln_{c}": 0.2 for c in s.CORNERS},
     "g": 9.81,
+    # The paper's platform has no anti-roll bars.
+    "K_arb_d": 0.0,
+    "K_arb_t": 0.0,
 }

@@ -1,4 +1,5 @@
-"""Newton-Euler derivation of the 7-DOF suspension platform.
+"""Newton-Euler derivation of the 7-DOF suspension platform (and its 8-DOF variant with
+a seated occupant).
 
 The model of the paper's Sec. 2 and Fig. 1, built from free bodies:
 
@@ -45,15 +46,15 @@ class Derivation:
     Attributes
     ----------
     equations : sympy.Matrix
-        Nonlinear equations of motion ``f(q, dq, ddq) = 0`` (7 rows, in the
+        Nonlinear equations of motion ``f(q, dq, ddq) = 0`` (one row per DOF, in the
         order of :data:`derive.symbols.DOF_NAMES`), written with plain symbols
         ``q``, ``dq``, ``ddq`` in place of the time functions.
     q, dq, ddq : sympy.Matrix
         The plain symbols standing for the coordinates and their derivatives.
     M, R, K : sympy.Matrix
-        Linearised mass, damping and stiffness matrices (7 x 7).
+        Linearised mass, damping and stiffness matrices (n x n, n = 7 or 8).
     F : sympy.Matrix
-        Linearised force vector (7 x 1): gravity, free lengths, applied loads
+        Linearised force vector (n x 1): gravity, free lengths, applied loads
         and road inputs, so that ``M ddq + R dq + K q = F``.
     """
 
@@ -72,10 +73,11 @@ class Derivation:
 I_zz = sp.Symbol("I_zz", positive=True)
 
 
-def _newton_euler_equations() -> sp.Matrix:
+def _newton_euler_equations(variant: str = "platform") -> sp.Matrix:
     """Nonlinear equations of motion, one per generalised coordinate."""
     p, t = s.params, s.t
-    u = dict(zip(s.DOF_NAMES, s.q))
+    q = s.coordinates(variant)
+    u = dict(zip(s.dof_names(variant), q))
     N = ReferenceFrame("N")
     A = N.orientnew("A", "Axis", (u["phi_xx"], N.x))  # rolled frame
     P = A.orientnew("P", "Axis", (u["phi_yy"], A.y))  # plate frame
@@ -89,6 +91,19 @@ def _newton_euler_equations() -> sp.Matrix:
     # Applied moments whose generalised forces are M_xx (roll) and M_yy (pitch):
     # A.y is perpendicular to N.x, so the two components do not mix.
     plate_moment = s.loads["M_xx"] * N.x + s.loads["M_yy"] * A.y
+
+    # Anti-roll bars: a torsion spring per axle between the plate's roll and the
+    # axle's, ``(u_left - u_right) / track``. Its twist moment T acts on the plate
+    # as -T about N.x and on the corner masses as the vertical pair +-T / track
+    # (left up for T > 0), the generalised forces of its potential energy
+    # ``1/2 K_arb (phi_xx - (u_left - u_right) / track)^2``.
+    bar_force = {}
+    for axle, (right, left) in (("d", ("dd", "di")), ("t", ("td", "ti"))):
+        track = p[f"b_{right}"] + p[f"b_{left}"]
+        twist = u["phi_xx"] - (u[f"u_{left}"] - u[f"u_{right}"]) / track
+        moment = p[f"K_arb_{axle}"] * twist
+        plate_moment += -moment * N.x
+        bar_force[left], bar_force[right] = moment / track, -moment / track
 
     equations = []
     for c in s.CORNERS:
@@ -112,11 +127,27 @@ def _newton_euler_equations() -> sp.Matrix:
 
         # Newton, corner mass; its guide reacts in the horizontal plane only.
         m = p[f"M_{c}"]
-        resultant = (m * gravity + (tire - strut + s.loads[f"F_{c}"]) * N.z)
+        resultant = (m * gravity + (tire - strut + bar_force[c] + s.loads[f"F_{c}"]) * N.z)
         equations.append((resultant - m * C.acc(N)).dot(N.z))
 
         plate_force += strut * N.z
         plate_moment += Q.pos_from(G).cross(strut * N.z)
+
+    if variant == "platform+seat":
+        # Seat and occupant: a mass guided vertically above its mounting point S
+        # on the plate, on a spring (free length L_seat) and a damper from S.
+        x, y = p["x_seat"], p["y_seat"]
+        C = O.locatenew("C_seat", x * N.x + y * N.y + u["u_seat"] * N.z)
+        C.set_vel(N, C.pos_from(O).dt(N))
+        S = G.locatenew("S", x * P.x + y * P.y)
+        S.v2pt_theory(G, N, P)
+        length = C.pos_from(S).dot(N.z)
+        rate = (C.vel(N) - S.vel(N)).dot(N.z)
+        seat = p["K_seat"] * (p["L_seat"] - length) - p["R_seat"] * rate
+        resultant = p["M_seat"] * gravity + (seat + s.loads["F_seat"]) * N.z
+        seat_eq = (resultant - p["M_seat"] * C.acc(N)).dot(N.z)
+        plate_force += -seat * N.z
+        plate_moment += S.pos_from(G).cross(-seat * N.z)
 
     # Newton (heave) and Euler (roll, pitch) for the plate, about its CG.
     omega = P.ang_vel_in(N)
@@ -127,21 +158,35 @@ def _newton_euler_equations() -> sp.Matrix:
     roll = euler.dot(omega.diff(u["phi_xx"].diff(t), N))
     pitch = euler.dot(omega.diff(u["phi_yy"].diff(t), N))
 
-    corner_eqs = equations
-    return sp.Matrix(corner_eqs + [heave, roll, pitch])
+    rows = equations + [heave, roll, pitch]
+    if variant == "platform+seat":
+        rows.append(seat_eq)
+    return sp.Matrix(rows)
 
 
-def _plain(expr: sp.Matrix, q: sp.Matrix, dq: sp.Matrix, ddq: sp.Matrix) -> sp.Matrix:
+def _expand(expr: sp.Expr) -> sp.Expr:
+    """Expand products, keeping powers of sums such as ``(b_dd + b_di)**2`` whole."""
+    return sp.expand(expr, multinomial=False)
+
+
+def _plain(expr: sp.Matrix, q: sp.Matrix, dq: sp.Matrix, ddq: sp.Matrix,
+           variant: str = "platform") -> sp.Matrix:
     """Replace q(t) and its derivatives by plain symbols (highest order first)."""
-    t = s.t
-    expr = expr.subs({qi.diff(t, 2): a for qi, a in zip(s.q, ddq)})
-    expr = expr.subs({qi.diff(t): v for qi, v in zip(s.q, dq)})
-    return expr.subs({qi: x for qi, x in zip(s.q, q)})
+    t, qt = s.t, s.coordinates(variant)
+    expr = expr.subs({qi.diff(t, 2): a for qi, a in zip(qt, ddq)})
+    expr = expr.subs({qi.diff(t): v for qi, v in zip(qt, dq)})
+    return expr.subs({qi: x for qi, x in zip(qt, q)})
 
 
 @cache
-def derive() -> Derivation:
+def derive(variant: str = "platform") -> Derivation:
     """Derive the nonlinear equations and their linearisation.
+
+    Parameters
+    ----------
+    variant : {"platform", "platform+seat"}
+        The paper's 7-DOF platform, or the platform with a seated occupant
+        (DOF ``u_seat`` last).
 
     Returns
     -------
@@ -149,50 +194,50 @@ def derive() -> Derivation:
         ``M``, ``R``, ``K``, ``F`` such that ``M ddq + R dq + K q = F`` is the
         linearisation of ``equations`` about ``q = dq = ddq = 0``.
     """
-    n = len(s.DOF_NAMES)
+    n = len(s.dof_names(variant))
     q = sp.Matrix(sp.symbols(f"q0:{n}", real=True))
     dq = sp.Matrix(sp.symbols(f"dq0:{n}", real=True))
     ddq = sp.Matrix(sp.symbols(f"ddq0:{n}", real=True))
-    f = _plain(_newton_euler_equations(), q, dq, ddq)
+    f = _plain(_newton_euler_equations(variant), q, dq, ddq, variant)
 
     # f = F - M ddq - R dq - K q + (higher order): linearise by differentiation.
     zero = {x: 0 for x in (*q, *dq, *ddq)}
-    M = (-f.jacobian(ddq)).subs(zero).applyfunc(sp.expand)
-    R = (-f.jacobian(dq)).subs(zero).applyfunc(sp.expand)
-    K = (-f.jacobian(q)).subs(zero).applyfunc(sp.expand)
-    F = f.subs(zero).applyfunc(sp.expand)
+    M = (-f.jacobian(ddq)).subs(zero).applyfunc(_expand)
+    R = (-f.jacobian(dq)).subs(zero).applyfunc(_expand)
+    K = (-f.jacobian(q)).subs(zero).applyfunc(_expand)
+    F = f.subs(zero).applyfunc(_expand)
     return Derivation(equations=f, q=q, dq=dq, ddq=ddq, M=M, R=R, K=K, F=F)
 
 
 @cache
-def state_space_rhs() -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
+def state_space_rhs(variant: str = "platform") -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
     """First-order form ``xdot = f(x, u, p)`` of the linearised model.
 
     Returns
     -------
     x, u, xdot : sympy.Matrix
-        State ``x = [q, dq]`` (14), input ``u = [loads (7), z0 (4), dz0 (4)]``
-        (15) and the right-hand side (14).
+        State ``x = [q, dq]`` (2 n), input ``u = [loads (n), z0 (4), dz0 (4)]``
+        and the right-hand side (2 n), for the variant's ``n`` DOFs.
     """
-    d = derive()
+    d = derive(variant)
     x = sp.Matrix([*d.q, *d.dq])
     u = sp.Matrix(
-        [*s.loads.values(), *s.road.values(), *s.road_rate.values()]
+        [*(s.loads[k] for k in s.load_names(variant)), *s.road.values(), *s.road_rate.values()]
     )
-    acc = d.M.LUsolve(d.F - d.R * d.dq - d.K * d.q).applyfunc(sp.expand)
+    acc = d.M.LUsolve(d.F - d.R * d.dq - d.K * d.q).applyfunc(_expand)
     return x, u, sp.Matrix([*d.dq, *acc])
 
 
-def road_input_matrices() -> tuple[sp.Matrix, sp.Matrix]:
+def road_input_matrices(variant: str = "platform") -> tuple[sp.Matrix, sp.Matrix]:
     """How the road enters F: ``F = F|flat + Kz z0 + Rz dz0``.
 
     Returns
     -------
     Kz, Rz : sympy.Matrix
-        ``dF/dz0`` and ``dF/d(dz0)``, each 7 x 4 (corners in the order of
+        ``dF/dz0`` and ``dF/d(dz0)``, each n x 4 (corners in the order of
         :data:`derive.symbols.CORNERS`).
     """
-    F = derive().F
+    F = derive(variant).F
     Kz = F.jacobian(sp.Matrix(list(s.road.values())))
     Rz = F.jacobian(sp.Matrix(list(s.road_rate.values())))
     return Kz, Rz

@@ -18,7 +18,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from suspension._generated import DOF_NAMES, LOAD_NAMES, ROAD_NAMES, ROAD_RATE_NAMES
+from suspension._generated import DOF_NAMES, ROAD_NAMES, ROAD_RATE_NAMES, VARIANTS
 from suspension.errors import InputError
 from suspension.frf import OUTPUTS, PAPER_LOAD, check_frequencies, frf
 from suspension.modal import modes
@@ -29,6 +29,40 @@ from suspension.transient import check_time_grid, transient
 MODE_NAMES = tuple(f"mode_{j + 1}" for j in range(7))
 #: Unit of each DOF of the platform (translations in m, rotations in rad).
 DOF_UNITS = ("m", "m", "m", "m", "m", "rad", "rad")
+#: Unit of each DOF by name (the seat's last).
+_UNIT_OF = {**dict(zip(DOF_NAMES, DOF_UNITS)), "u_seat": "m"}
+
+
+def check_variant(variant: Any) -> str:
+    """Validate a model variant name (``"platform"`` or ``"platform+seat"``)."""
+    if not isinstance(variant, str) or variant not in VARIANTS:
+        raise InputError(f"variant is {show(variant)}; it must be one of "
+                         f"{', '.join(map(repr, VARIANTS))}")
+    return variant
+
+
+def dof_units(variant: str = "platform") -> tuple[str, ...]:
+    """Unit of each DOF of a model variant."""
+    return tuple(_UNIT_OF[d] for d in VARIANTS[check_variant(variant)].dof_names)
+
+
+def check_same_variant(analysis: Any, params: Parameters) -> None:
+    """Refuse parameters of another model variant than the analysis was built for
+    (analyses without a ``variant``, such as ride measures, take either)."""
+    variant = getattr(analysis, "variant", None)
+    if variant is not None and params.variant != variant:
+        raise InputError(
+            f"the {analysis.kind} analysis is built for the model variant "
+            f"{analysis.variant!r} ({len(VARIANTS[analysis.variant].dof_names)} DOFs) but the "
+            f"parameters describe {params.variant!r}; build it with "
+            f"variant={params.variant!r}"
+        )
+
+
+def _variant_settings(analysis: Any) -> dict[str, str]:
+    """The variant as a setting, for describe(): recorded only when it is not the
+    platform, so the platform's checkpoints keep their fingerprints."""
+    return {} if analysis.variant == "platform" else {"variant": analysis.variant}
 
 
 @runtime_checkable
@@ -241,15 +275,17 @@ class TransientAnalysis:
     dz0: Any = None
     part: str = "full"
     conv_window: tuple[float, float] | None = None
+    variant: str = "platform"
     kind: str = field(default="transient", init=False)
 
     def __post_init__(self) -> None:
         t, _ = check_time_grid(self.t)
         if not isinstance(self.part, str) or self.part not in ("full", "dynamic"):
             raise InputError(f"part is {show(self.part)}; it must be 'full' or 'dynamic'")
-        _check_input("U0", self.U0, DOF_NAMES, None, allow=("static",))
-        _check_input("dU0", self.dU0, DOF_NAMES, None, allow=("static",))
-        _check_input("loads", self.loads, LOAD_NAMES, t.size)
+        v = VARIANTS[check_variant(self.variant)]
+        _check_input("U0", self.U0, v.dof_names, None, allow=("static",))
+        _check_input("dU0", self.dU0, v.dof_names, None, allow=("static",))
+        _check_input("loads", self.loads, v.load_names, t.size)
         _check_input("z0", self.z0, ROAD_NAMES, t.size)
         _check_input("dz0", self.dz0, ROAD_RATE_NAMES, t.size)
         object.__setattr__(self, "t", t)
@@ -258,7 +294,10 @@ class TransientAnalysis:
 
     point_dim = "time"
     component_dim = "dof"
-    units = DOF_UNITS
+
+    @property
+    def units(self) -> tuple[str, ...]:
+        return dof_units(self.variant)
 
     @property
     def points(self) -> np.ndarray:
@@ -266,9 +305,10 @@ class TransientAnalysis:
 
     @property
     def components(self) -> tuple[str, ...]:
-        return DOF_NAMES
+        return VARIANTS[self.variant].dof_names
 
     def evaluate(self, params: Parameters, backend: str = "numpy"):
+        check_same_variant(self, params)
         r = transient(params, self.t, U0=self.U0, dU0=self.dU0, loads=self.loads,
                       z0=self.z0, dz0=self.dz0, part=self.part, backend=backend)
         U = r.U if r.U.ndim == 3 else r.U[None]
@@ -283,7 +323,8 @@ class TransientAnalysis:
                 "t": f"{self.t[0]:.12g}:{self.t[-1]:.12g}:{self.t.size}",
                 "conv_window": repr(self.conv_window), "loads": describe_value(self.loads),
                 "z0": describe_value(self.z0), "dz0": describe_value(self.dz0),
-                "U0": describe_value(self.U0), "dU0": describe_value(self.dU0)}
+                "U0": describe_value(self.U0), "dU0": describe_value(self.dU0),
+                **_variant_settings(self)}
 
 
 @dataclass(frozen=True)
@@ -299,6 +340,7 @@ class FrequencyAnalysis:
     road: Any = None
     output: str = "displacement"
     conv_band: tuple[float, float] | None = None
+    variant: str = "platform"
     kind: str = field(default="frf", init=False)
 
     point_dim = "frequency"
@@ -310,7 +352,7 @@ class FrequencyAnalysis:
         """Units of ``|H|`` per DOF, per unit of the input (N, or m of road)."""
         per = "N" if self.road is None else ("m" if self.load is None else "input")
         time = {"displacement": "", "velocity": "/s", "acceleration": "/s^2"}[self.output]
-        return tuple(f"{u}{time}/{per}" for u in DOF_UNITS)
+        return tuple(f"{u}{time}/{per}" for u in dof_units(self.variant))
 
     def __post_init__(self) -> None:
         f = check_frequencies(self.freqs_hz)
@@ -325,8 +367,9 @@ class FrequencyAnalysis:
                              f"{', '.join(OUTPUTS)}")
         if self.load is None and self.road is None:
             raise InputError("give load (a load pattern) or road (road amplitudes), or both")
+        v = VARIANTS[check_variant(self.variant)]
         if self.load is not None:
-            _check_input("load", self.load, LOAD_NAMES, None)
+            _check_input("load", self.load, v.load_names, None)
         if self.road is not None:
             _check_input("road", self.road, ROAD_NAMES, None)
         object.__setattr__(self, "freqs_hz", f)
@@ -339,9 +382,10 @@ class FrequencyAnalysis:
 
     @property
     def components(self) -> tuple[str, ...]:
-        return DOF_NAMES
+        return VARIANTS[self.variant].dof_names
 
     def evaluate(self, params: Parameters, backend: str = "numpy"):
+        check_same_variant(self, params)
         r = frf(params, self.freqs_hz, load=self.load, road=self.road, output=self.output,
                 backend=backend)
         H = r.H if r.H.ndim == 3 else r.H[None]
@@ -354,17 +398,25 @@ class FrequencyAnalysis:
         return {"analysis": "frf", "output": self.output,
                 "freqs_hz": f"{self.freqs_hz[0]:.12g}:{self.freqs_hz[-1]:.12g}:{self.freqs_hz.size}",
                 "load": describe_value(self.load), "road": describe_value(self.road),
-                "conv_band": repr(self.conv_band)}
+                "conv_band": repr(self.conv_band), **_variant_settings(self)}
 
 
 @dataclass(frozen=True)
 class ModalAnalysis:
-    """Undamped natural frequencies (Hz) of every sample, ``(n, 1, 7)``."""
+    """Undamped natural frequencies (Hz) of every sample, ``(n, 1, d)`` (``d`` = 7, or
+    8 for the variant ``"platform+seat"``)."""
 
+    variant: str = "platform"
     kind: str = field(default="modal", init=False)
     point_dim = "quantity"
     component_dim = "mode"
-    units = ("Hz",) * 7
+
+    def __post_init__(self) -> None:
+        check_variant(self.variant)
+
+    @property
+    def units(self) -> tuple[str, ...]:
+        return ("Hz",) * len(self.components)
 
     @property
     def points(self) -> np.ndarray:
@@ -372,9 +424,10 @@ class ModalAnalysis:
 
     @property
     def components(self) -> tuple[str, ...]:
-        return MODE_NAMES
+        return tuple(f"mode_{j + 1}" for j in range(len(VARIANTS[self.variant].dof_names)))
 
     def evaluate(self, params: Parameters, backend: str = "numpy"):
+        check_same_variant(self, params)
         f = modes(params, backend=backend).freqs_hz
         f = f if f.ndim == 2 else f[None]
         return f[:, None, :], None
@@ -383,5 +436,5 @@ class ModalAnalysis:
         return (response**2).sum(axis=(1, 2))
 
     def describe(self) -> dict[str, str]:
-        return {"analysis": "modal"}
+        return {"analysis": "modal", **_variant_settings(self)}
 

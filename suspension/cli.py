@@ -67,6 +67,7 @@ def _scenario(args: argparse.Namespace) -> cfg.Scenario:
         if value is not None:
             data.setdefault(table, {})[key] = value
 
+    put("model", "variant", getattr(args, "variant", None))
     for name, value in getattr(args, "param", None) or []:
         put("parameters", name, value)
     for name, value in getattr(args, "delta", None) or []:
@@ -175,13 +176,13 @@ def _cmd_model(args: argparse.Namespace) -> int:
     p = sc.params()
     M, R, K = suspension.matrices(p)
     np.set_printoptions(linewidth=160, precision=5)
-    print("7-DOF platform; DOFs:", ", ".join(suspension.DOF_NAMES))
+    print(f"{len(p.dof_names)}-DOF {p.variant}; DOFs:", ", ".join(p.dof_names))
     for name, mat in (("M", M), ("R", R), ("K", K)):
         print(f"\n{name} =\n{mat}")
     print("\nF (static, Eq. 7) =", suspension.force(p))
     m = suspension.modes(p)
     print("\nundamped natural frequencies (Hz):")
-    for j in range(7):
+    for j in range(len(p.dof_names)):
         print(f"  {j + 1}  {m.freqs_hz[j]:9.4f}  {m.labels[j]}")
     return 0
 
@@ -191,7 +192,7 @@ def _cmd_modes(args: argparse.Namespace) -> int:
     out = _outputs(args)
     m = suspension.modes(sc.params(), backend=sc.backend)
     print(f"{'mode':>4}  {'f (Hz)':>9}  label")
-    for j in range(7):
+    for j in range(len(m.dof_names)):
         print(f"{j + 1:>4}  {m.freqs_hz[j]:9.4f}  {m.labels[j]}")
     written = [out]
     write_netcdf(m.to_xarray(), out, overwrite=args.overwrite)
@@ -213,7 +214,7 @@ def _cmd_transient(args: argparse.Namespace) -> int:
     written = [out]
     write_netcdf(r.to_xarray(), out, overwrite=args.overwrite, recover=True)
     peak = np.abs(r.U).max(axis=0)
-    print("peak |U|:", ", ".join(f"{n} {v:.4g}" for n, v in zip(suspension.DOF_NAMES, peak)))
+    print("peak |U|:", ", ".join(f"{n} {v:.4g}" for n, v in zip(r.dof_names, peak)))
     if args.plot:
         from suspension import plots
 
@@ -231,7 +232,7 @@ def _cmd_frf(args: argparse.Namespace) -> int:
     written = [out]
     write_netcdf(r.to_xarray(), out, overwrite=args.overwrite)
     mag = r.magnitude
-    for k, name in enumerate(suspension.DOF_NAMES):
+    for k, name in enumerate(r.dof_names):
         i = int(np.argmax(mag[:, k]))
         print(f"{name:7s} peak |H| {mag[i, k]:.4e} at {r.freqs_hz[i]:.3f} Hz")
     if args.plot:
@@ -250,16 +251,18 @@ def _cmd_mc(args: argparse.Namespace) -> int:
     if sc.analysis == "frf":
         load, road = sc.frf_inputs()
         analysis = suspension.FrequencyAnalysis(sc.freqs(), load=load or None, road=road,
-                                                output=sc.output, conv_band=sc.conv_band_hz)
+                                                output=sc.output, conv_band=sc.conv_band_hz,
+                                                variant=sc.variant)
     elif sc.analysis == "transient":
         analysis = suspension.TransientAnalysis(sc.times(), U0=sc.U0, dU0=sc.dU0,
                                                 loads=sc.loads or None, z0=sc.road or None,
-                                                part=sc.part, conv_window=sc.conv_window_s)
+                                                part=sc.part, conv_window=sc.conv_window_s,
+                                                variant=sc.variant)
     elif sc.analysis == "ride":
         analysis = suspension.RideAnalysis(sc.road_class, sc.speed_mps, seat_xy_m=sc.seat_xy_m,
                                            rattle_space_m=sc.rattle_space_m)
     else:
-        analysis = suspension.ModalAnalysis()
+        analysis = suspension.ModalAnalysis(variant=sc.variant)
     out = _outputs(args)
     r = suspension.monte_carlo(
         model, analysis, sc.samples, sc.seed, sampler=sc.sampler, batch_size=sc.batch_size,
@@ -298,7 +301,7 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
     model = sc.model(default_paper_delta=0.05)
     load, road = sc.frf_inputs()
     q = Quantities(list(sc.quantities), freqs_hz=sc.freqs(), load=load or None, road=road,
-                   output=sc.output, band_hz=sc.band_hz, t=sc.times())
+                   output=sc.output, band_hz=sc.band_hz, t=sc.times(), variant=sc.variant)
     r = sobol_indices(model, q, n_base=sc.n_base, seed=sc.sens_seed, bootstrap=sc.bootstrap,
                       backend=sc.backend, scheduler=args.scheduler, address=args.address,
                       n_workers=args.workers)
@@ -343,13 +346,18 @@ def _cmd_comfort(args: argparse.Namespace) -> int:
 
     sc = _scenario(args)
     out = _outputs(args)
-    ride = RideAnalysis(sc.road_class, sc.speed_mps, seat_xy_m=sc.seat_xy_m,
-                        rattle_space_m=sc.rattle_space_m)
     p = sc.params()
+    ride = RideAnalysis(sc.road_class, sc.speed_mps, seat_xy_m=sc.seat_xy_m,
+                        rattle_space_m=sc.rattle_space_m, floor=p.has_seat)
     nominal = {k: float(v[0]) for k, v in ride.measures(p).items()}
-    print(f"ISO 8608 class {sc.road_class} at {sc.speed_mps:g} m/s, seat at "
-          f"({sc.seat_xy_m[0]:g}, {sc.seat_xy_m[1]:g}) m: a_w = {nominal['a_w']:.4f} m/s^2 "
-          f"({reaction(nominal['a_w'])})")
+    if p.has_seat:
+        print(f"ISO 8608 class {sc.road_class} at {sc.speed_mps:g} m/s: the occupant's a_w = "
+              f"{nominal['a_w']:.4f} m/s^2 ({reaction(nominal['a_w'])}); the plate's at "
+              f"({sc.seat_xy_m[0]:g}, {sc.seat_xy_m[1]:g}) m {nominal['a_w_floor']:.4f} m/s^2")
+    else:
+        print(f"ISO 8608 class {sc.road_class} at {sc.speed_mps:g} m/s, seat at "
+              f"({sc.seat_xy_m[0]:g}, {sc.seat_xy_m[1]:g}) m: a_w = {nominal['a_w']:.4f} m/s^2 "
+              f"({reaction(nominal['a_w'])})")
     for c in ("dd", "di", "td", "ti"):
         print(f"  {c}: dynamic tire load {nominal[f'tire_load_{c}']:.4f} of static "
               f"(lift-off {nominal[f'lift_off_{c}']:.2e}), travel "
@@ -407,6 +415,10 @@ def _cmd_derive(args: argparse.Namespace) -> int:
 
 def _common(p: argparse.ArgumentParser, out_default: str) -> None:
     p.add_argument("--config", metavar="FILE", help="TOML scenario file (see suspension.config)")
+    p.add_argument("--variant", choices=("platform", "platform+seat"), default=None,
+                   help="model variant (default: the scenario's [model] variant, else "
+                        "'platform'); 'platform+seat' adds a seated occupant, DOF u_seat, "
+                        "a typical suspended seat unless --param M_seat=... etc. say otherwise")
     p.add_argument("--param", metavar="NAME=VALUE", type=_kv, action="append",
                    help="override a parameter, SI units (e.g. K_dd=150000 for N/m); repeatable")
     p.add_argument("--out", default=out_default, metavar="FILE",
@@ -447,6 +459,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("model", help="print M, R, K, the static F and natural frequencies")
     p.add_argument("--config", metavar="FILE", help="TOML scenario file")
+    p.add_argument("--variant", choices=("platform", "platform+seat"), default=None,
+                   help="model variant (default: the scenario's [model] variant, else "
+                        "'platform'); 'platform+seat' adds a seated occupant, DOF u_seat, "
+                        "a typical suspended seat unless --param M_seat=... etc. say otherwise")
     p.add_argument("--param", metavar="NAME=VALUE", type=_kv, action="append",
                    help="override a parameter, SI units; repeatable")
     p.set_defaults(func=_cmd_model)

@@ -1,7 +1,8 @@
 """Ride comfort after ISO 2631-1: frequency-weighted vertical acceleration at a seat.
 
 The vertical acceleration of a point ``(x, y)`` of the plate is
-``a = u_ss'' + y phi_xx'' - x phi_yy''``. ISO 2631-1 weights it with ``Wk``
+``a = u_ss'' + y phi_xx'' - x phi_yy''``; a platform with a seated occupant
+(variant ``"platform+seat"``) is judged at the occupant instead, ``a = u_seat''``. ISO 2631-1 weights it with ``Wk``
 (vertical, seated; the parameters of ISO 8041: band limits 0.4 and 100 Hz,
 acceleration-velocity transition at 12.5 Hz, upward step 2.37 / 3.35 Hz) and
 rates comfort by the weighted RMS ``a_w``.
@@ -82,11 +83,13 @@ def reaction(a_w: float) -> str:
 
 
 def seat_acceleration(ddU: np.ndarray, x_m: float, y_m: float) -> np.ndarray:
-    """Vertical acceleration of the plate point ``(x_m, y_m)`` from DOF accelerations ``(..., 7)``."""
+    """Vertical acceleration of the plate point ``(x_m, y_m)`` from DOF accelerations
+    ``(..., d)`` (the platform's 7 DOFs, or 8 with a seat: the plate's are the same)."""
     if not (isinstance(ddU, np.ndarray) and ddU.dtype.kind == "c"):  # FRFs are complex
         ddU = real_array("ddU", ddU, InputError, "an array of DOF accelerations (..., 7)")
-    if ddU.ndim == 0 or ddU.shape[-1] != 7:
-        raise InputError(f"ddU has shape {np.shape(ddU)}; its last axis must hold the 7 DOFs")
+    if ddU.ndim == 0 or ddU.shape[-1] not in (7, 8):
+        raise InputError(f"ddU has shape {np.shape(ddU)}; its last axis must hold the 7 DOFs "
+                         "(or 8 with a seat)")
     x = _number("x_m", x_m, "a position on the plate in m")
     y = _number("y_m", y_m, "a position on the plate in m")
     return ddU[..., 4] + y * ddU[..., 5] - x * ddU[..., 6]
@@ -124,7 +127,8 @@ class ComfortResult:
     Attributes
     ----------
     a_w : ndarray, () or (n_samples,)
-        Wk-weighted RMS vertical acceleration at the seat, m/s^2.
+        Wk-weighted RMS vertical acceleration at the seat, m/s^2: at the plate
+        point ``seat_xy_m``, or at the occupant for a platform with a seat.
     a_rms : ndarray, () or (n_samples,)
         Unweighted RMS over the same band, m/s^2.
     freqs_hz : ndarray (n_freqs,)
@@ -151,7 +155,8 @@ def ride_comfort(params: Parameters, road_class: str, speed_mps: float,
     speed_mps : float
         Vehicle speed, m/s.
     seat_xy_m : (float, float)
-        Seat position on the plate relative to the CG, m (x forward, y left).
+        Seat position on the plate relative to the CG, m (x forward, y left); not
+        used when ``params`` carry a seated occupant, who is judged instead.
     freqs_hz : array_like, optional
         Integration grid, Hz (default 0.3-80 Hz, 2000 log-spaced points).
     waviness : float
@@ -183,14 +188,25 @@ def corner_values(params: Parameters, stem: str) -> np.ndarray:
                      for c in CORNERS], axis=-1)
 
 
+#: The rows of :func:`ride_outputs`: the seat, the struts, the tires, then (with a
+#: seated occupant only) the plate point.
+SEAT_ROW, TRAVEL_ROWS, TIRE_ROWS, PLATE_ROW = 0, slice(1, 5), slice(5, 9), 9
+
+
 def ride_outputs(params: Parameters, seat_xy: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
-    """The ride responses as linear maps of the 7 DOFs, ``L (n, 9, 7)``: rows the seat
-    point, the four strut deflections, minus the four corner masses (the tire
-    deflections before the road's own term); and the corners' x, ``(n, 4)``."""
+    """The ride responses as linear maps of the ``d`` DOFs, ``L (n, r, d)``: rows the
+    seat (the plate point ``seat_xy``, or the occupant ``u_seat`` when the platform
+    carries one), the four strut deflections, minus the four corner masses (the tire
+    deflections before the road's own term), and with an occupant a tenth row, the
+    plate point ``seat_xy``; and the corners' x, ``(n, 4)``."""
     n = params.n_samples or 1
     x_s, y_s = seat_xy
-    L = np.zeros((n, 9, 7))
-    L[:, 0, 4], L[:, 0, 5], L[:, 0, 6] = 1.0, y_s, -x_s
+    d = len(params.dof_names)
+    L = np.zeros((n, 10 if params.has_seat else 9, d))
+    plate = (PLATE_ROW if params.has_seat else SEAT_ROW)
+    L[:, plate, 4], L[:, plate, 5], L[:, plate, 6] = 1.0, y_s, -x_s
+    if params.has_seat:
+        L[:, SEAT_ROW, 7] = 1.0
     xs = np.empty((n, 4))
     for k, c in enumerate(CORNERS):
         x_k, y_k = (np.broadcast_to(np.atleast_1d(v), (n,)) for v in params.corner_xy(c))
@@ -213,17 +229,22 @@ class RoadSpectra:
     ----------
     freqs_hz : ndarray (nf,)
     seat_acceleration : ndarray (n, nf) or None
-        Vertical acceleration of the seat point, (m/s^2)^2/Hz (unweighted).
+        Vertical acceleration of the seat, (m/s^2)^2/Hz (unweighted): the plate
+        point ``seat_xy_m``, or the occupant of a platform with a seat.
     tire_load : ndarray (n, nf, 4) or None
         Dynamic tire force of each corner (dd, di, td, ti), N^2/Hz.
     travel : ndarray (n, nf, 4) or None
         Suspension (strut) deflection of each corner, m^2/Hz.
+    plate_acceleration : ndarray (n, nf) or None
+        With a seated occupant, the vertical acceleration of the plate point
+        ``seat_xy_m`` (the floor under the seat, or the CG), (m/s^2)^2/Hz; else None.
     """
 
     freqs_hz: np.ndarray
     seat_acceleration: np.ndarray | None
     tire_load: np.ndarray | None
     travel: np.ndarray | None
+    plate_acceleration: np.ndarray | None = None
 
 
 def check_ride_inputs(road_class: Any, speed_mps: Any, seat_xy_m: Any, freqs_hz: Any,
@@ -257,8 +278,9 @@ def road_spectra(params: Parameters, road_class: str, speed_mps: float,
     front ones with the wheelbase delay, the left and right tracks are independent
     with the same PSD ``S_z(f) = Gd(f / v) / v``.
 
-    For each wheel input ``c`` the FRFs ``H`` of the 7 DOFs give the seat
-    acceleration ``-w^2 (H_ss + y H_xx - x H_yy)``, the dynamic tire force of
+    For each wheel input ``c`` the FRFs ``H`` of the DOFs give the seat
+    acceleration ``-w^2 (H_ss + y H_xx - x H_yy)`` (``-w^2 H_seat`` for an
+    occupant), the dynamic tire force of
     corner ``k``, ``(Kn_k + i w Rn_k)(delta_kc - H_k)``, and the strut deflection
     ``H_ss + y_k H_xx - x_k H_yy - H_k``; each track sums its two wheels with their
     delays ``exp(i w x_c / v)``, and ``S = (|T_right|^2 + |T_left|^2) S_z``.
@@ -271,16 +293,18 @@ def road_spectra(params: Parameters, road_class: str, speed_mps: float,
     w = 2 * np.pi * f
     S_z = iso8608_psd(road_class, f / speed_mps, waviness) / speed_mps
     L, xs = ride_outputs(params, (x_s, y_s))
-    Y = road_frf(params, f, backend=backend, outputs=L)  # (n, nf, 4 inputs, 9)
+    Y = road_frf(params, f, backend=backend, outputs=L)  # (n, nf, 4 inputs, r)
     for k in range(4):
         Y[:, :, k, 5 + k] += 1.0  # the road under this tire
     Y[..., 0] *= -(w**2)[None, :, None]  # seat acceleration
+    if params.has_seat:
+        Y[..., PLATE_ROW] *= -(w**2)[None, :, None]
     Kn, Rn = corner_values(params, "Kn"), corner_values(params, "Rn")
     Z = np.empty((n, f.size, 1, 4), dtype=complex)  # tire impedance Kn + i w Rn
     Z.real = Kn[:, None, None, :]
     Z.imag = w[None, :, None, None] * Rn[:, None, None, :]
-    Y[..., 5:] *= Z
-    S = np.zeros((n, f.size, 9))
+    Y[..., TIRE_ROWS] *= Z
+    S = np.zeros((n, f.size, L.shape[1]))
     for front, rear in TRACK_WHEELS:
         # The rear wheel meets the front wheel's road (x_f - x_r) / v later; only
         # the relative delay matters in |T|^2.
@@ -292,6 +316,8 @@ def road_spectra(params: Parameters, road_class: str, speed_mps: float,
     S *= S_z[None, :, None]
     want = set(responses)
     return RoadSpectra(freqs_hz=f,
-                       seat_acceleration=S[..., 0] if "seat" in want else None,
-                       tire_load=S[..., 5:] if "tire_load" in want else None,
-                       travel=S[..., 1:5] if "travel" in want else None)
+                       seat_acceleration=S[..., SEAT_ROW] if "seat" in want else None,
+                       tire_load=S[..., TIRE_ROWS] if "tire_load" in want else None,
+                       travel=S[..., TRAVEL_ROWS] if "travel" in want else None,
+                       plate_acceleration=(S[..., PLATE_ROW] if "seat" in want
+                                           and params.has_seat else None))

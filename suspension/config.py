@@ -2,8 +2,14 @@
 
 Every table and key is optional; anything not given takes the paper's value::
 
+    [model]
+    variant = "platform"   # or "platform+seat": a seated occupant, the 8th DOF u_seat
+
     [parameters]        # overrides of the paper's Sec. 4 values, SI units
     K_dd = 150000.0
+    K_arb_d = 3.0e5     # anti-roll bars (N m/rad), front and rear; default 0
+    M_seat = 90.0       # with variant "platform+seat": M_seat, K_seat, R_seat,
+                        # L_seat, x_seat, y_seat (default: a typical suspended seat)
 
     [dispersions]       # delta per uncertain variable, in [0, 1/sqrt(3)]
     paper = 0.05        # shorthand: the same delta for the paper's 16 variables
@@ -17,7 +23,7 @@ Every table and key is optional; anything not given takes the paper's value::
     z0_dd = 0.0
 
     [initial]           # transient initial state
-    U0 = "zero"         # "zero", "static" or 7 numbers (m, rad)
+    U0 = "zero"         # "zero", "static" or one number per DOF (m, rad)
     dU0 = [0, 0, 0, 0, 0, 0, 0]
 
     [time]
@@ -74,7 +80,8 @@ from typing import Any
 
 import numpy as np
 
-from suspension._generated import DOF_NAMES, LOAD_NAMES, PARAMETER_NAMES, ROAD_NAMES
+from suspension._generated import (PARAMETER_NAMES, ROAD_NAMES, SEAT_PARAMETER_NAMES,
+                                   VARIANTS)
 from suspension.errors import ConfigError, SuspensionError
 from suspension.frf import OUTPUTS, PAPER_LOAD
 from suspension.parameters import Parameters
@@ -83,6 +90,7 @@ from suspension.stochastic import PAPER_VARIABLES, SAMPLERS, SEED_MAX, Probabili
 _NUMBER = (int, float)
 
 _SCHEMA: dict[str, dict[str, tuple]] = {
+    "model": {"variant": (str,)},
     "time": {"t_end_s": (_NUMBER,), "dt_s": (_NUMBER,), "part": (str,),
              "conv_window_s": (list,)},
     "frequency": {"f_min_hz": (_NUMBER,), "f_max_hz": (_NUMBER,), "n": (int,),
@@ -96,14 +104,16 @@ _SCHEMA: dict[str, dict[str, tuple]] = {
     "sensitivity": {"quantities": (list,), "n_base": (int,), "seed": (int,),
                     "bootstrap": (int,), "band_hz": (list,), "local": (bool,)},
 }
-_FREE_TABLES = {"parameters": PARAMETER_NAMES, "dispersions": ("paper",) + PARAMETER_NAMES,
-                "loads": LOAD_NAMES, "road": ROAD_NAMES}
+_ALL_PARAMETERS = PARAMETER_NAMES + SEAT_PARAMETER_NAMES
+_FREE_TABLES = {"parameters": _ALL_PARAMETERS, "dispersions": ("paper",) + _ALL_PARAMETERS,
+                "loads": VARIANTS["platform+seat"].load_names, "road": ROAD_NAMES}
 
 
 @dataclass
 class Scenario:
     """A validated scenario: everything the analysis commands need."""
 
+    variant: str = "platform"
     parameters: dict[str, float] = field(default_factory=dict)
     dispersions: dict[str, float] = field(default_factory=dict)
     loads: dict[str, float] = field(default_factory=dict)
@@ -143,10 +153,19 @@ class Scenario:
 
     # -- building blocks of the analyses --------------------------------------
     def params(self) -> Parameters:
+        """The paper's platform with the overrides of ``[parameters]``; for the variant
+        ``"platform+seat"`` carrying the typical seat unless its parameters are given."""
+        seat = {k: v for k, v in self.parameters.items() if k in SEAT_PARAMETER_NAMES}
+        rest = {k: v for k, v in self.parameters.items() if k not in SEAT_PARAMETER_NAMES}
         try:
-            return Parameters.paper().replace(**self.parameters)
+            p = Parameters.paper().replace(**rest)
+            return p.with_seat(**seat) if self.variant == "platform+seat" else p
         except SuspensionError as exc:
             raise ConfigError(f"[parameters]: {exc}") from None
+
+    @property
+    def dof_names(self) -> tuple[str, ...]:
+        return VARIANTS[self.variant].dof_names
 
     def model(self, default_paper_delta: float | None = None) -> ProbabilisticModel:
         """The probabilistic model of ``[dispersions]``; when the table declares
@@ -222,10 +241,10 @@ def _pair(where: str, value: list, form: str = "[start, end]") -> tuple[float, f
     return float(value[0]), float(value[1])
 
 
-def _vector(where: str, value: list) -> list[float]:
-    if len(value) != 7 or not _finite_numbers(value):
-        raise ConfigError(f"{where} is {_show(value)}; it must be 7 numbers, one per DOF "
-                          f"({', '.join(DOF_NAMES)}), all finite")
+def _vector(where: str, value: list, names: tuple[str, ...]) -> list[float]:
+    if len(value) != len(names) or not _finite_numbers(value):
+        raise ConfigError(f"{where} is {_show(value)}; it must be {len(names)} numbers, one per "
+                          f"DOF ({', '.join(names)}), all finite")
     return [float(v) for v in value]
 
 
@@ -239,6 +258,10 @@ def parse(data: dict[str, Any]) -> Scenario:
     if not isinstance(data, dict):
         raise ConfigError(f"a scenario is a table of tables; got {_show(data)}")
     sc = Scenario()
+    model = data.get("model") if isinstance(data.get("model"), dict) else {}
+    variant = model.get("variant", "platform")
+    if isinstance(variant, str) and variant in VARIANTS:
+        sc.variant = variant  # first: the DOF vectors and tables below follow it
     for table, content in data.items():
         if not isinstance(table, str) or (table not in _SCHEMA and table not in _FREE_TABLES):
             allowed = ", ".join(sorted([*_SCHEMA, *_FREE_TABLES]))
@@ -291,9 +314,14 @@ def _assign(sc: Scenario, table: str, key: str, value: Any, where: str) -> None:
                                   "numbers")
             sc.U0 = None if value == "zero" else "static"
         else:
-            sc.U0 = _vector(where, value)
+            sc.U0 = _vector(where, value, sc.dof_names)
     elif key == "dU0":
-        sc.dU0 = _vector(where, value)
+        sc.dU0 = _vector(where, value, sc.dof_names)
+    elif key == "variant":
+        if value not in VARIANTS:
+            raise ConfigError(f"{where} is {_show(value)}; it must be one of "
+                              f"{', '.join(map(repr, VARIANTS))}")
+        sc.variant = value
     elif key == "n":
         sc.n_freqs = value
     else:
@@ -306,6 +334,15 @@ def _validate(sc: Scenario) -> None:
         if not v > 0:
             raise ConfigError(f"{where} is {v!r}; it must be > 0")
 
+    if sc.variant == "platform":
+        for table in ("parameters", "dispersions"):
+            seat = [k for k in getattr(sc, table) if k in SEAT_PARAMETER_NAMES]
+            if seat:
+                raise ConfigError(f"[{table}] {seat[0]} belongs to the seated occupant; set "
+                                  "[model] variant = 'platform+seat' to have one")
+        if "F_seat" in sc.loads:
+            raise ConfigError("[loads] F_seat acts on the seated occupant; set [model] "
+                              "variant = 'platform+seat' to have one")
     positive("[time] t_end_s", sc.t_end_s)
     positive("[time] dt_s", sc.dt_s)
     if not sc.t_end_s / sc.dt_s < 2**53:
@@ -384,7 +421,7 @@ def _validate(sc: Scenario) -> None:
 
     for q in sc.quantities:
         try:
-            _parse(q)
+            _parse(q, sc.dof_names)
         except (SuspensionError, ValueError) as exc:
             raise ConfigError(f"[sensitivity] quantities: {exc}") from None
 

@@ -3,7 +3,7 @@
 For a harmonic input the response is ``U = H(w) e^{iwt}`` with
 ``(K - w^2 M + i w R) H = f(w)``. The default method diagonalises the state
 matrix once per sample, ``A = V diag(lambda) V^-1``, and sums the modes:
-``H(w) = sum_j V[:7, j] (V^-1 B f(w))_j / (i w - lambda_j)``, which costs a few
+``H(w) = sum_j V[:d, j] (V^-1 B f(w))_j / (i w - lambda_j)`` (``d`` DOFs), which costs a few
 multiply-adds per frequency instead of a linear solve. Samples whose
 eigenvector matrix is ill-conditioned (near-defective, e.g. critically damped
 modes) fall back to direct solves, which ``method="direct"`` uses throughout.
@@ -16,13 +16,13 @@ from typing import Any, Literal
 
 import numpy as np
 
-from suspension._generated import DOF_NAMES, LOAD_NAMES, ROAD_NAMES
+from suspension._generated import DOF_NAMES, ROAD_NAMES
 from suspension.errors import InputError
 from suspension.model import (_check_params, as_vector, check_conditioning, matrices,
                               road_input_matrices)
 from suspension.parameters import Parameters, real_array, show
 from suspension._parallel import for_chunks
-from suspension.statespace import NDOF, state_matrices
+from suspension.statespace import state_matrices
 
 Output = Literal["displacement", "velocity", "acceleration"]
 OUTPUTS = ("displacement", "velocity", "acceleration")
@@ -46,11 +46,12 @@ class FrequencyResult:
     ----------
     freqs_hz : ndarray, (n_freqs,)
         Frequencies, Hz.
-    H : ndarray, complex, (n_samples, n_freqs, 7) or (n_freqs, 7)
+    H : ndarray, complex, (n_samples, n_freqs, d) or (n_freqs, d)
         Response per unit input: m/N (or rad/N) for loads, m/m for road
         inputs; times ``i w`` for velocity and ``-w^2`` for acceleration.
     output : {"displacement", "velocity", "acceleration"}
     dof_names : tuple of str
+        The ``d`` DOFs of the model variant (7, or 8 with a seat).
     """
 
     freqs_hz: np.ndarray
@@ -99,7 +100,7 @@ def frf(
     method: Literal["modal", "direct"] = "modal",
     backend: str = "numpy",
 ) -> FrequencyResult:
-    """Frequency response of all 7 DOFs to a load pattern and/or road inputs.
+    """Frequency response of all DOFs to a load pattern and/or road inputs.
 
     Parameters
     ----------
@@ -108,8 +109,8 @@ def frf(
     freqs_hz : array_like, (n_freqs,)
         Frequencies, Hz, >= 0.
     load : mapping or array_like, optional
-        Amplitudes of the applied loads (N, N m) by name (``F_dd`` ... ``M_yy``),
-        or ``(7,)`` / ``(n, 7)``, all in phase. :data:`PAPER_LOAD` is the paper's
+        Amplitudes of the applied loads (N, N m) by name (``F_dd`` ... ``M_yy``,
+        and ``F_seat`` with a seat), or ``(d,)`` / ``(n, d)``, all in phase. :data:`PAPER_LOAD` is the paper's
         case: unit forces on the right front and right rear masses.
     road : mapping or array_like, optional
         Amplitudes of the road elevation under each tire (m) by name
@@ -123,7 +124,8 @@ def frf(
     Returns
     -------
     FrequencyResult
-        ``H`` of shape ``(n, n_freqs, 7)``, or ``(n_freqs, 7)`` for one platform.
+        ``H`` of shape ``(n, n_freqs, d)``, or ``(n_freqs, d)`` for one platform
+        (``d = len(params.dof_names)``).
 
     Examples
     --------
@@ -143,18 +145,19 @@ def frf(
     batch = n or 1
     M, R, K = matrices(params, backend=backend)
     check_conditioning(params, M, K, R)
-    M, R, K = (np.broadcast_to(a, (batch, NDOF, NDOF)) for a in (M, R, K))
+    nd = M.shape[-1]
+    M, R, K = (np.broadcast_to(a, (batch, nd, nd)) for a in (M, R, K))
     # Input in DOF space: f(w) = f0 + i w f1.
-    f0 = np.broadcast_to(as_vector("load", load, LOAD_NAMES, n), (batch, NDOF)).astype(float)
-    f1 = np.zeros((batch, NDOF))
+    f0 = np.broadcast_to(as_vector("load", load, params.load_names, n), (batch, nd)).astype(float)
+    f1 = np.zeros((batch, nd))
     if road is not None:
         Z = np.broadcast_to(as_vector("road", road, ROAD_NAMES, n), (batch, 4))
-        Kz, Rz = (np.broadcast_to(a, (batch, NDOF, 4)) for a in road_input_matrices(params))
+        Kz, Rz = (np.broadcast_to(a, (batch, nd, 4)) for a in road_input_matrices(params))
         f0 = f0 + np.einsum("nij,nj->ni", Kz, Z)
         f1 = f1 + np.einsum("nij,nj->ni", Rz, Z)
     w = 2 * np.pi * f_hz
-    H = np.empty((batch, w.size, NDOF), dtype=complex)
-    chunk = max(1, _CHUNK_ENTRIES // (w.size * 2 * NDOF))
+    H = np.empty((batch, w.size, nd), dtype=complex)
+    chunk = max(1, _CHUNK_ENTRIES // (w.size * 2 * nd))
     solve = _modal if method == "modal" else _direct
 
     def part(rng: slice) -> None:  # one thread's samples, in memory-bounded chunks
@@ -167,18 +170,19 @@ def frf(
         H *= 1j * w[:, None]
     elif output == "acceleration":
         H *= -(w**2)[:, None]
-    return FrequencyResult(freqs_hz=f_hz, H=H if n is not None else H[0], output=output)
+    return FrequencyResult(freqs_hz=f_hz, H=H if n is not None else H[0], output=output,
+                           dof_names=params.dof_names)
 
 
 def _direct(M, R, K, f0, f1, w):
     """Solve ``(K - w^2 M + i w R) H = f0 + i w f1`` for every sample and frequency;
-    ``f0``, ``f1`` are ``(n, 7)`` (one input) or ``(n, 7, m)`` (m inputs)."""
+    ``f0``, ``f1`` are ``(n, d)`` (one input) or ``(n, d, m)`` (m inputs)."""
     iw = 1j * w[None, :, None, None]
-    Z = K[:, None] + iw * R[:, None] + iw**2 * M[:, None]  # (n, nf, 7, 7)
+    Z = K[:, None] + iw * R[:, None] + iw**2 * M[:, None]  # (n, nf, d, d)
     multi = f0.ndim == 3
     F0, F1 = (f0, f1) if multi else (f0[..., None], f1[..., None])
-    rhs = F0[:, None] + iw * F1[:, None]  # (n, nf, 7, m)
-    H = np.swapaxes(np.linalg.solve(Z, rhs), -1, -2)  # (n, nf, m, 7)
+    rhs = F0[:, None] + iw * F1[:, None]  # (n, nf, d, m)
+    H = np.swapaxes(np.linalg.solve(Z, rhs), -1, -2)  # (n, nf, m, d)
     return H if multi else H[..., 0, :]
 
 
@@ -203,23 +207,24 @@ def _modal(M, R, K, f0, f1, w, outputs=None):
     and imaginary parts of ``1 / (i w - lambda)`` go side by side into one real
     matrix product whose columns interleave Re and Im of each DOF, so the
     product's memory *is* the complex result. ``f0``, ``f1`` of shape
-    ``(n, 7, m)`` give ``m`` inputs at the cost of one elementwise pass (the
-    product grows by m): ``(n, nf, m, 7)``. ``outputs`` ``(n, r, 7)`` maps the DOFs
+    ``(n, d, m)`` give ``m`` inputs at the cost of one elementwise pass (the
+    product grows by m): ``(n, nf, m, d)``. ``outputs`` ``(n, r, d)`` maps the DOFs
     to r linear outputs inside the modal sum (rows of ``outputs @ V``): ``(n, nf, m, r)``.
     """
     multi = f0.ndim == 3 or outputs is not None
     F0, F1 = (f0, f1) if f0.ndim == 3 else (f0[..., None], f1[..., None])
     m = F0.shape[-1]
-    r = NDOF if outputs is None else outputs.shape[1]
+    nd = M.shape[-1]
+    r = nd if outputs is None else outputs.shape[1]
     lam, V, Vinv, B, good = modal_basis(M, R, K)
     H = (np.empty((M.shape[0], w.size, m, r), dtype=complex) if not good.all() else None)
     if np.any(good):
         Vg, lg = V[good], lam[good]
         VinvB = Vinv[good] @ B[good]
-        c = VinvB @ F0[good] + lg[:, :, None] * (VinvB @ F1[good])  # (n, 14, m)
-        Vout = Vg[:, :NDOF, :] if outputs is None else outputs[good] @ Vg[:, :NDOF, :]
+        c = VinvB @ F0[good] + lg[:, :, None] * (VinvB @ F1[good])  # (n, 2d, m)
+        Vout = Vg[:, :nd, :] if outputs is None else outputs[good] @ Vg[:, :nd, :]
         C = (c[:, :, :, None] * np.swapaxes(Vout, 1, 2)[:, :, None, :]).reshape(
-            c.shape[0], c.shape[1], m * r)  # (n, 14, m r)
+            c.shape[0], c.shape[1], m * r)  # (n, 2d, m r)
         ns = C.shape[1]
         big = np.empty((C.shape[0], 2 * ns, 2 * m * r))
         big[:, :ns, 0::2], big[:, :ns, 1::2] = C.real, C.imag
@@ -251,23 +256,24 @@ def _modal(M, R, K, f0, f1, w, outputs=None):
 
 def road_frf(params: Parameters, freqs_hz: Any, backend: str = "numpy",
              outputs: np.ndarray | None = None) -> np.ndarray:
-    """Displacement FRFs of the 7 DOFs to a unit road elevation under each tire in
-    turn, from one modal decomposition per sample: ``(n, n_freqs, 4, 7)`` (inputs
+    """Displacement FRFs of the ``d`` DOFs to a unit road elevation under each tire in
+    turn, from one modal decomposition per sample: ``(n, n_freqs, 4, d)`` (inputs
     in the order dd, di, td, ti). The same numbers as four :func:`frf` calls with
-    ``road={"z0_<corner>": 1.0}``, at about the cost of one. ``outputs`` ``(n, r, 7)``
+    ``road={"z0_<corner>": 1.0}``, at about the cost of one. ``outputs`` ``(n, r, d)``
     gives r linear combinations of the DOFs instead: ``(n, n_freqs, 4, r)``."""
     params = _check_params(params)
     f_hz = check_frequencies(freqs_hz)
     batch = params.n_samples or 1
     M, R, K = matrices(params, backend=backend)
     check_conditioning(params, M, K, R)
-    M, R, K = (np.broadcast_to(a, (batch, NDOF, NDOF)) for a in (M, R, K))
-    Kz, Rz = (np.ascontiguousarray(np.broadcast_to(a, (batch, NDOF, 4)))
+    nd = M.shape[-1]
+    M, R, K = (np.broadcast_to(a, (batch, nd, nd)) for a in (M, R, K))
+    Kz, Rz = (np.ascontiguousarray(np.broadcast_to(a, (batch, nd, 4)))
               for a in road_input_matrices(params))
     w = 2 * np.pi * f_hz
-    r = NDOF if outputs is None else outputs.shape[1]
+    r = nd if outputs is None else outputs.shape[1]
     if outputs is not None:
-        outputs = np.broadcast_to(outputs, (batch, r, NDOF))
+        outputs = np.broadcast_to(outputs, (batch, r, nd))
     H = np.empty((batch, w.size, 4, r), dtype=complex)
     chunk = max(1, _CHUNK_ENTRIES // (w.size * 2 * r * 4))
 

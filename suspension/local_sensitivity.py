@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from suspension._generated import DOF_NAMES, LOAD_NAMES, PARAMETER_NAMES
+from suspension._generated import DOF_NAMES
 from suspension.errors import InputError
 from suspension.frf import PAPER_LOAD, check_frequencies, frf
 from suspension.model import _check_params, as_vector
@@ -37,11 +37,12 @@ class LocalSensitivity:
     Attributes
     ----------
     quantities : tuple of str (q)
-    parameters : tuple of str (38): :data:`PARAMETER_NAMES`
+    parameters : tuple of str (p): the variant's parameters (``params.names``; 40 for
+        the platform, 46 with a seat)
     values : ndarray (q,)
-    gradient : ndarray (q, 38)
+    gradient : ndarray (q, p)
         ``dy/dp`` in the quantities' units per parameter unit.
-    elasticity : ndarray (q, 38)
+    elasticity : ndarray (q, p)
         ``(p / y) dy/dp``: the relative change of y per relative change of p.
     """
 
@@ -57,26 +58,27 @@ class LocalSensitivity:
         return [(self.parameters[j], float(e[j])) for j in np.argsort(-np.abs(e))]
 
 
-def _casadi():
+def _casadi(variant: str = "platform"):
     import casadi
 
-    from suspension._generated import casadi_model
+    from suspension.model import generated_module
 
-    return casadi, casadi_model.functions()
+    return casadi, generated_module(variant, "casadi").functions()
 
 
-def _frf_function(load_vector: np.ndarray, dof: int):
+def _frf_function(load_vector: np.ndarray, dof: int, params: Parameters):
     """CasADi function (w, p) -> |H_dof| and its derivatives."""
-    casadi, f = _casadi()
-    p = casadi.MX.sym("p", len(PARAMETER_NAMES))
+    casadi, f = _casadi(params.variant)
+    nd = len(params.dof_names)
+    p = casadi.MX.sym("p", len(params.names))
     w = casadi.MX.sym("w")
     M, R, K = (f[n](p) for n in ("mass_matrix", "damping_matrix", "stiffness_matrix"))
     Zr = K - w**2 * M
     Zi = w * R
     big = casadi.vertcat(casadi.horzcat(Zr, -Zi), casadi.horzcat(Zi, Zr))
-    rhs = casadi.vertcat(casadi.DM(load_vector), casadi.DM.zeros(7))
+    rhs = casadi.vertcat(casadi.DM(load_vector), casadi.DM.zeros(nd))
     x = casadi.solve(big, rhs)
-    mag = casadi.sqrt(x[dof] ** 2 + x[dof + 7] ** 2)
+    mag = casadi.sqrt(x[dof] ** 2 + x[dof + nd] ** 2)
     d_p = casadi.jacobian(mag, p)
     d_w = casadi.jacobian(mag, w)
     d_ww = casadi.jacobian(d_w, w)
@@ -84,14 +86,15 @@ def _frf_function(load_vector: np.ndarray, dof: int):
     return casadi.Function("frf_mag", [w, p], [mag, d_p, d_w, d_ww, d_wp])
 
 
-def _parse(spec: str) -> tuple[str, Any]:
+def _parse(spec: str, DOF_NAMES: tuple[str, ...] = DOF_NAMES) -> tuple[str, Any]:
     if not isinstance(spec, str) or ":" not in spec:
         raise InputError(f"quantity {spec!r} is not 'KIND:ARGUMENT'; kinds are frequency, "
                          "frf, peak, peak_frequency")
     kind, arg = spec.split(":", 1)
+    nd = len(DOF_NAMES)
     if kind == "frequency":
-        if not (arg.isascii() and arg.isdigit()) or not 1 <= int(arg) <= 7:
-            raise InputError(f"quantity {spec!r}: the mode must be 1..7")
+        if not (arg.isascii() and arg.isdigit()) or not 1 <= int(arg) <= nd:
+            raise InputError(f"quantity {spec!r}: the mode must be 1..{nd}")
         return kind, int(arg) - 1
     if kind == "frf":
         if "@" not in arg:  # the whole curve, as in Quantities: one entry per frequency
@@ -131,7 +134,7 @@ def local_sensitivity(params: Parameters, quantities, load: Any = None,
         as in :class:`~suspension.quantities.Quantities` (one entry ``frf:DOF@F``
         per frequency). Any :class:`suspension.Analysis` (a
         :class:`~suspension.RideAnalysis`, a user's) is differentiated by central
-        differences instead, all 76 perturbed platforms in one batched evaluation
+        differences instead, all 2 p perturbed platforms in one batched evaluation
         (forward differences for parameters at 0, whose lower bound is 0).
     load : mapping or array, optional
         Load pattern of the FRF quantities (default: the paper's).
@@ -157,13 +160,12 @@ def local_sensitivity(params: Parameters, quantities, load: Any = None,
     grid = check_frequencies(np.geomspace(0.1, 30.0, 400) if freqs_hz is None else freqs_hz)
     parsed = []
     for q in quantities:
-        kind, arg = _parse(q)
+        kind, arg = _parse(q, params.dof_names)
         if kind == "curve":
             parsed += [(f"{q}@{f:.6g}", "frf", (arg, float(f))) for f in grid]
         else:
             parsed.append((q, kind, arg))
-    f_load = as_vector("load", PAPER_LOAD if load is None else load, LOAD_NAMES, None)
-    casadi, f = _casadi()
+    f_load = as_vector("load", PAPER_LOAD if load is None else load, params.load_names, None)
     p0 = params.as_array()[0]
     values, grads = [], []
     modal = None
@@ -177,7 +179,7 @@ def local_sensitivity(params: Parameters, quantities, load: Any = None,
             grads.append(dfreq[arg])
             continue
         dof = arg[0] if kind == "frf" else arg
-        fn = frf_fns.setdefault(dof, _frf_function(f_load, dof))
+        fn = frf_fns.setdefault(dof, _frf_function(f_load, dof, params))
         if kind == "frf":
             w = 2 * np.pi * arg[1]
             mag, d_p = (np.array(v, dtype=float) for v in fn(w, p0)[:2])
@@ -197,7 +199,7 @@ def local_sensitivity(params: Parameters, quantities, load: Any = None,
     gradient = np.array(grads)
     with np.errstate(divide="ignore", invalid="ignore"):
         elasticity = np.where(values[:, None] != 0, gradient * p0[None, :] / values[:, None], 0.0)
-    return LocalSensitivity(quantities=tuple(q for q, _, _ in parsed), parameters=PARAMETER_NAMES,
+    return LocalSensitivity(quantities=tuple(q for q, _, _ in parsed), parameters=params.names,
                             values=values, gradient=gradient, elasticity=elasticity)
 
 
@@ -217,28 +219,29 @@ def _finite_differences(params: Parameters, analysis) -> LocalSensitivity:
     up = np.tile(p0, (d, 1)) + np.diag(h)
     down = np.tile(p0, (d, 1)) - np.diag(np.where(central, h, 0.0))
     batch = Parameters.from_dict({name: np.concatenate([[p0[j]], up[:, j], down[:, j]])
-                                  for j, name in enumerate(PARAMETER_NAMES)})
+                                  for j, name in enumerate(params.names)})
     y, _ = response_of(analysis, batch, "numpy")
     y = y.reshape(y.shape[0], -1)
     values, y_up, y_down = y[0], y[1:d + 1], y[d + 1:]
     step = np.where(central, 2 * h, h)[:, None]
-    gradient = ((y_up - y_down) / step).T  # (q, 38)
+    gradient = ((y_up - y_down) / step).T  # (q, p)
     points = list(analysis.points)
     names = [c if len(points) == 1 else f"{c}@{pt}" for pt in points for c in analysis.components]
     with np.errstate(divide="ignore", invalid="ignore"):
         elasticity = np.where(values[:, None] != 0, gradient * p0[None, :] / values[:, None], 0.0)
-    return LocalSensitivity(quantities=tuple(names), parameters=PARAMETER_NAMES, values=values,
+    return LocalSensitivity(quantities=tuple(names), parameters=params.names, values=values,
                             gradient=gradient, elasticity=elasticity)
 
 
 def _modal_derivatives(params: Parameters, p0: np.ndarray):
     from scipy.linalg import eigh
 
-    casadi, f = _casadi()
-    p = casadi.SX.sym("p", len(PARAMETER_NAMES))
+    casadi, f = _casadi(params.variant)
+    nd = len(params.dof_names)
+    p = casadi.SX.sym("p", len(params.names))
     jac = casadi.Function("matrix_jacobians", [p], [casadi.jacobian(casadi.vec(f[n](p)), p)
                                        for n in ("mass_matrix", "stiffness_matrix")])
-    dM, dK = (np.array(v, dtype=float).reshape(7, 7, -1, order="F") for v in jac(p0))
+    dM, dK = (np.array(v, dtype=float).reshape(nd, nd, -1, order="F") for v in jac(p0))
     M = np.array(f["mass_matrix"](p0))
     K = np.array(f["stiffness_matrix"](p0))
     w2, phi = eigh(K, M)  # mass-normalised
@@ -260,7 +263,7 @@ def _peak(params, fn, p0, dof, f_load, peak_range_hz) -> float:
     i = int(np.argmax(mag))
     w = 2 * np.pi * grid[i]
     if i in (0, grid.size - 1):
-        raise InputError(f"the peak of {DOF_NAMES[dof]} lies at the edge of peak_range_hz")
+        raise InputError(f"the peak of {params.dof_names[dof]} lies at the edge of peak_range_hz")
     for _ in range(50):  # Newton on d|H|/dw = 0
         _, _, d_w, d_ww, _ = (float(np.array(v).ravel()[0]) for v in fn(w, p0))
         step = d_w / d_ww

@@ -9,7 +9,7 @@ import numpy as np
 from suspension._generated import DOF_NAMES
 from suspension.model import _check_params, check_conditioning, matrices
 from suspension.parameters import Parameters
-from suspension.statespace import NDOF, state_matrices
+from suspension.statespace import state_matrices
 
 _CORNER_WORDS = {"dd": "right front", "di": "left front", "td": "right rear", "ti": "left rear"}
 _PLATE_WORDS = {4: "heave", 5: "roll", 6: "pitch"}
@@ -21,34 +21,36 @@ class ModalResult:
 
     Attributes
     ----------
-    freqs_hz : ndarray, (n_samples, 7) or (7,)
-        Undamped natural frequencies, Hz, ascending.
-    shapes : ndarray, (n_samples, 7, 7) or (7, 7)
+    freqs_hz : ndarray, (n_samples, d) or (d,)
+        Undamped natural frequencies, Hz, ascending (``d`` DOFs: 7, or 8 with a
+        seat).
+    shapes : ndarray, (n_samples, d, d) or (d, d)
         Mass-normalised mode shapes, ``shapes[..., :, j]`` for mode j
         (``phi^T M phi = I``); sign fixed so the largest component is positive.
-    labels : ndarray of str, (n_samples, 7) or (7,)
-        What each undamped mode is: ``plate heave``, ``plate roll``,
-        ``plate pitch`` when the plate holds most of the kinetic energy, else
+    labels : ndarray of str, (n_samples, d) or (d,)
+        What each undamped mode is: ``seat bounce`` when the seat holds most of
+        the kinetic energy, ``plate heave``, ``plate roll``,
+        ``plate pitch`` when the plate does, else
         wheel hop (one corner), axle hop or tramp (the two wheels of an axle in
         or out of phase), or ``wheel hop (mixed)``.
-    eigenvalues : ndarray, complex, (n_samples, 14) or (14,)
+    eigenvalues : ndarray, complex, (n_samples, 2d) or (2d,)
         Eigenvalues of the state matrix, sorted by magnitude. An underdamped
         mode appears as a conjugate pair, an overdamped one as two real values.
-    damped_freqs_hz : ndarray, (n_samples, 14) or (14,)
+    damped_freqs_hz : ndarray, (n_samples, 2d) or (2d,)
         ``|Im(lambda)| / 2 pi`` for each eigenvalue, Hz.
-    damping_ratios : ndarray, (n_samples, 14) or (14,)
+    damping_ratios : ndarray, (n_samples, 2d) or (2d,)
         ``-Re(lambda) / |lambda|`` for each eigenvalue (1 for a real one).
-    kinetic_fractions : ndarray, (n_samples, 7, 7) or (7, 7)
+    kinetic_fractions : ndarray, (n_samples, d, d) or (d, d)
         Share of each DOF in each undamped mode's kinetic energy,
         ``M_ii phi_ij^2``; columns sum to 1.
-    mode_damping_ratios, mode_damped_freqs_hz, mode_natural_freqs_hz : ndarray, (n_samples, 7) or (7,)
+    mode_damping_ratios, mode_damped_freqs_hz, mode_natural_freqs_hz : ndarray, (n_samples, d) or (d,)
         The damped modes paired with the undamped ones (column j belongs to
         undamped mode j): damping ratio, damped frequency ``Im(lambda)/2 pi``
         (0 when overdamped) and natural frequency ``|lambda|/2 pi`` (for an
         overdamped mode, ``sqrt(lambda_1 lambda_2)/2 pi`` and
         ``zeta = -(lambda_1 + lambda_2) / (2 sqrt(lambda_1 lambda_2))`` from its
         two real eigenvalues).
-    mode_mac : ndarray, (n_samples, 7) or (7,)
+    mode_mac : ndarray, (n_samples, d) or (d,)
         Modal assurance criterion between each undamped shape and the
         displacement part of the damped eigenvector paired with it (1: same shape).
     """
@@ -82,15 +84,18 @@ class ModalResult:
                 "mode_damped_freqs_hz": (lead + ("mode",), self.mode_damped_freqs_hz,
                                          {"units": "Hz"}),
             },
-            coords={"dof": list(self.dof_names), "mode": np.arange(NDOF)},
+            coords={"dof": list(self.dof_names), "mode": np.arange(len(self.dof_names))},
         )
 
 
 def _label(fraction: np.ndarray, shape: np.ndarray) -> str:
-    """Name one mode from its kinetic-energy shares and its shape."""
-    plate = fraction[4:].sum()
+    """Name one mode from its kinetic-energy shares and its shape (DOFs in the
+    variant's order: four corners, heave, roll, pitch, then the seat if any)."""
+    if fraction.size > 7 and fraction[7] > 0.5:
+        return "seat bounce"
+    plate = fraction[4:7].sum()
     if plate > 0.5:
-        return "plate " + _PLATE_WORDS[4 + int(np.argmax(fraction[4:]))]
+        return "plate " + _PLATE_WORDS[4 + int(np.argmax(fraction[4:7]))]
     corners = list(_CORNER_WORDS)
     share = fraction[:4] / fraction[:4].sum()
     active = [i for i in range(4) if share[i] > 0.2]
@@ -114,14 +119,14 @@ def _pair(lam: np.ndarray, disp: np.ndarray, shapes: np.ndarray, mdiag: np.ndarr
     """
     from scipy.optimize import linear_sum_assignment
 
-    n = lam.shape[0]
-    out = {k: np.empty((n, NDOF)) for k in ("mode_damping_ratios", "mode_damped_freqs_hz",
+    n, nd = lam.shape[0], disp.shape[1]
+    out = {k: np.empty((n, nd)) for k in ("mode_damping_ratios", "mode_damped_freqs_hz",
                                             "mode_natural_freqs_hz", "mode_mac")}
     for i in range(n):
         li = lam[i]
         real = np.abs(li.imag) <= 1e-9 * np.maximum(np.abs(li), 1e-300)
         cand = np.flatnonzero((li.imag > 0) | real)
-        psi = disp[i][:, cand]  # (7, c)
+        psi = disp[i][:, cand]  # (d, c)
         Mpsi = mdiag[i][:, None] * psi
         mac = np.abs(shapes[i].T @ Mpsi) ** 2 / np.real(np.sum(np.conj(psi) * Mpsi, axis=0))[None]
         rows, cols = linear_sum_assignment(-mac)
@@ -187,12 +192,12 @@ def modes(params: Parameters, backend: str = "numpy") -> ModalResult:
     fractions = np.diagonal(M, axis1=1, axis2=2)[:, :, None] * shapes**2
     freqs = np.sqrt(np.clip(w2, 0.0, None)) / (2 * np.pi)
     labels = np.array(
-        [[_label(fractions[i, :, j], shapes[i, :, j]) for j in range(NDOF)]
+        [[_label(fractions[i, :, j], shapes[i, :, j]) for j in range(M.shape[-1])]
          for i in range(shapes.shape[0])]
     )
     A, _ = state_matrices(M, R, K)
     lam, vec = np.linalg.eig(A)
-    paired = _pair(lam, vec[:, :NDOF, :], shapes, np.diagonal(M, axis1=1, axis2=2))
+    paired = _pair(lam, vec[:, :M.shape[-1], :], shapes, np.diagonal(M, axis1=1, axis2=2))
     order = np.lexsort((-lam.imag, np.abs(lam)), axis=-1)
     lam = np.take_along_axis(lam, order, axis=-1)
     absl = np.abs(lam)
@@ -205,6 +210,7 @@ def modes(params: Parameters, backend: str = "numpy") -> ModalResult:
         damping_ratios=np.where(absl > 0, -lam.real / np.where(absl > 0, absl, 1.0), 0.0),
         kinetic_fractions=fractions,
         **paired,
+        dof_names=params.dof_names,
     )
     if scalar:
         out = ModalResult(**{k: (v[0] if isinstance(v, np.ndarray) else v)

@@ -1,8 +1,10 @@
 """The linear model of Eq. (1), ``M U'' + R U' + K U = F``, evaluated through a backend.
 
 Shape convention (used throughout the package): samples first. Scalar
-parameters give ``(7, 7)`` matrices and ``(7,)`` vectors; parameters holding
-``n`` samples give ``(n, 7, 7)`` and ``(n, 7)``.
+parameters give ``(d, d)`` matrices and ``(d,)`` vectors; parameters holding
+``n`` samples give ``(n, d, d)`` and ``(n, d)``, where ``d`` is the number of
+DOFs of the parameters' model variant (``params.dof_names``): 7 for the paper's
+platform, 8 with a seated occupant (``u_seat`` last).
 
 Two backends evaluate the same generated expressions: ``"numpy"`` (vectorised
 over samples, the default) and ``"casadi"`` (the ``casadi.Function`` objects,
@@ -16,12 +18,14 @@ from typing import Any, Union
 
 import numpy as np
 
+import importlib
+from types import ModuleType
+
 from suspension._generated import (
     DOF_NAMES,
-    LOAD_NAMES,
     ROAD_NAMES,
     ROAD_RATE_NAMES,
-    numpy_model,
+    VARIANTS,
 )
 from suspension.errors import BackendError, InputError, ParameterError
 from suspension.parameters import Parameters, real_array
@@ -94,11 +98,16 @@ def as_vector(
     return out
 
 
+def generated_module(variant: str, backend: str = "numpy") -> ModuleType:
+    """The generated module of a model variant (``"numpy"`` or ``"casadi"``)."""
+    v = VARIANTS[variant]
+    name = v.numpy_module if backend == "numpy" else v.casadi_module
+    return importlib.import_module(f"suspension._generated.{name}")
+
+
 def _casadi_eval(name: str, params: Parameters, u: np.ndarray | None = None) -> np.ndarray:
     """Evaluate a generated CasADi function over the samples; samples-first output."""
-    from suspension._generated import casadi_model
-
-    f = casadi_model.functions()[name]
+    f = generated_module(params.variant, "casadi").functions()[name]
     P = params.as_array().T  # (n_params, n)
     n = P.shape[1]
     fm = f.map(n) if n > 1 else f
@@ -127,14 +136,17 @@ def matrices(
     Returns
     -------
     M, R, K : numpy.ndarray
-        Each ``(7, 7)`` for scalar parameters, ``(n, 7, 7)`` for ``n`` samples;
-        rows and columns in the order of :data:`DOF_NAMES`.
+        Each ``(d, d)`` for scalar parameters, ``(n, d, d)`` for ``n`` samples;
+        rows and columns in the order of ``params.dof_names`` (``d`` = 7 for the
+        platform, 8 with a seat).
 
     Examples
     --------
     >>> M, R, K = matrices(Parameters.paper())
     >>> M.shape, float(K[0, 0])
     ((7, 7), 1364913.0)
+    >>> matrices(Parameters.paper().with_seat())[0].shape
+    (8, 8)
     """
     params = _check_params(params)
     _check_backend(backend)
@@ -145,6 +157,7 @@ def matrices(
         )
     else:
         a = params.args()
+        numpy_model = generated_module(params.variant)
         with _overflow_guard(params, "M, R and K"):
             out = (
                 numpy_model.mass_matrix(*a),
@@ -172,6 +185,12 @@ class _overflow_guard:
                 f"{self.what} overflow: {_largest(self.params)}; the model's products of "
                 "parameters must stay finite"
             ) from None
+        if kind is ZeroDivisionError:  # e.g. a track (b_dd + b_di)^2 that underflows to 0
+            raise ParameterError(
+                f"{self.what} cannot be evaluated: a denominator underflows to 0; "
+                f"{_smallest(self.params)}; the model's lengths (and their squares) must stay "
+                "above the smallest float, about 1e-154 m"
+            ) from None
         return False
 
 
@@ -185,6 +204,18 @@ def _largest(params: Parameters, i: int = 0) -> str:
     huge = [k for k in ranked if abs(values[k]) > 1e100] or ranked[:1]
     return "the largest parameter" + ("s are " if len(huge) > 1 else " is ") + ", ".join(
         f"{k} = {values[k]:.3g} {UNITS[k]}" for k in huge[:3])
+
+
+def _smallest(params: Parameters, i: int = 0) -> str:
+    """The smallest nonzero parameter values of sample ``i``, for underflow messages."""
+    from suspension.parameters import UNITS
+
+    values = {k: float(np.atleast_1d(v)[i if np.ndim(v) else 0])
+              for k, v in params.to_dict().items() if np.any(v != 0)}
+    ranked = sorted(values, key=lambda k: abs(values[k]))
+    tiny = [k for k in ranked if abs(values[k]) < 1e-100] or ranked[:1]
+    return "the smallest parameter" + ("s are " if len(tiny) > 1 else " is ") + ", ".join(
+        f"{k} = {values[k]:.3g} {UNITS[k]}" for k in tiny[:3])
 
 
 def _check_finite(params: Parameters, what: str, core: int, *arrays: np.ndarray) -> None:
@@ -216,7 +247,8 @@ def force(
         Scalar parameters or ``n`` samples.
     loads : mapping or array-like, optional
         Applied loads ``F_dd, F_di, F_td, F_ti, F_ss`` (N) and ``M_xx, M_yy``
-        (N m): a mapping by name, or an array ``(7,)`` or ``(n, 7)``. Default 0.
+        (N m), and ``F_seat`` (N) with a seat: a mapping by name, or an array
+        ``(d,)`` or ``(n, d)`` (``params.load_names``). Default 0.
     z0 : mapping or array-like, optional
         Road elevation under each tire (m, positive up), keys ``z0_dd`` ... or an
         array ``(4,)`` / ``(n, 4)``. Default: flat road.
@@ -227,7 +259,7 @@ def force(
     Returns
     -------
     numpy.ndarray
-        ``(7,)`` or ``(n, 7)``. With no loads and a flat road this is the static
+        ``(d,)`` or ``(n, d)``. With no loads and a flat road this is the static
         force of Eq. (7): gravity and the springs' free lengths.
 
     Examples
@@ -239,7 +271,7 @@ def force(
     params = _check_params(params)
     _check_backend(backend)
     n = params.n_samples
-    L = as_vector("loads", loads, LOAD_NAMES, n)
+    L = as_vector("loads", loads, params.load_names, n)
     Z = as_vector("z0", z0, ROAD_NAMES, n)
     dZ = as_vector("dz0", dz0, ROAD_RATE_NAMES, n)
     what = "F" + (" (with the given loads and road)" if any(
@@ -252,7 +284,7 @@ def force(
         F = _casadi_eval("force_vector", params, u)
     else:
         with _overflow_guard(params, what):
-            F = numpy_model.force_vector(
+            F = generated_module(params.variant).force_vector(
                 *params.args(), *np.moveaxis(L, -1, 0), *np.moveaxis(Z, -1, 0),
                 *np.moveaxis(dZ, -1, 0),
             )
@@ -264,8 +296,10 @@ def force(
 COND_LIMIT = 1e12
 
 #: The parameter behind each diagonal entry of M (Eq. 2 is diagonal).
-_MASS_NAMES = ("M_dd", "M_di", "M_td", "M_ti", "M_s", "I_xx", "I_yy")
+_MASS_NAMES = ("M_dd", "M_di", "M_td", "M_ti", "M_s", "I_xx", "I_yy", "M_seat")
 _CORNERS = ("dd", "di", "td", "ti")
+#: The unit of each diagonal entry of K (the seat's DOF last).
+_K_UNITS = ("N/m",) * 5 + ("N m/rad",) * 2 + ("N/m",)
 
 
 def _diagonal_terms(p: Parameters, j: int, kind: str = "K") -> list[tuple[float, str]]:
@@ -276,10 +310,32 @@ def _diagonal_terms(p: Parameters, j: int, kind: str = "K") -> list[tuple[float,
     def name(stem: str) -> str:
         return f"{stem}_{c} = {getattr(p, f'{stem}_{c}'):.3g} {unit}"
 
+    def seat(arm: str | None) -> list[tuple[float, str]]:
+        if not p.has_seat:
+            return []
+        k = getattr(p, f"{kind}_seat")
+        text = f"{kind}_seat = {k:.3g} {unit}"
+        if arm is None:
+            return [(k, text)]
+        a = getattr(p, arm)
+        return [(k * a * a, f"{text} with {arm} = {a:.3g} m")]
+
+    if j == 7:
+        return seat(None)
     if j < 4:
         c = _CORNERS[j]
-        return [(getattr(p, f"{kind}_{c}"), name(kind)), (getattr(p, f"{kind}n_{c}"), name(kind + "n"))]
-    terms = []
+        terms = [(getattr(p, f"{kind}_{c}"), name(kind)), (getattr(p, f"{kind}n_{c}"), name(kind + "n"))]
+        if kind == "K":
+            axle = c[0]
+            track = getattr(p, f"b_{axle}d") + getattr(p, f"b_{axle}i")
+            k = getattr(p, f"K_arb_{axle}")
+            terms.append((k / track**2, f"K_arb_{axle} = {k:.3g} N m/rad over its track "
+                                        f"{track:.3g} m squared"))
+        return terms
+    terms = seat({4: None, 5: "y_seat", 6: "x_seat"}[j])
+    if j == 5 and kind == "K":
+        terms += [(p.K_arb_d, f"K_arb_d = {p.K_arb_d:.3g} N m/rad"),
+                  (p.K_arb_t, f"K_arb_t = {p.K_arb_t:.3g} N m/rad")]
     for c in _CORNERS:
         k = getattr(p, f"{kind}_{c}")
         if j == 4:
@@ -300,7 +356,7 @@ def _dominant(p: Parameters, j: int, kind: str = "K") -> str:
 
 def _mass(p: Parameters, j: int) -> str:
     name = _MASS_NAMES[j]
-    return f"{name} = {getattr(p, name):.3g} {'kg m^2' if j >= 5 else 'kg'}"
+    return f"{name} = {getattr(p, name):.3g} {'kg m^2' if name[0] == 'I' else 'kg'}"
 
 
 def _eigenvalue_bounds(K3: np.ndarray, finite: np.ndarray,
@@ -365,16 +421,16 @@ def check_conditioning(params: Parameters, M: np.ndarray, K: np.ndarray,
     naming the first bad sample, the condition number and the parameters behind
     the extreme entries. Cost: one batched Cholesky factorisation of K, whose
     determinant and K's trace bound its eigenvalues (``trace / lambda_min <=
-    trace^7 / det``); only when these bounds cannot vouch for the platform are
+    trace^d / det``); only when these bounds cannot vouch for the platform are
     the eigenvalues computed (``exact=True`` always computes them).
 
     Parameters
     ----------
     params : Parameters
         The platform(s) the matrices were built from (for the message).
-    M, K : ndarray, (7, 7) or (n, 7, 7)
+    M, K : ndarray, (d, d) or (n, d, d)
         From :func:`matrices`.
-    R : ndarray, (7, 7) or (n, 7, 7), optional
+    R : ndarray, (d, d) or (n, d, d), optional
         Also check the damping rates.
     """
     M3 = M if M.ndim == 3 else M[None]
@@ -411,11 +467,12 @@ def check_conditioning(params: Parameters, M: np.ndarray, K: np.ndarray,
             f"inertias within a factor {limit:.0e} of each other"
         )
     d = np.diagonal(K3[i])
-    units = ["N/m"] * 5 + ["N m/rad"] * 2
+    units = _K_UNITS
+    dofs = p.dof_names
     if not finite[i]:
         j = int(np.argmax(~np.isfinite(d))) if not np.all(np.isfinite(d)) else int(np.argmax(np.abs(d)))
         raise ParameterError(
-            f"the stiffness matrix K overflows{where}: K[{DOF_NAMES[j]}, {DOF_NAMES[j]}] is "
+            f"the stiffness matrix K overflows{where}: K[{dofs[j]}, {dofs[j]}] is "
             f"{d[j]:g}, mostly from {_dominant(p, j)}; stiffnesses and distances must keep "
             "K finite"
         )
@@ -424,26 +481,26 @@ def check_conditioning(params: Parameters, M: np.ndarray, K: np.ndarray,
         cond = f"{k_cond[i]:.3g}" + (" (numerically singular)" if not np.isfinite(k_cond[i]) else "")
         raise ParameterError(
             f"the stiffness matrix K is ill-conditioned{where}: condition number {cond} > "
-            f"{limit:.0e}; its largest diagonal entry K[{DOF_NAMES[hi]}, {DOF_NAMES[hi]}] = "
+            f"{limit:.0e}; its largest diagonal entry K[{dofs[hi]}, {dofs[hi]}] = "
             f"{d[hi]:.3g} {units[hi]} comes mostly from {_dominant(p, hi)}, its smallest "
-            f"K[{DOF_NAMES[lo]}, {DOF_NAMES[lo]}] = {d[lo]:.3g} {units[lo]} from "
+            f"K[{dofs[lo]}, {dofs[lo]}] = {d[lo]:.3g} {units[lo]} from "
             f"{_dominant(p, lo)}; bring these within a factor {limit:.0e} of each other"
         )
     with np.errstate(divide="ignore", over="ignore", invalid="ignore", under="ignore"):
         k_rate = d / m[i]
-        r_rate = np.diagonal(R3[i]) / m[i] if R is not None else np.zeros(7)
+        r_rate = np.diagonal(R3[i]) / m[i] if R is not None else np.zeros(d.size)
     parts = []
     if fast[i] > 1.0:  # the largest entry of M^-1 K or M^-1 R
         j = int(np.argmax(np.maximum(k_rate, r_rate)))
         if R is not None and r_rate[j] > k_rate[j]:
             parts.append(f"the fastest, the damping rate R/M = {r_rate[j]:.3g} 1/s of "
-                         f"{DOF_NAMES[j]}, comes from {_dominant(p, j, 'R')} over {_mass(p, j)}")
+                         f"{dofs[j]}, comes from {_dominant(p, j, 'R')} over {_mass(p, j)}")
         else:
             parts.append(f"the fastest, omega^2 = K/M = {k_rate[j]:.3g} 1/s^2 of "
-                         f"{DOF_NAMES[j]}, comes from {_dominant(p, j)} over {_mass(p, j)}")
+                         f"{dofs[j]}, comes from {_dominant(p, j)} over {_mass(p, j)}")
     if slow[i] < 1.0:
         j = int(np.argmin(k_rate))
-        parts.append(f"the slowest, omega^2 = K/M = {k_rate[j]:.3g} 1/s^2 of {DOF_NAMES[j]}, "
+        parts.append(f"the slowest, omega^2 = K/M = {k_rate[j]:.3g} 1/s^2 of {dofs[j]}, "
                      f"comes from {_dominant(p, j)} over {_mass(p, j)}")
     raise ParameterError(
         f"the platform's time scales are too far apart for the solvers{where}: in SI units "
@@ -459,10 +516,11 @@ def road_input_matrices(params: Parameters) -> tuple[np.ndarray, np.ndarray]:
     Returns
     -------
     Kz, Rz : numpy.ndarray
-        ``(7, 4)`` or ``(n, 7, 4)``; columns are the corners ``dd, di, td, ti``.
+        ``(d, 4)`` or ``(n, d, 4)``; columns are the corners ``dd, di, td, ti``.
     """
     params = _check_params(params)
     a = params.args()
+    numpy_model = generated_module(params.variant)
     with _overflow_guard(params, "the road input matrices"):
         out = numpy_model.road_stiffness_matrix(*a), numpy_model.road_damping_matrix(*a)
     _check_finite(params, "the road input matrices", 2, *out)
@@ -470,4 +528,4 @@ def road_input_matrices(params: Parameters) -> tuple[np.ndarray, np.ndarray]:
 
 
 __all__ = ["BACKENDS", "COND_LIMIT", "DOF_NAMES", "as_vector", "check_conditioning", "force",
-           "matrices", "road_input_matrices"]
+           "generated_module", "matrices", "road_input_matrices"]

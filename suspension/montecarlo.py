@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from suspension.analyses import Analysis, check_analysis, has_raw, response_of
+from suspension.analyses import Analysis, check_analysis, check_same_variant, has_raw, response_of
 from suspension.blocks import BlockResult, RunSpec, evaluate, evaluate_blocks, split
 from suspension.checkpoint import (
     STATE_GROUP,
@@ -278,6 +278,7 @@ def _check_run(model, analysis, n_samples, seed, sampler, batch_size, backend, k
     if not isinstance(model, ProbabilisticModel):
         raise TypeError(f"model is a {type(model).__name__}; it must be a ProbabilisticModel")
     check_analysis(analysis)
+    check_same_variant(analysis, model.mean)
     n_total = integer("n_samples", n_samples, 1)
     seed = check_seed(seed)
     check_sampler(sampler)

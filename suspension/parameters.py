@@ -1,4 +1,4 @@
-"""The platform's parameters as one immutable record."""
+"""The platform's parameters as one immutable record (either model variant)."""
 
 from __future__ import annotations
 
@@ -10,18 +10,42 @@ from typing import Any, Union
 
 import numpy as np
 
-from suspension._generated import PAPER_NOMINAL, PARAMETER_NAMES
+from suspension._generated import PAPER_NOMINAL, PARAMETER_NAMES, SEAT_PARAMETER_NAMES, VARIANTS
 from suspension.errors import InputError, ParameterError, SuspensionError
 
 Value = Union[float, np.ndarray]
+
+#: Parameters with a default (their value in the paper's platform): the
+#: anti-roll bars' torsional stiffnesses, absent (0) unless given.
+DEFAULTS: dict[str, float] = {"K_arb_d": 0.0, "K_arb_t": 0.0}
+
+#: A typical suspended driver's seat with its occupant, the values
+#: :meth:`Parameters.with_seat` starts from: 90 kg (seat frame and the part of the
+#: occupant's mass it carries) on a spring and damper tuned to a 2.0 Hz resonance
+#: with a damping ratio of 0.3, the range reported for suspension seats of
+#: commercial vehicles (resonance 1.5-2.5 Hz; Griffin, *Handbook of Human
+#: Vibration*, 1990, ch. 8), mounted 0.5 m ahead of the plate's CG and 0.4 m to
+#: the left (a left-hand-drive cab), with a 0.3 m free length.
+TYPICAL_SEAT: dict[str, float] = {
+    "M_seat": 90.0,
+    "K_seat": round(90.0 * (2 * math.pi * 2.0) ** 2, 1),
+    "R_seat": round(2 * 0.3 * 90.0 * 2 * math.pi * 2.0, 1),
+    "L_seat": 0.3,
+    "x_seat": 0.5,
+    "y_seat": 0.4,
+}
 
 #: Physical unit of each parameter (SI).
 UNITS: dict[str, str] = {}
 #: Admissible range of each parameter: (lower bound, whether the bound is allowed).
 _LOWER: dict[str, tuple[float, bool]] = {}
-for _name in PARAMETER_NAMES:
+for _name in PARAMETER_NAMES + SEAT_PARAMETER_NAMES:
     _kind = _name.split("_")[0]
-    if _kind == "M":
+    if _name.startswith("K_arb_"):
+        UNITS[_name], _LOWER[_name] = "N m/rad", (0.0, True)
+    elif _kind in ("x", "y"):
+        UNITS[_name], _LOWER[_name] = "m", (-math.inf, True)
+    elif _kind == "M":
         UNITS[_name], _LOWER[_name] = "kg", (0.0, False)
     elif _kind == "I":
         UNITS[_name], _LOWER[_name] = "kg m^2", (0.0, False)
@@ -129,6 +153,15 @@ def _check(name: str, value: Any) -> Value:
     return arr
 
 
+def _refuse_unknown(values: Mapping[str, Any]) -> None:
+    known = PARAMETER_NAMES + SEAT_PARAMETER_NAMES
+    unknown = sorted(map(str, set(values) - set(known)))
+    if unknown:
+        raise ParameterError(
+            f"unknown parameter {unknown[0]!r}; known parameters are {', '.join(known)}"
+        )
+
+
 @dataclasses.dataclass(frozen=True, eq=False)
 class Parameters:
     """All parameters of the 7-DOF platform, in SI units.
@@ -164,6 +197,17 @@ class Parameters:
         Free lengths of the tire springs, m, >= 0.
     g : float or array
         Gravitational acceleration, m/s^2, >= 0.
+    K_arb_d, K_arb_t : float or array, optional
+        Torsional stiffnesses of the front and rear anti-roll bars, N m/rad, >= 0;
+        each acts on the plate's roll relative to its axle's,
+        ``phi_xx - (u_left - u_right) / (b_right + b_left)``. Default 0 (no bar,
+        the paper's platform).
+    M_seat, K_seat, R_seat, L_seat, x_seat, y_seat : float or array, optional
+        A seated occupant (all six, or none): seat-and-occupant mass (kg, > 0) on a
+        spring (N/m, > 0, free length ``L_seat`` m, >= 0) and damper (N s/m, >= 0)
+        standing on the plate at ``(x_seat, y_seat)`` (m from its CG, ISO 8855).
+        Given, the model is the variant ``"platform+seat"`` with the eighth DOF
+        ``u_seat``; see :meth:`with_seat`.
 
     Examples
     --------
@@ -172,6 +216,8 @@ class Parameters:
     (16000.0, 0.8, 1.2)
     >>> p.replace(K_dd=[1.5e5, 1.6e5]).n_samples
     2
+    >>> p.variant, p.with_seat().variant, p.with_seat().dof_names[-1]
+    ('platform', 'platform+seat', 'u_seat')
     """
 
     M_dd: Value
@@ -212,10 +258,28 @@ class Parameters:
     Ln_td: Value
     Ln_ti: Value
     g: Value
+    K_arb_d: Value = 0.0
+    K_arb_t: Value = 0.0
+    M_seat: Value | None = None
+    K_seat: Value | None = None
+    R_seat: Value | None = None
+    L_seat: Value | None = None
+    x_seat: Value | None = None
+    y_seat: Value | None = None
 
     def __post_init__(self) -> None:
+        given = [n for n in SEAT_PARAMETER_NAMES if getattr(self, n) is not None]
+        if given and len(given) < len(SEAT_PARAMETER_NAMES):
+            missing = [n for n in SEAT_PARAMETER_NAMES if n not in given]
+            raise ParameterError(
+                f"the seat is given {', '.join(given)} but not {', '.join(missing)}; a seated "
+                f"occupant needs all of {', '.join(SEAT_PARAMETER_NAMES)} (see "
+                "Parameters.with_seat), a platform without one none of them"
+            )
+        variant = "platform+seat" if given else "platform"
+        object.__setattr__(self, "_variant", variant)
         lengths: dict[str, int] = {}
-        for name in PARAMETER_NAMES:
+        for name in VARIANTS[variant].parameter_names:
             value = _check(name, getattr(self, name))
             object.__setattr__(self, name, value)
             if isinstance(value, np.ndarray):
@@ -241,36 +305,80 @@ class Parameters:
 
     @classmethod
     def from_dict(cls, values: Mapping[str, Any]) -> Parameters:
-        """Build from a mapping holding every parameter name exactly once."""
+        """Build from a mapping holding every parameter name exactly once.
+
+        The anti-roll bars (:data:`DEFAULTS`) may be left out; the seat's six
+        parameters are given together or not at all.
+        """
         if not isinstance(values, Mapping):
             raise ParameterError(
                 f"values is {show(values)}; it must be a mapping of parameter names to values"
             )
-        unknown = sorted(map(str, set(values) - set(PARAMETER_NAMES)))
-        if unknown:
-            raise ParameterError(
-                f"unknown parameter {unknown[0]!r}; known parameters are "
-                f"{', '.join(PARAMETER_NAMES)}"
-            )
-        missing = [n for n in PARAMETER_NAMES if n not in values]
+        _refuse_unknown(values)
+        missing = [n for n in PARAMETER_NAMES if n not in values and n not in DEFAULTS]
         if missing:
             raise ParameterError(f"missing parameters: {', '.join(missing)}")
         return cls(**values)
 
     def replace(self, **changes: Any) -> Parameters:
         """A copy with some parameters changed (validated like the constructor)."""
-        unknown = sorted(map(str, set(changes) - set(PARAMETER_NAMES)))
-        if unknown:
-            raise ParameterError(
-                f"unknown parameter {unknown[0]!r}; known parameters are "
-                f"{', '.join(PARAMETER_NAMES)}"
-            )
+        _refuse_unknown(changes)
         return dataclasses.replace(self, **changes)
 
+    def with_seat(self, **seat: Any) -> Parameters:
+        """The same platform carrying a seated occupant (variant ``"platform+seat"``).
+
+        Parameters not given keep this platform's seat, or else take the
+        :data:`TYPICAL_SEAT` values.
+
+        Examples
+        --------
+        >>> p = Parameters.paper().with_seat(M_seat=75.0)
+        >>> p.M_seat, p.K_seat, p.variant
+        (75.0, 14212.2, 'platform+seat')
+        """
+        unknown = sorted(map(str, set(seat) - set(SEAT_PARAMETER_NAMES)))
+        if unknown:
+            raise ParameterError(
+                f"unknown seat parameter {unknown[0]!r}; the seat's parameters are "
+                f"{', '.join(SEAT_PARAMETER_NAMES)}"
+            )
+        current = {n: getattr(self, n) for n in SEAT_PARAMETER_NAMES} if self.has_seat else TYPICAL_SEAT
+        return dataclasses.replace(self, **{**current, **seat})
+
+    def without_seat(self) -> Parameters:
+        """The same platform without a seated occupant (variant ``"platform"``)."""
+        return dataclasses.replace(self, **{n: None for n in SEAT_PARAMETER_NAMES})
+
     # -- views ------------------------------------------------------------
+    @property
+    def variant(self) -> str:
+        """The model these parameters describe: ``"platform"`` or ``"platform+seat"``."""
+        return self._variant  # type: ignore[attr-defined]
+
+    @property
+    def has_seat(self) -> bool:
+        """Whether the platform carries a seated occupant (the eighth DOF)."""
+        return self.variant == "platform+seat"
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """The parameters of this variant, in its generated functions' order."""
+        return VARIANTS[self.variant].parameter_names
+
+    @property
+    def dof_names(self) -> tuple[str, ...]:
+        """The DOFs of this variant, in the order of its vectors."""
+        return VARIANTS[self.variant].dof_names
+
+    @property
+    def load_names(self) -> tuple[str, ...]:
+        """The applied loads of this variant (one per DOF)."""
+        return VARIANTS[self.variant].load_names
+
     def to_dict(self) -> dict[str, Value]:
-        """Every parameter by name, in :data:`PARAMETER_NAMES` order."""
-        return {name: getattr(self, name) for name in PARAMETER_NAMES}
+        """Every parameter of this variant by name, in :attr:`names` order."""
+        return {name: getattr(self, name) for name in self.names}
 
     @property
     def n_samples(self) -> int | None:
@@ -279,7 +387,7 @@ class Parameters:
 
     def args(self) -> tuple[Value, ...]:
         """Values in the argument order of the generated functions."""
-        return tuple(getattr(self, name) for name in PARAMETER_NAMES)
+        return tuple(getattr(self, name) for name in self.names)
 
     def as_array(self) -> np.ndarray:
         """Values as an array of shape ``(n_samples, n_parameters)``.
@@ -318,7 +426,7 @@ class Parameters:
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Parameters):
             return NotImplemented
-        return all(
+        return self.names == other.names and all(
             np.array_equal(a, b) for a, b in zip(self.args(), other.args())
         )
 

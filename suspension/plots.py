@@ -18,8 +18,9 @@ DOF_WORDS = {
     "u_ss": "plate heave",
     "phi_xx": "plate roll",
     "phi_yy": "plate pitch",
+    "u_seat": "seated occupant",
 }
-DOF_UNITS = {name: ("rad" if name.startswith("phi") else "m") for name in DOF_NAMES}
+DOF_UNITS = {name: ("rad" if name.startswith("phi") else "m") for name in DOF_WORDS}
 FRF_UNITS = {"displacement": "m/N", "velocity": "m/(N s)", "acceleration": "m/(N s^2)"}
 
 
@@ -49,7 +50,8 @@ def transient_comparison(t, ours, theirs=None,
     difference when ``theirs`` is given."""
     plt = _pyplot()
     fig, axes = plt.subplots(4, 2, figsize=(11, 11), sharex=True)
-    for k, name in enumerate(DOF_NAMES):
+    names = DOF_NAMES + (("u_seat",) if ours.shape[1] == 8 else ())
+    for k, name in enumerate(names):
         ax = axes.flat[k]
         ax.plot(t, ours[:, k], lw=1.6, label=labels[0])
         ax.set_title(f"{DOF_WORDS[name]} ({name})", fontsize=10)
@@ -63,7 +65,8 @@ def transient_comparison(t, ours, theirs=None,
             ax.text(0.98, 0.04, note, transform=ax.transAxes, ha="right", fontsize=8)
         ax.set_ylabel(DOF_UNITS[name])
         ax.grid(alpha=0.3)
-    axes.flat[-1].axis("off")
+    if len(names) == 7:
+        axes.flat[-1].axis("off")
     if theirs is not None:
         axes.flat[0].legend(fontsize=8)
         fig.suptitle("Release from U(0) = 0, tire damping zero: deterministic model vs multibody")
@@ -129,6 +132,30 @@ def frf_band(result, dofs: Sequence[str], title: str, output: str = "displacemen
         ax.grid(alpha=0.3, which="both")
     axes[0][0].legend(fontsize=8)
     fig.suptitle(title, fontsize=11)
+    fig.tight_layout()
+    return fig
+
+
+def band_overlay(results: dict, dof: str, title: str, output: str = "displacement"):
+    """Mean and confidence band of |H| of one DOF for several Monte Carlo results on
+    one axis (e.g. a design with and without a part), each in its own colour."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    unit = FRF_UNITS[output].replace("m", "rad", 1) if DOF_UNITS[dof] == "rad" else FRF_UNITS[output]
+    for j, (label, r) in enumerate(results.items()):
+        k = r.components.index(dof)
+        f = r.points
+        ax.fill_between(f, r.band_low[:, k], r.band_high[:, k], color=f"C{j}", alpha=0.2)
+        ax.plot(f, r.mean[:, k], color=f"C{j}", lw=1.4,
+                label=f"{label}: mean, {100 * r.confidence:.0f} % band")
+        ax.plot(f, r.nominal[:, k], color=f"C{j}", ls="--", lw=0.9)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("frequency (Hz)")
+    ax.set_ylabel(f"|H| of {dof} ({unit})")
+    ax.set_title(title, fontsize=10)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
     fig.tight_layout()
     return fig
 
@@ -282,8 +309,9 @@ def mode_shapes(m):
     fig, ax = plt.subplots(figsize=(8, 4))
     lim = np.abs(m.shapes).max()
     im = ax.imshow(m.shapes, cmap="RdBu", aspect="auto", vmin=-lim, vmax=lim)
-    ax.set_yticks(range(7), [DOF_WORDS[d] for d in DOF_NAMES])
-    ax.set_xticks(range(7), [f"{f:.2f} Hz\n{lab}" for f, lab in zip(m.freqs_hz, m.labels)],
+    d = len(m.dof_names)
+    ax.set_yticks(range(d), [DOF_WORDS[name] for name in m.dof_names])
+    ax.set_xticks(range(d), [f"{f:.2f} Hz\n{lab}" for f, lab in zip(m.freqs_hz, m.labels)],
                   fontsize=6)
     fig.colorbar(im, label="mass-normalised shape")
     return fig
@@ -295,7 +323,7 @@ def frf_curves(r):
     plt = _pyplot()
     fig, (ax_t, ax_r) = plt.subplots(1, 2, figsize=(11, 4.2))
     mag = np.abs(r.H)
-    for k, name in enumerate(DOF_NAMES):
+    for k, name in enumerate(r.dof_names):
         ax = ax_r if DOF_UNITS[name] == "rad" else ax_t
         ax.loglog(r.freqs_hz, mag[:, k], label=DOF_WORDS[name])
     per = FRF_UNITS[r.output]

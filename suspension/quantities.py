@@ -7,7 +7,7 @@ A quantity is named by a string, ``"KIND:ARGUMENT"``:
 ``peak_frequency:u_dd``     frequency of that peak, Hz (parabolic refinement)
 ``rms:u_dd``                RMS of ``|H|`` over the band ``band_hz``
 ``frf:u_dd``                the whole curve ``|H(f)|`` (indices per frequency)
-``frequency:1``             undamped natural frequency of mode 1..7, Hz
+``frequency:1``             undamped natural frequency of mode 1..7 (8), Hz
 ``transient_peak:u_ss``     peak ``|U|`` of a DOF over the transient grid
 ==========================  =====================================================
 
@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from suspension._generated import DOF_NAMES
+from suspension._generated import DOF_NAMES, VARIANTS
 from suspension.errors import InputError
 from suspension.frf import OUTPUTS, PAPER_LOAD, check_frequencies, frf
 from suspension.modal import modes
@@ -34,7 +34,7 @@ KINDS = ("peak", "peak_frequency", "rms", "frf", "frequency", "transient_peak")
 SCALAR_KINDS = ("peak", "peak_frequency", "rms", "frequency", "transient_peak")
 
 
-def _parse(spec: Any) -> tuple[str, str, Any]:
+def _parse(spec: Any, DOF_NAMES: tuple[str, ...] = DOF_NAMES) -> tuple[str, str, Any]:
     """``(name, kind, argument)``; kind ``"user"`` for callables."""
     if isinstance(spec, tuple) and len(spec) == 2 and callable(spec[1]):
         return str(spec[0]), "user", spec[1]
@@ -46,8 +46,9 @@ def _parse(spec: Any) -> tuple[str, str, Any]:
     if kind not in KINDS:
         raise InputError(f"quantity {spec!r} has unknown kind {kind!r}; kinds are {', '.join(KINDS)}")
     if kind == "frequency":
-        if not (arg.isascii() and arg.isdigit()) or not 1 <= int(arg) <= 7:
-            raise InputError(f"quantity {spec!r}: the mode must be 1..7")
+        nd = len(DOF_NAMES)
+        if not (arg.isascii() and arg.isdigit()) or not 1 <= int(arg) <= nd:
+            raise InputError(f"quantity {spec!r}: the mode must be 1..{nd}")
         return spec, kind, int(arg) - 1
     if arg not in DOF_NAMES:
         raise InputError(f"quantity {spec!r}: {arg!r} is not a DOF ({', '.join(DOF_NAMES)})")
@@ -93,6 +94,8 @@ class Quantities:
         Time grid of the ``transient_peak`` quantities (default 0-5 s at 1 ms).
     transient_kwargs : dict
         Further arguments of :func:`suspension.transient` (``U0``, ``loads``, ...).
+    variant : {"platform", "platform+seat"}
+        The model variant whose DOFs the quantities name (``u_seat``, mode 8).
     """
 
     specs: Sequence[Any]
@@ -103,11 +106,15 @@ class Quantities:
     band_hz: tuple[float, float] = (4.0, 20.0)
     t: Any = None
     transient_kwargs: dict = field(default_factory=dict)
+    variant: str = "platform"
 
     def __post_init__(self) -> None:
+        from suspension.analyses import check_variant
+
         if isinstance(self.specs, str) or not len(self.specs):
             raise InputError("quantities must be a non-empty sequence of quantity names")
-        parsed = [_parse(s) for s in self.specs]
+        dofs = VARIANTS[check_variant(self.variant)].dof_names
+        parsed = [_parse(s, dofs) for s in self.specs]
         names = [p[0] for p in parsed]
         if len(set(names)) != len(names):
             raise InputError(f"quantity names must be unique; got {names}")
@@ -159,7 +166,7 @@ class Quantities:
         time = {"displacement": "", "velocity": "/s", "acceleration": "/s^2"}[self.output]
         out = []
         for _, kind, arg in self._parsed:
-            dof_unit = ("rad" if isinstance(arg, int) and DOF_NAMES[arg].startswith("phi")
+            dof_unit = ("rad" if isinstance(arg, int) and arg in (5, 6)
                         else "m") if kind not in ("frequency", "user") else ""
             unit = {"peak": f"{dof_unit}{time}/{per}", "rms": f"{dof_unit}{time}/{per}",
                     "frf": f"{dof_unit}{time}/{per}", "peak_frequency": "Hz", "frequency": "Hz",
@@ -184,10 +191,14 @@ class Quantities:
                 "freqs_hz": describe_value(self.freqs_hz), "load": describe_value(self.load),
                 "road": describe_value(self.road), "output": self.output,
                 "band_hz": repr(tuple(float(b) for b in self.band_hz)),
-                "t": describe_value(self.t), "transient": repr(self.transient_kwargs)}
+                "t": describe_value(self.t), "transient": repr(self.transient_kwargs),
+                **({} if self.variant == "platform" else {"variant": self.variant})}
 
     def values(self, params: Parameters, backend: str = "numpy") -> dict[str, np.ndarray]:
         """Every quantity for a batch of samples: ``(n,)``, or ``(n, n_freqs)`` for curves."""
+        from suspension.analyses import check_same_variant
+
+        check_same_variant(self, params)
         kinds = {k for _, k, _ in self._parsed}
         n = params.n_samples or 1
         out: dict[str, np.ndarray] = {}
@@ -195,7 +206,7 @@ class Quantities:
         if kinds & {"peak", "peak_frequency", "rms", "frf"}:
             H = frf(params, self.freqs_hz, load=self.load, road=self.road, output=self.output,
                     backend=backend).H
-            mag = np.abs(H if H.ndim == 3 else H[None])  # (n, nf, 7)
+            mag = np.abs(H if H.ndim == 3 else H[None])  # (n, nf, d)
         if "frequency" in kinds:
             fn = modes(params, backend=backend).freqs_hz
             fn = fn if fn.ndim == 2 else fn[None]

@@ -7,7 +7,10 @@ stationary responses are Gaussian with the spectra of
 :func:`suspension.comfort.road_spectra`, so each measure is one integral and the
 probabilities follow from the normal law:
 
-* ``a_w``: ISO 2631-1 Wk-weighted RMS vertical acceleration at the seat, m/s^2;
+* ``a_w``: ISO 2631-1 Wk-weighted RMS vertical acceleration at the seat, m/s^2:
+  the plate point ``seat_xy_m``, or the occupant when the platform carries one
+  (variant ``"platform+seat"``); with ``floor=True`` also ``a_w_floor``, the plate
+  point ``seat_xy_m``'s (the floor under the seat, or the CG), for comparison;
 * ``tire_load_<corner>``: RMS dynamic tire load over the static tire load (1);
   ``lift_off_<corner>`` = P(dynamic load < -static load) = Phi(-1 / ratio), the
   share of the time that tire carries no load;
@@ -52,13 +55,18 @@ class RideAnalysis:
     speed_mps : float
         Vehicle speed, m/s.
     seat_xy_m : (float, float)
-        Seat position on the plate relative to the CG, m (x forward, y left).
+        Seat position on the plate relative to the CG, m (x forward, y left). For
+        a platform with a seated occupant, a_w is the occupant's and this point is
+        where ``a_w_floor`` is measured.
     freqs_hz : array_like, optional
         Integration grid, Hz (default 0.3-80 Hz, 2000 log-spaced points).
     waviness : float
         ISO 8608 exponent w (default 2).
     rattle_space_m : float, optional
         Suspension working space, m: adds the probability of exceeding it.
+    floor : bool
+        Also report ``a_w_floor``, the a_w of the plate point ``seat_xy_m`` (equal
+        to ``a_w`` for a platform without a seat).
 
     Examples
     --------
@@ -75,6 +83,7 @@ class RideAnalysis:
     freqs_hz: Any = None
     waviness: float = 2.0
     rattle_space_m: float | None = None
+    floor: bool = False
     kind: str = field(default="ride", init=False)
 
     point_dim = "case"
@@ -95,6 +104,9 @@ class RideAnalysis:
                 raise InputError(f"rattle_space_m is {show(self.rattle_space_m)}; it must be "
                                  "a working space in m, a finite number > 0")
             object.__setattr__(self, "rattle_space_m", float(r))
+        if not isinstance(self.floor, (bool, np.bool_)):
+            raise InputError(f"floor is {show(self.floor)}; it must be True or False")
+        object.__setattr__(self, "floor", bool(self.floor))
 
     @property
     def points(self) -> np.ndarray:
@@ -106,19 +118,22 @@ class RideAnalysis:
                  *(f"lift_off_{c}" for c in CORNERS), *(f"travel_{c}" for c in CORNERS)]
         if self.rattle_space_m is not None:
             names += [f"travel_exceed_{c}" for c in CORNERS]
+        if self.floor:
+            names.append("a_w_floor")
         return tuple(names)
 
     @property
     def units(self) -> tuple[str, ...]:
         return ("m/s^2", *("1",) * 8, *("m",) * 4,
-                *(("1",) * 4 if self.rattle_space_m is not None else ()))
+                *(("1",) * 4 if self.rattle_space_m is not None else ()),
+                *(("m/s^2",) if self.floor else ()))
 
     def measures(self, params: Parameters, backend: str = "numpy",
                  kernel: bool | None = None) -> dict[str, np.ndarray]:
         """Every measure by name, ``(n,)`` each. ``kernel``: use the fused compiled
         kernel (default: when Numba is installed) or the NumPy spectra (False); the two
         agree to round-off."""
-        a_w, load_rms, travel_rms = self._rms(params, backend, kernel)
+        a_w, load_rms, travel_rms, a_floor = self._rms(params, backend, kernel)
         static = static_tire_loads(params)                              # (n, 4), N
         ratio = load_rms / static
         out = {"a_w": a_w}
@@ -131,10 +146,13 @@ class RideAnalysis:
         if self.rattle_space_m is not None:
             for k, c in enumerate(CORNERS):
                 out[f"travel_exceed_{c}"] = 2.0 * ndtr(-self.rattle_space_m / travel_rms[:, k])
+        if self.floor:
+            out["a_w_floor"] = a_w if a_floor is None else a_floor
         return out
 
     def _rms(self, params: Parameters, backend: str, kernel: bool | None):
-        """a_w (n,), RMS tire force (n, 4) in N and RMS travel (n, 4) in m."""
+        """a_w (n,), RMS tire force (n, 4) in N, RMS travel (n, 4) in m, and with a
+        seated occupant the plate point's a_w (n,) (else None)."""
         from suspension import ride_kernel
 
         use = ride_kernel.available() if kernel is None else bool(kernel)
@@ -148,15 +166,19 @@ class RideAnalysis:
             if not good.all():  # ill-conditioned modal bases: the NumPy route, as frf() does
                 sub = params.replace(**{k: v[~good] for k, v in params.to_dict().items()
                                         if np.ndim(v)})
-                a, t, r = self._rms(sub, backend, kernel=False)
-                I[~good] = np.column_stack([a**2, r**2, t**2])
-            return np.sqrt(I[:, 0]), np.sqrt(I[:, 5:]), np.sqrt(I[:, 1:5])
+                a, t, r, fl = self._rms(sub, backend, kernel=False)
+                I[~good] = np.column_stack([a**2, r**2, t**2] + ([] if fl is None else [fl**2]))
+            floor = np.sqrt(I[:, 9]) if params.has_seat else None
+            return np.sqrt(I[:, 0]), np.sqrt(I[:, 5:9]), np.sqrt(I[:, 1:5]), floor
         sp = road_spectra(params, self.road_class, self.speed_mps, self.seat_xy_m, f,
                           self.waviness, backend=backend)
-        a_w = np.sqrt(np.trapezoid(np.abs(wk(f)) ** 2 * sp.seat_acceleration, f, axis=-1))
+        wk2 = np.abs(wk(f)) ** 2
+        a_w = np.sqrt(np.trapezoid(wk2 * sp.seat_acceleration, f, axis=-1))
         load_rms = np.sqrt(np.trapezoid(sp.tire_load, f, axis=1))      # (n, 4), N
         travel_rms = np.sqrt(np.trapezoid(sp.travel, f, axis=1))       # (n, 4), m
-        return a_w, load_rms, travel_rms
+        floor = (None if sp.plate_acceleration is None
+                 else np.sqrt(np.trapezoid(wk2 * sp.plate_acceleration, f, axis=-1)))
+        return a_w, load_rms, travel_rms, floor
 
     def evaluate(self, params: Parameters, backend: str = "numpy"):
         m = self.measures(params, backend)
@@ -173,7 +195,8 @@ class RideAnalysis:
                 "speed_mps": repr(self.speed_mps), "seat_xy_m": repr(self.seat_xy_m),
                 "freqs_hz": f"{f[0]:.12g}:{f[-1]:.12g}:{f.size}",
                 "freqs_sha": describe_value(f), "waviness": repr(self.waviness),
-                "rattle_space_m": repr(self.rattle_space_m)}
+                "rattle_space_m": repr(self.rattle_space_m),
+                **({"floor": "True"} if self.floor else {})}
 
 
 def static_tire_loads(params: Parameters) -> np.ndarray:

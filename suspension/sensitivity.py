@@ -239,6 +239,10 @@ def sobol_indices(
         if not isinstance(quantities, Analysis):
             raise TypeError(f"quantities is a {type(quantities).__name__}; it must be a "
                             "Quantities or an Analysis (suspension.Analysis)")
+    from suspension.analyses import check_same_variant
+
+    check_same_variant(getattr(quantities, "analysis", quantities), model.mean)
+    if not isinstance(quantities, Quantities):
         quantities = AnalysisQuantities(quantities)
     n_base = integer("n_base", n_base, MIN_BASE)  # the estimators need this many
     seed = check_seed(seed)
@@ -288,7 +292,8 @@ def _memory_estimate(q: Quantities, n: int, d: int, bootstrap: int, batch: int) 
     total = 3 * rows * d * 8 + 2 * rows * sum(widths) * 8
     total += 3 * rows * p * 8 + n * (2 + 2 * d) * p * 8
     total += (bootstrap + 1) * (n + (2 + 2 * d) * p) * 8
-    total += 5 * min(batch, rows) * len(q.freqs_hz) * 7 * 16 + 32_000_000
+    n_dof = 8 if getattr(q, "variant", "platform") == "platform+seat" else 7
+    total += 5 * min(batch, rows) * len(q.freqs_hz) * n_dof * 16 + 32_000_000
     if isinstance(q, AnalysisQuantities):  # one batch of the analysis's responses
         a = q.analysis
         total += 5 * min(batch, rows) * len(a.points) * len(a.components) * 8

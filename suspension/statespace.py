@@ -2,7 +2,8 @@
 
 With ``x = [U, U']`` the model reads ``x' = A x + B f(t)``, ``A = [[0, I],
 [-M^-1 K, -M^-1 R]]``, ``B = [[0], [M^-1]]``. All functions take stacks of
-matrices, samples first: ``(n, 7, 7) -> (n, 14, 14)``.
+matrices, samples first: ``(n, d, d) -> (n, 2d, 2d)`` for a model of ``d`` DOFs
+(7 for the platform, 8 with a seat).
 """
 
 from __future__ import annotations
@@ -10,19 +11,16 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import expm
 
-NDOF = 7
-
-
 def state_matrices(M: np.ndarray, R: np.ndarray, K: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``A`` (n, 14, 14) and ``B`` (n, 14, 7) of the first-order form."""
+    """``A`` (n, 2d, 2d) and ``B`` (n, 2d, d) of the first-order form."""
     Minv = np.linalg.inv(M)
-    n = M.shape[:-2]
-    A = np.zeros(n + (2 * NDOF, 2 * NDOF))
-    A[..., :NDOF, NDOF:] = np.eye(NDOF)
-    A[..., NDOF:, :NDOF] = -Minv @ K
-    A[..., NDOF:, NDOF:] = -Minv @ R
-    B = np.zeros(n + (2 * NDOF, NDOF))
-    B[..., NDOF:, :] = Minv
+    n, d = M.shape[:-2], M.shape[-1]
+    A = np.zeros(n + (2 * d, 2 * d))
+    A[..., :d, d:] = np.eye(d)
+    A[..., d:, :d] = -Minv @ K
+    A[..., d:, d:] = -Minv @ R
+    B = np.zeros(n + (2 * d, d))
+    B[..., d:, :] = Minv
     return A, B
 
 
@@ -36,8 +34,8 @@ def discretise(A: np.ndarray, B: np.ndarray, dt: float) -> tuple[np.ndarray, np.
 
     Returns
     -------
-    Phi : (n, 14, 14)
-    G0, G1 : (n, 14, 7)
+    Phi : (n, 2d, 2d)
+    G0, G1 : (n, 2d, d)
     """
     ns, m = A.shape[-1], B.shape[-1]
     batch = A.shape[:-2]

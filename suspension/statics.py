@@ -21,14 +21,18 @@ class EquilibriumResult:
 
     Attributes
     ----------
-    U : ndarray, (n_samples, 7) or (7,)
-        Static displacements ``U_S`` (absolute heights, m; rotations, rad).
-    F : ndarray, (n_samples, 7) or (7,)
+    U : ndarray, (n_samples, d) or (d,)
+        Static displacements ``U_S`` (absolute heights, m; rotations, rad), ``d``
+        DOFs (7, or 8 with a seat).
+    F : ndarray, (n_samples, d) or (d,)
         The static force ``F_S`` it balances (Eq. 7 with the given loads/road).
     tire_compression_m, strut_compression_m : ndarray, (n_samples, 4) or (4,)
         Static compression of each tire (``Ln - (u_c - z0_c)``) and each
         suspension spring (``L - (plate point - u_c)``), corners dd, di, td, ti.
     dof_names : tuple of str
+    seat_compression_m : ndarray, (n_samples,) or (), or None
+        Static compression of the seat spring (``L_seat - (u_seat - mount
+        height)``), its static deflection under the occupant; None without a seat.
     """
 
     U: np.ndarray
@@ -36,6 +40,7 @@ class EquilibriumResult:
     tire_compression_m: np.ndarray
     strut_compression_m: np.ndarray
     dof_names: tuple[str, ...] = DOF_NAMES
+    seat_compression_m: np.ndarray | None = None
 
 
 def equilibrium(params: Parameters, loads: Any = None, z0: Any = None,
@@ -102,8 +107,13 @@ def static_state(params: Parameters, K: np.ndarray, F: np.ndarray,
         x, y = params.corner_xy(c)
         plate_point = U[..., 4] + y * U[..., 5] - x * U[..., 6]
         strut.append(getattr(params, f"L_{c}") - (plate_point - U[..., k]))
+    seat = None
+    if params.has_seat:
+        mount = U[..., 4] + params.y_seat * U[..., 5] - params.x_seat * U[..., 6]
+        seat = params.L_seat - (U[..., 7] - mount)
     return EquilibriumResult(U=U, F=F, tire_compression_m=tire,
-                             strut_compression_m=np.stack(strut, axis=-1))
+                             strut_compression_m=np.stack(strut, axis=-1),
+                             dof_names=params.dof_names, seat_compression_m=seat)
 
 
 _WORDS = {"dd": "right front", "di": "left front", "td": "right rear", "ti": "left rear"}
@@ -128,6 +138,21 @@ def _check_physical(params: Parameters, eq: EquilibriumResult, z: np.ndarray | N
     tension = tire < -scale         # tire longer than its free length
     sunk = strut - L > scale        # plate point below its corner mass
     bad = below | tension | sunk
+    if eq.seat_compression_m is not None:
+        seat = np.atleast_1d(eq.seat_compression_m)
+        L_seat = np.broadcast_to(params.L_seat, seat.shape)
+        low = seat - L_seat > _RTOL * (np.abs(U[:, 7]) + np.abs(U[:, 4]) + L_seat) + 1e-300
+        if low.any() and not bad.any(axis=1)[: int(np.argmax(low)) + 1].any():
+            i = int(np.argmax(low))
+            where = "" if params.n_samples is None else f"sample {i}: "
+            p = params.sample(i) if params.n_samples is not None else params
+            raise ParameterError(
+                f"{where}at equilibrium the seat rests {seat[i] - p.L_seat:.3g} m below its "
+                f"mount on the plate: its spring is compressed by {seat[i]:.3g} m, more than its "
+                f"free length L_seat = {p.L_seat:g} m; look at L_seat, K_seat = {p.K_seat:.4g} "
+                f"N/m and M_seat = {p.M_seat:g} kg (static deflection M_seat g / K_seat = "
+                f"{p.M_seat * p.g / p.K_seat:.3g} m)"
+            )
     if not bad.any():
         return
     i, k = (int(v) for v in np.argwhere(bad)[0])

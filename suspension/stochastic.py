@@ -47,7 +47,7 @@ from typing import Any
 
 import numpy as np
 
-from suspension._generated import PARAMETER_NAMES
+from suspension._generated import SEAT_PARAMETER_NAMES
 from suspension.errors import DispersionError, InputError, ParameterError
 from suspension.parameters import Parameters, real_array, show
 
@@ -111,10 +111,12 @@ class ProbabilisticModel:
             )
         clean: dict[str, float] = {}
         for name, delta in dict(self.dispersions).items():
-            if not isinstance(name, str) or name not in PARAMETER_NAMES:
+            if not isinstance(name, str) or name not in self.mean.names:
+                seat = ("; the seat's parameters need a mean model with a seat "
+                        "(Parameters.with_seat)" if name in SEAT_PARAMETER_NAMES else "")
                 raise DispersionError(
                     f"unknown variable {show(name)}; uncertain variables must be parameters: "
-                    f"{', '.join(PARAMETER_NAMES)}"
+                    f"{', '.join(self.mean.names)}{seat}"
                 )
             if name in _FIXED:
                 raise DispersionError(f"{name} cannot be uncertain")
@@ -168,15 +170,15 @@ class ProbabilisticModel:
     def variables(self) -> tuple[str, ...]:
         """Uncertain parameters (delta > 0): the paper's V1..V16 first, then others."""
         paper = [v for v in PAPER_VARIABLES if self.dispersions.get(v, 0.0) > 0]
-        other = [v for v in PARAMETER_NAMES
+        other = [v for v in self.mean.names
                  if v not in PAPER_VARIABLES and self.dispersions.get(v, 0.0) > 0]
         return tuple(paper + other)
 
     def delta(self, name: str) -> float:
         """The dispersion of a parameter (0 for a deterministic one)."""
-        if not isinstance(name, str) or name not in PARAMETER_NAMES:
+        if not isinstance(name, str) or name not in self.mean.names:
             raise DispersionError(f"unknown variable {show(name)}; variables are parameters: "
-                                  f"{', '.join(PARAMETER_NAMES)}")
+                                  f"{', '.join(self.mean.names)}")
         return self.dispersions.get(name, 0.0)
 
     def _uncertain(self, name: str) -> float:

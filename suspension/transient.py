@@ -18,14 +18,14 @@ from typing import Any, Literal
 import numpy as np
 from scipy.linalg import expm
 
-from suspension._generated import DOF_NAMES, LOAD_NAMES, ROAD_NAMES, ROAD_RATE_NAMES
+from suspension._generated import DOF_NAMES, ROAD_NAMES, ROAD_RATE_NAMES
 from suspension.errors import InputError
 from suspension.model import (_check_params, as_vector, check_conditioning, force, matrices,
                               road_input_matrices)
 from suspension.parameters import Parameters, real_array, show
 from suspension.statics import static_state
 from suspension._parallel import for_chunks
-from suspension.statespace import NDOF, discretise, state_matrices
+from suspension.statespace import discretise, state_matrices
 
 Part = Literal["full", "dynamic"]
 
@@ -38,12 +38,13 @@ class TransientResult:
     ----------
     t : ndarray, (n_times,)
         Time, s.
-    U : ndarray, (n_samples, n_times, 7) or (n_times, 7)
-        Displacements (m) and rotations (rad), DOFs in :data:`DOF_NAMES` order.
+    U : ndarray, (n_samples, n_times, d) or (n_times, d)
+        Displacements (m) and rotations (rad), DOFs in ``dof_names`` order (``d``
+        = 7, or 8 with a seat).
         For ``part="dynamic"`` this is the dynamic part ``U_D``.
     dU, ddU : ndarray or None
         Velocities and accelerations, same shape, when asked for.
-    U_static : ndarray, (n_samples, 7) or (7,)
+    U_static : ndarray, (n_samples, d) or (d,)
         Static part ``U_S = K^-1 F_S`` (flat road, no loads), so that the whole
         response is ``U_static + U`` for ``part="dynamic"``.
     part : {"full", "dynamic"}
@@ -142,12 +143,13 @@ def _check_series(arg: str, series: np.ndarray, k: int, T: int, n: int | None) -
         raise InputError(f"{arg} holds a non-finite value; every entry must be finite")
 
 
-def _initial(arg: str, value: Any, n: int | None, static: np.ndarray) -> np.ndarray:
+def _initial(arg: str, value: Any, n: int | None, static: np.ndarray,
+             names: tuple[str, ...] = DOF_NAMES) -> np.ndarray:
     if isinstance(value, str):
         if value != "static":
             raise InputError(f"{arg} is {value!r}; it must be an array, a mapping or 'static'")
         return static
-    return as_vector(arg, value, DOF_NAMES, n)
+    return as_vector(arg, value, names, n)
 
 
 def transient(
@@ -171,15 +173,16 @@ def transient(
     t : array_like, (n_times,)
         Uniform, strictly increasing times, s; the initial state is at ``t[0]``.
     U0, dU0 : array_like, mapping or "static", optional
-        Initial displacements (m, rad) and velocities; ``(7,)``, ``(n, 7)`` or a
+        Initial displacements (m, rad) and velocities; ``(d,)``, ``(n, d)`` or a
         mapping by DOF name. Default zero: with ``part="full"`` that is the
         paper's release from ``U(0) = 0``. ``U0="static"`` starts at rest in the
         static equilibrium ``U_S``.
     loads : optional
-        Applied loads (N, N m). A constant (mapping by name, ``(7,)``; constant
+        Applied loads (N, N m). A constant (mapping by name, ``(d,)``; constant
         loads switched on at ``t[0]`` are step loads), a callable ``loads(t)``
-        returning ``(7,)`` or ``(n, 7)``, or samples on ``t``: ``(n_times, 7)``
-        or ``(n, n_times, 7)``. Piecewise-linear between samples.
+        returning ``(d,)`` or ``(n, d)``, or samples on ``t``: ``(n_times, d)``
+        or ``(n, n_times, d)``. Piecewise-linear between samples; names in
+        ``params.load_names``.
     z0 : optional
         Road elevation under each tire, m, positive up (4 components), in the
         same forms as ``loads``.
@@ -198,7 +201,7 @@ def transient(
     Returns
     -------
     TransientResult
-        ``U`` of shape ``(n, n_times, 7)``, or ``(n_times, 7)`` for one platform.
+        ``U`` of shape ``(n, n_times, d)``, or ``(n_times, d)`` for one platform.
 
     Examples
     --------
@@ -222,7 +225,7 @@ def transient(
     static = static_state(params, K, force(params, backend=backend))
     F_static, U_static = static.F, static.U
 
-    L_series, L = _time_input("loads", loads, LOAD_NAMES, t, n)
+    L_series, L = _time_input("loads", loads, params.load_names, t, n)
     Z_series, Z = _time_input("z0", z0, ROAD_NAMES, t, n)
     if dz0 is None and Z_series:
         dZ_series, dZ = True, np.gradient(Z, t, axis=-2)
@@ -230,9 +233,9 @@ def transient(
         dZ_series, dZ = _time_input("dz0", dz0, ROAD_RATE_NAMES, t, n)
     Kz, Rz = road_input_matrices(params)
 
-    # Forcing f = F - (F_S if dynamic part), as constants (.., 7) or series (.., T, 7).
+    # Forcing f = F - (F_S if dynamic part), as constants (.., d) or series (.., T, d).
     def road(mat: np.ndarray, value: np.ndarray, series: bool) -> np.ndarray:
-        if series:  # (.., T, 4) @ (.., 4, 7): a batched BLAS product
+        if series:  # (.., T, 4) @ (.., 4, d): a batched BLAS product
             return np.matmul(value, np.swapaxes(mat, -1, -2))
         return np.einsum("...ij,...j->...i", mat, value)
 
@@ -246,12 +249,14 @@ def transient(
 
     x0 = np.concatenate(
         np.broadcast_arrays(
-            _initial("U0", U0, n, U_static if part == "full" else np.zeros_like(U_static)),
-            _initial("dU0", dU0, n, np.zeros_like(U_static)),
+            _initial("U0", U0, n, U_static if part == "full" else np.zeros_like(U_static),
+                     params.dof_names),
+            _initial("dU0", dU0, n, np.zeros_like(U_static), params.dof_names),
         ),
         axis=-1,
     )
     batch = n or 1
+    NDOF = M.shape[-1]
     M3, R3, K3 = (np.broadcast_to(a, (batch, NDOF, NDOF)) for a in (M, R, K))
     x0 = np.broadcast_to(x0, (batch, 2 * NDOF))
     f_const = np.broadcast_to(f_const, (batch, NDOF))
@@ -286,7 +291,8 @@ def transient(
     U = shaped(Y[..., :NDOF])
     dU = shaped(Y[..., NDOF:2 * NDOF]) if derivatives else None
     ddU = shaped(Y[..., 2 * NDOF:]) if derivatives else None
-    return TransientResult(t=t, U=U, dU=dU, ddU=ddU, U_static=U_static, part=part)
+    return TransientResult(t=t, U=U, dU=dU, ddU=ddU, U_static=U_static, part=part,
+                           dof_names=params.dof_names)
 
 
 def _powers_response(
@@ -335,7 +341,7 @@ def _stepped_response(A, B, dt, x0, f, M, R, K, derivatives, block: int = 32):
     block start is added by one product per sample.
     """
     Phi, G0, G1 = discretise(A, B, dt)
-    batch, T, _ = f.shape
+    batch, T, NDOF = f.shape
     ns = 2 * NDOF
     rows = ns if derivatives else NDOF
     nb = -(-T // block)

@@ -85,8 +85,22 @@ def test_generator_refuses_functions():
         codegen._expr(sp.sin(s.params["e_d"]), set(s.params.values()), "K[0, 0]")
 
 
+#: Order of magnitude of each platform parameter (SI units), by name or name prefix.
+SCALES = {"K_arb": 3e5, "M_s": 1.6e4, "M": 400.0, "I": 1.2e4, "K": 1.5e5, "Kn": 1.2e6,
+          "R": 1.2e4, "Rn": 1.6e4, "b": 1.0, "e": 1.0, "L": 0.5, "Ln": 0.2, "g": 9.81}
+
+
+def _scale(name):
+    for key in (name, name.rsplit("_", 1)[0], name.split("_")[0]):
+        if key in SCALES:
+            return SCALES[key]
+    raise KeyError(name)
+
+
 def _random_values(rng, n):
-    return {name: rng.uniform(0.5, 2.0, n) for name in s.PARAMETER_NAMES}
+    """``n`` random values of each platform parameter, near its physical scale (the
+    seat variant's modules are tested in tests/test_seat_derivation.py)."""
+    return {name: _scale(name) * rng.uniform(0.3, 1.7, n) for name in s.PARAMETER_NAMES}
 
 
 def test_numpy_casadi_and_sympy_agree_on_random_parameters():
@@ -112,7 +126,8 @@ def test_numpy_casadi_and_sympy_agree_on_random_parameters():
     F_np = numpy_model.force_vector(*args, *[inputs[k] for k in u_names])
     for i in range(n):
         subs = {s.params[k]: values[k][i] for k in s.PARAMETER_NAMES}
-        subs.update({sym: inputs[k][i] for k, sym in {**s.loads, **s.road, **s.road_rate}.items()})
+        subs.update({sym: inputs[k][i] for k, sym in {**s.loads, **s.road, **s.road_rate}.items()
+                     if k in u_names})
         direct = np.array(d.F.subs(subs), dtype=float)[:, 0]
         cas = np.array(funcs["force_vector"]([values[k][i] for k in s.PARAMETER_NAMES],
                                              [inputs[k][i] for k in u_names]))[:, 0]

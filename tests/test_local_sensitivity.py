@@ -124,7 +124,7 @@ def test_ride_measures_have_elasticities():
     from suspension import Parameters, RideAnalysis
 
     r = local_sensitivity(Parameters.paper(), RideAnalysis("C", 20.0))
-    assert r.quantities[0] == "a_w" and r.gradient.shape == (13, 38)
+    assert r.quantities[0] == "a_w" and r.gradient.shape == (13, len(Parameters.paper().names)) == (13, 40)
     # comfort: a softer suspension spring rides softer (positive elasticity of a_w in K)
     assert dict(r.ranking("a_w"))["K_dd"] > 0
     # the rear tire's dynamic load relative to its static load falls with more rear mass

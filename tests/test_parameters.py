@@ -11,7 +11,12 @@ from suspension import PARAMETER_NAMES, ParameterError, Parameters
 
 
 def test_fields_follow_generated_argument_order():
-    assert tuple(f.name for f in dataclasses.fields(Parameters)) == PARAMETER_NAMES
+    from suspension._generated import SEAT_PARAMETER_NAMES, VARIANTS
+
+    fields = tuple(f.name for f in dataclasses.fields(Parameters))
+    assert fields == PARAMETER_NAMES + SEAT_PARAMETER_NAMES
+    assert Parameters.paper().names == VARIANTS["platform"].parameter_names == PARAMETER_NAMES
+    assert Parameters.paper().with_seat().names == VARIANTS["platform+seat"].parameter_names
 
 
 def test_paper_values_of_section_4():

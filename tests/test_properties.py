@@ -344,7 +344,9 @@ def dispersion(draw):
 @given(dispersion())
 def test_dispersions_are_refused_exactly_when_bad(case):
     d, ok = case
-    m, err = raises_own_error(ProbabilisticModel, Parameters.paper(), d)
+    # with anti-roll bars, so that every parameter but g has a positive mean
+    mean = Parameters.paper().replace(K_arb_d=3.0e5, K_arb_t=1.5e5)
+    m, err = raises_own_error(ProbabilisticModel, mean, d)
     if ok:
         assert err is None, (d, err)
         if m.variables:

@@ -65,8 +65,8 @@ def _solvers():
         ({"M_dd": 1e-300}, r"the mass matrix M is ill-conditioned: condition number 1.6e\+304 > "
                            r"1e\+12, from M_s = 1.6e\+04 kg down to M_dd = 1e-300 kg"),
         ({f"b_{c}": 1e-300 for c in CORNERS},
-         r"K is ill-conditioned.*smallest K\[phi_xx, phi_xx\] = 0 N m/rad from K_dd = "
-         r"1.58e\+05 N/m with b_dd = 1e-300 m"),
+         r"M, R and K cannot be evaluated: a denominator underflows to 0; the smallest "
+         r"parameters are b_dd = 1e-300 m, b_di = 1e-300 m"),
         ({"K_dd": 1e308, "Kn_dd": 1e308}, r"M, R and K overflow: the largest parameters are "
                                           r"K_dd = 1e\+308 N/m, Kn_dd = 1e\+308 N/m"),
         ({"e_d": 1e200}, r"M, R and K overflow: the largest parameter is e_d = 1e\+200 m"),
