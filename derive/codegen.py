@@ -15,7 +15,8 @@ import sympy as sp
 from sympy.printing.pycode import pycode
 
 from derive import paper, symbols as s
-from derive.platform import derive, road_input_matrices, state_space_rhs
+from derive.platform import (derive, element_names, nonlinear_structure,
+                             road_input_matrices, state_space_rhs)
 
 ROOT = Path(__file__).resolve().parent.parent
 GENERATED = ROOT / "generated"
@@ -45,8 +46,10 @@ def _header(what: str) -> str:
     )
 
 
-def _expr(expr: sp.Expr, allowed: set[sp.Symbol], where: str) -> str:
-    """Print one expression, refusing free symbols that are not arguments."""
+def _expr(expr: sp.Expr, allowed: set[sp.Symbol], where: str, trig: bool = False) -> str:
+    """Print one expression, refusing free symbols that are not arguments (and, unless
+    ``trig``, functions: the linear model is rational; the nonlinear one may hold
+    ``sin`` and ``cos``, which NumPy and CasADi both provide)."""
     stray = expr.free_symbols - allowed
     if stray:
         names = ", ".join(sorted(str(x) for x in stray))
@@ -54,7 +57,7 @@ def _expr(expr: sp.Expr, allowed: set[sp.Symbol], where: str) -> str:
             f"{where} depends on {names}, which is not a declared argument"
         )
     for node in sp.preorder_traversal(expr):
-        if isinstance(node, sp.Function) or (
+        if (isinstance(node, sp.Function) and not (trig and isinstance(node, (sp.sin, sp.cos)))) or (
             isinstance(node, sp.Pow) and not node.exp.is_Integer
         ):
             raise GenerationError(
@@ -77,6 +80,10 @@ def _expr(expr: sp.Expr, allowed: set[sp.Symbol], where: str) -> str:
 #: The generated module of each variant: (NumPy module, CasADi module).
 MODULES = {"platform": ("numpy_model", "casadi_model"),
            "platform+seat": ("numpy_seat_model", "casadi_seat_model")}
+#: The generated nonlinear module of each variant: (NumPy module, CasADi module).
+NONLINEAR_MODULES = {"platform": ("numpy_nonlinear_model", "casadi_nonlinear_model"),
+                     "platform+seat": ("numpy_seat_nonlinear_model",
+                                       "casadi_seat_nonlinear_model")}
 
 _TITLES = {"platform": "7-DOF platform model",
            "platform+seat": "8-DOF platform-and-seat model"}
@@ -239,6 +246,136 @@ def casadi_module(variant: str = "platform") -> str:
     return "\n".join(lines) + "\n"
 
 
+# ----------------------------------------------------------------------------
+# The nonlinear model: M(q) ddq = h(q, dq, u) + G(q) f, with the element kinematics.
+# ----------------------------------------------------------------------------
+
+#: Polar inertia of the plate: an argument of the nonlinear functions only.
+_I_ZZ = sp.Symbol("I_zz", positive=True)
+
+
+def _nonlinear_parts(variant: str):
+    """The nonlinear terms as one common-subexpression-eliminated block: the
+    replacements and the outputs (mass diagonal, bias, element map entries,
+    deflections, rates), and the argument names."""
+    ns = nonlinear_structure(variant)
+    n = len(ns.q)
+    e = len(element_names(variant))
+    outputs = (list(ns.mass_diagonal) + list(ns.bias)
+               + [ns.element_map[i, j] for i in range(n) for j in range(e)]
+               + list(ns.deflection) + list(ns.rate))
+    replacements, reduced = sp.cse(outputs, symbols=sp.numbered_symbols("c"), order="canonical")
+    p_names = s.parameter_names(variant)
+    u_names = s.load_names(variant) + s.ROAD_NAMES + s.ROAD_RATE_NAMES
+    args = {**{str(x): x for x in ns.q}, **{str(x): x for x in ns.dq},
+            **{k: s.params[k] for k in p_names}, "I_zz": _I_ZZ,
+            **{k: {**s.loads, **s.road, **s.road_rate}[k] for k in u_names}}
+    return ns, n, e, replacements, reduced, p_names, u_names, args
+
+
+def _nonlinear_body(variant: str, indent: str) -> list[str]:
+    """The statements shared by the NumPy and CasADi emitters: unpacking, the
+    common subexpressions, and the five outputs as lists."""
+    ns, n, e, replacements, reduced, p_names, u_names, args = _nonlinear_parts(variant)
+    allowed = set(args.values())
+    lines = [f"{indent}({', '.join(str(x) for x in ns.q)},) = q",
+             f"{indent}({', '.join(str(x) for x in ns.dq)},) = dq",
+             f"{indent}({', '.join(p_names)},) = p",
+             f"{indent}({', '.join(u_names)},) = u"]
+    for sym, expr in replacements:
+        lines.append(f"{indent}{sym} = {_expr(expr, allowed, f'nonlinear {sym}', trig=True)}")
+        allowed.add(sym)
+    parts = {"mass": reduced[:n], "bias": reduced[n:2 * n],
+             "element_map": reduced[2 * n:2 * n + n * e],
+             "deflection": reduced[2 * n + n * e:2 * n + n * e + e],
+             "rate": reduced[2 * n + n * e + e:]}
+    for name, exprs in parts.items():
+        body = ", ".join(_expr(x, allowed, f"nonlinear {name}", trig=True) for x in exprs)
+        lines.append(f"{indent}{name} = [{body}]")
+    return lines
+
+
+def nonlinear_numpy_module(variant: str = "platform") -> str:
+    ns, n, e, _, _, p_names, u_names, _ = _nonlinear_parts(variant)
+    names = element_names(variant)
+    lines = [
+        _header(f"NumPy terms of the nonlinear {_TITLES[variant]} (finite rotations)."),
+        "",
+        "from numpy import cos, sin",
+        "",
+        f"#: The force elements, in the order of the element map's columns.",
+        f"ELEMENTS = {tuple(names)!r}",
+        "",
+        "",
+        "def terms(q, dq, p, I_zz, u):",
+        '    """The nonlinear equations ``M(q) ddq = h(q, dq, u) + G(q) f`` and the',
+        "    kinematics of the force elements ``f``.",
+        "",
+        "    Parameters",
+        "    ----------",
+        f"    q, dq : sequence of {n} arrays",
+        "        Coordinates and rates, in the variant's DOF order, each broadcasting to",
+        "        the batch shape ``S``.",
+        f"    p : sequence of {len(p_names)} arrays",
+        "        Parameters in the variant's order.",
+        "    I_zz : float or array",
+        "        Polar inertia of the plate, kg m^2 (enters the gyroscopic terms).",
+        f"    u : sequence of {len(u_names)} arrays",
+        "        Loads, road elevations and road rates in the variant's order.",
+        "",
+        "    Returns",
+        "    -------",
+        "    mass, bias : list of n",
+        "        The diagonal of ``M(q)`` and ``h``.",
+        "    element_map : list of n * e",
+        "        ``G`` row-major (``G[i][j]`` at ``i * e + j``).",
+        "    deflection, rate : list of e",
+        "        Each element's compression (m) or twist (rad) and its rate.",
+        '    """',
+        *_nonlinear_body(variant, "    "),
+        "    return mass, bias, element_map, deflection, rate",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def nonlinear_casadi_module(variant: str = "platform") -> str:
+    ns, n, e, _, _, p_names, u_names, _ = _nonlinear_parts(variant)
+    names = element_names(variant)
+    lines = [
+        _header(f"CasADi terms of the nonlinear {_TITLES[variant]} (finite rotations)."),
+        "",
+        "from functools import cache",
+        "",
+        "import casadi",
+        "from casadi import cos, sin",
+        "",
+        f"#: The force elements, in the order of the element map's columns.",
+        f"ELEMENTS = {tuple(names)!r}",
+        "",
+        "",
+        "@cache",
+        "def terms():",
+        '    """``casadi.Function`` ``terms(q, dq, p, I_zz, u) -> (mass, bias, G, deflection,',
+        "    rate)``: the diagonal of ``M(q)`` and ``h`` (n), the element map ``G`` (n x e),",
+        "    each element's deflection and rate (e), as the NumPy ``terms``.",
+        '    """',
+        f'    qs = casadi.SX.sym("q", {n})',
+        f'    dqs = casadi.SX.sym("dq", {n})',
+        f'    ps = casadi.SX.sym("p", {len(p_names)})',
+        '    I_zz = casadi.SX.sym("I_zz")',
+        f'    us = casadi.SX.sym("u", {len(u_names)})',
+        "    q, dq, p, u = (casadi.vertsplit(v) for v in (qs, dqs, ps, us))",
+        *_nonlinear_body(variant, "    "),
+        f"    G = casadi.reshape(casadi.vertcat(*element_map), {e}, {n}).T",
+        "    return casadi.Function(",
+        '        "terms", [qs, dqs, ps, I_zz, us],',
+        "        [casadi.vertcat(*mass), casadi.vertcat(*bias), G, casadi.vertcat(*deflection),",
+        "         casadi.vertcat(*rate)],",
+        '        ["q", "dq", "p", "I_zz", "u"], ["mass", "bias", "G", "deflection", "rate"])',
+    ]
+    return "\n".join(lines) + "\n"
+
+
 def init_module() -> str:
     nominal = "\n".join(f"    {k!r}: {v!r}," for k, v in paper.NOMINAL.items())
     def tup(name: str, values: tuple[str, ...], doc: str) -> str:
@@ -254,6 +391,8 @@ def init_module() -> str:
             f"        load_names={s.load_names(v)!r},\n"
             f"        numpy_module={MODULES[v][0]!r},\n"
             f"        casadi_module={MODULES[v][1]!r},\n"
+            f"        numpy_nonlinear_module={NONLINEAR_MODULES[v][0]!r},\n"
+            f"        casadi_nonlinear_module={NONLINEAR_MODULES[v][1]!r},\n"
             "    ),"
         )
     return "\n".join([
@@ -280,6 +419,8 @@ def init_module() -> str:
         "    load_names: tuple",
         "    numpy_module: str",
         "    casadi_module: str",
+        "    numpy_nonlinear_module: str",
+        "    casadi_nonlinear_module: str",
         "",
         "",
         "#: The model variants, by name.",
@@ -296,6 +437,9 @@ def render() -> dict[Path, str]:
     for variant, (numpy_name, casadi_name) in MODULES.items():
         files[GENERATED / f"{numpy_name}.py"] = numpy_module(variant)
         files[GENERATED / f"{casadi_name}.py"] = casadi_module(variant)
+    for variant, (numpy_name, casadi_name) in NONLINEAR_MODULES.items():
+        files[GENERATED / f"{numpy_name}.py"] = nonlinear_numpy_module(variant)
+        files[GENERATED / f"{casadi_name}.py"] = nonlinear_casadi_module(variant)
     return files
 
 

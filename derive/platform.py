@@ -73,9 +73,35 @@ class Derivation:
 I_zz = sp.Symbol("I_zz", positive=True)
 
 
-def _newton_euler_equations(variant: str = "platform") -> sp.Matrix:
-    """Nonlinear equations of motion, one per generalised coordinate."""
+#: The force elements of each variant, in the order of :func:`element_forces`: the
+#: struts and tires per corner (N, positive pushing their ends apart), the bars'
+#: twist moments (N m) and the seat's spring-damper (N).
+def element_names(variant: str = "platform") -> tuple[str, ...]:
+    names = (*(f"strut_{c}" for c in s.CORNERS), *(f"tire_{c}" for c in s.CORNERS),
+             "bar_d", "bar_t")
+    return names + (("seat",) if variant == "platform+seat" else ())
+
+
+def element_forces(variant: str = "platform") -> dict[str, sp.Symbol]:
+    """Symbols standing for the element forces in :func:`nonlinear_structure`."""
+    return {name: sp.Symbol(f"f_{name}", real=True) for name in element_names(variant)}
+
+
+def _newton_euler_equations(variant: str = "platform",
+                            symbolic_elements: bool = False) -> tuple[sp.Matrix, dict]:
+    """Nonlinear equations of motion, one per generalised coordinate, and each force
+    element's kinematics ``{name: (deflection, rate)}``: for a strut, tire or seat the
+    compression (free length minus length, m) and its rate; for a bar its twist (rad)
+    and rate. With ``symbolic_elements`` the element forces stay symbols
+    (:func:`element_forces`) instead of the linear laws."""
     p, t = s.params, s.t
+    forces = element_forces(variant)
+    kinematics: dict[str, tuple[sp.Expr, sp.Expr]] = {}
+
+    def law(name: str, stiffness: sp.Expr, deflection: sp.Expr, damping: sp.Expr,
+            rate: sp.Expr) -> sp.Expr:
+        kinematics[name] = (deflection, rate)
+        return forces[name] if symbolic_elements else stiffness * deflection + damping * rate
     q = s.coordinates(variant)
     u = dict(zip(s.dof_names(variant), q))
     N = ReferenceFrame("N")
@@ -101,7 +127,7 @@ def _newton_euler_equations(variant: str = "platform") -> sp.Matrix:
     for axle, (right, left) in (("d", ("dd", "di")), ("t", ("td", "ti"))):
         track = p[f"b_{right}"] + p[f"b_{left}"]
         twist = u["phi_xx"] - (u[f"u_{left}"] - u[f"u_{right}"]) / track
-        moment = p[f"K_arb_{axle}"] * twist
+        moment = law(f"bar_{axle}", p[f"K_arb_{axle}"], twist, 0, twist.diff(t))
         plate_moment += -moment * N.x
         bar_force[left], bar_force[right] = moment / track, -moment / track
 
@@ -118,12 +144,11 @@ def _newton_euler_equations(variant: str = "platform") -> sp.Matrix:
         # its end points; positive force pushes the ends apart.
         length = Q.pos_from(C).dot(N.z)
         rate = (Q.vel(N) - C.vel(N)).dot(N.z)
-        strut = p[f"K_{c}"] * (p[f"L_{c}"] - length) - p[f"R_{c}"] * rate
+        strut = law(f"strut_{c}", p[f"K_{c}"], p[f"L_{c}"] - length, p[f"R_{c}"], -rate)
         # Tire: from the road surface (elevation z0, rate dz0) to the corner.
         z0, dz0 = s.road[f"z0_{c}"], s.road_rate[f"dz0_{c}"]
-        tire = p[f"Kn_{c}"] * (p[f"Ln_{c}"] - (uc - z0)) - p[f"Rn_{c}"] * (
-            uc.diff(t) - dz0
-        )
+        tire = law(f"tire_{c}", p[f"Kn_{c}"], p[f"Ln_{c}"] - (uc - z0), p[f"Rn_{c}"],
+                   -(uc.diff(t) - dz0))
 
         # Newton, corner mass; its guide reacts in the horizontal plane only.
         m = p[f"M_{c}"]
@@ -143,7 +168,7 @@ def _newton_euler_equations(variant: str = "platform") -> sp.Matrix:
         S.v2pt_theory(G, N, P)
         length = C.pos_from(S).dot(N.z)
         rate = (C.vel(N) - S.vel(N)).dot(N.z)
-        seat = p["K_seat"] * (p["L_seat"] - length) - p["R_seat"] * rate
+        seat = law("seat", p["K_seat"], p["L_seat"] - length, p["R_seat"], -rate)
         resultant = p["M_seat"] * gravity + (seat + s.loads["F_seat"]) * N.z
         seat_eq = (resultant - p["M_seat"] * C.acc(N)).dot(N.z)
         plate_force += -seat * N.z
@@ -161,7 +186,7 @@ def _newton_euler_equations(variant: str = "platform") -> sp.Matrix:
     rows = equations + [heave, roll, pitch]
     if variant == "platform+seat":
         rows.append(seat_eq)
-    return sp.Matrix(rows)
+    return sp.Matrix(rows), kinematics
 
 
 def _expand(expr: sp.Expr) -> sp.Expr:
@@ -198,7 +223,7 @@ def derive(variant: str = "platform") -> Derivation:
     q = sp.Matrix(sp.symbols(f"q0:{n}", real=True))
     dq = sp.Matrix(sp.symbols(f"dq0:{n}", real=True))
     ddq = sp.Matrix(sp.symbols(f"ddq0:{n}", real=True))
-    f = _plain(_newton_euler_equations(variant), q, dq, ddq, variant)
+    f = _plain(_newton_euler_equations(variant)[0], q, dq, ddq, variant)
 
     # f = F - M ddq - R dq - K q + (higher order): linearise by differentiation.
     zero = {x: 0 for x in (*q, *dq, *ddq)}
@@ -241,3 +266,63 @@ def road_input_matrices(variant: str = "platform") -> tuple[sp.Matrix, sp.Matrix
     Kz = F.jacobian(sp.Matrix(list(s.road.values())))
     Rz = F.jacobian(sp.Matrix(list(s.road_rate.values())))
     return Kz, Rz
+
+
+@dataclass(frozen=True)
+class NonlinearStructure:
+    """The nonlinear equations split by what is known in closed form and what a solver
+    supplies: ``M(q) ddq = h(q, dq, loads) + G(q) f``, with ``f`` the element forces
+    (:func:`element_names`) and each element's kinematics.
+
+    Attributes
+    ----------
+    q, dq : sympy.Matrix
+        Plain symbols of the coordinates and rates.
+    mass_diagonal : sympy.Matrix (n x 1)
+        ``M(q)`` is diagonal (the corner masses, heave and the seat are vertical
+        translations; the plate's roll inertia is ``I_xx cos^2 phi_yy + I_zz sin^2
+        phi_yy``, its pitch inertia ``I_yy``); the generator checks it.
+    bias : sympy.Matrix (n x 1)
+        ``h``: gravity, applied loads and the gyroscopic terms.
+    element_map : sympy.Matrix (n x e)
+        ``G = dE/df``: how each element force enters the equations.
+    deflection, rate : sympy.Matrix (e x 1)
+        Each element's compression (struts, tires, seat; m) or twist (bars; rad), and
+        its time derivative, in terms of ``q``, ``dq`` and the road.
+    """
+
+    q: sp.Matrix
+    dq: sp.Matrix
+    mass_diagonal: sp.Matrix
+    bias: sp.Matrix
+    element_map: sp.Matrix
+    deflection: sp.Matrix
+    rate: sp.Matrix
+
+
+@cache
+def nonlinear_structure(variant: str = "platform") -> NonlinearStructure:
+    """The nonlinear model with its force elements left open (see
+    :class:`NonlinearStructure`); the linear laws ``f = K deflection + R rate`` give
+    back :func:`derive`'s equations (checked in the tests)."""
+    n = len(s.dof_names(variant))
+    q = sp.Matrix(sp.symbols(f"q0:{n}", real=True))
+    dq = sp.Matrix(sp.symbols(f"dq0:{n}", real=True))
+    ddq = sp.Matrix(sp.symbols(f"ddq0:{n}", real=True))
+    E, kin = _newton_euler_equations(variant, symbolic_elements=True)
+    E = _plain(E, q, dq, ddq, variant)
+    forces = sp.Matrix(list(element_forces(variant).values()))
+    M = (-E.jacobian(ddq)).applyfunc(sp.simplify)
+    off = [M[i, j] for i in range(n) for j in range(n) if i != j and M[i, j] != 0]
+    if off:  # pragma: no cover - guards the structure the runtime relies on
+        raise ValueError(f"the nonlinear mass matrix is not diagonal: {off[:3]}")
+    G = E.jacobian(forces).applyfunc(sp.simplify)
+    zero = {**{a: 0 for a in ddq}, **{f: 0 for f in forces}}
+    h = E.subs(zero).applyfunc(sp.simplify)
+    names = element_names(variant)
+    deflection = sp.Matrix([_plain(sp.Matrix([kin[k][0]]), q, dq, ddq, variant)[0]
+                            for k in names]).applyfunc(sp.simplify)
+    rate = sp.Matrix([_plain(sp.Matrix([kin[k][1]]), q, dq, ddq, variant)[0]
+                      for k in names]).applyfunc(sp.simplify)
+    return NonlinearStructure(q=q, dq=dq, mass_diagonal=sp.Matrix([M[i, i] for i in range(n)]),
+                              bias=h, element_map=G, deflection=deflection, rate=rate)

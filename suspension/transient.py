@@ -23,6 +23,7 @@ from suspension.errors import InputError
 from suspension.model import (_check_params, as_vector, check_conditioning, force, matrices,
                               road_input_matrices)
 from suspension.parameters import Parameters, real_array, show
+from suspension.inputs import time_input as _time_input
 from suspension.statics import static_state
 from suspension._parallel import for_chunks
 from suspension.statespace import discretise, state_matrices
@@ -58,6 +59,7 @@ class TransientResult:
     U_static: np.ndarray
     part: str
     dof_names: tuple[str, ...] = DOF_NAMES
+    history: Any = None
 
     def to_xarray(self):
         """An ``xarray.Dataset`` with coordinates ``sample`` (if any), ``time``, ``dof``."""
@@ -97,52 +99,6 @@ def check_time_grid(t: Any) -> tuple[np.ndarray, float]:
     return t, dt
 
 
-def _time_input(
-    arg: str, value: Any, names: tuple[str, ...], t: np.ndarray, n: int | None
-) -> tuple[bool, np.ndarray]:
-    """Normalise an input to (is_series, array).
-
-    Constants: None, a mapping, or a 1-D array of ``len(names)`` -> ``(k,)`` or
-    ``(n, k)``. Series: a callable of t returning ``(k,)`` or ``(n, k)``, a 2-D
-    array ``(n_times, k)`` or a 3-D array ``(n, n_times, k)`` -> ``(n_times, k)``
-    or ``(n, n_times, k)``.
-    """
-    k = len(names)
-    if callable(value):
-        try:
-            samples = [real_array(f"{arg}(t)", value(float(tk)), InputError) for tk in t]
-            series = np.stack(samples)  # (T, k) or (T, n, k)
-        except InputError:
-            raise
-        except Exception as exc:  # a user callable failing: say which input
-            raise InputError(f"{arg}(t) failed or returned inconsistent shapes: {exc}") from exc
-        if series.ndim == 3:
-            series = np.moveaxis(series, 0, 1)
-        _check_series(arg, series, k, t.size, n)
-        return True, series
-    if isinstance(value, np.ndarray | list | tuple):
-        arr = real_array(arg, value, InputError, f"{k} real numbers or a time series "
-                         f"({t.size}, {k}) of them")
-        if arr.ndim >= 2:
-            _check_series(arg, arr, k, t.size, n)
-            return True, arr
-        return False, as_vector(arg, arr, names, n)
-    return False, as_vector(arg, value, names, n)
-
-
-def _check_series(arg: str, series: np.ndarray, k: int, T: int, n: int | None) -> None:
-    allowed = f"({T}, {k})" + (f" or ({n}, {T}, {k})" if n else "")
-    ok = (series.ndim == 2 and series.shape == (T, k)) or (
-        series.ndim == 3 and n is not None and series.shape == (n, T, k)
-    )
-    if not ok:
-        raise InputError(
-            f"{arg} as a time series has shape {series.shape}; it must have shape {allowed}"
-        )
-    if not np.all(np.isfinite(series)):
-        raise InputError(f"{arg} holds a non-finite value; every entry must be finite")
-
-
 def _initial(arg: str, value: Any, n: int | None, static: np.ndarray,
              names: tuple[str, ...] = DOF_NAMES) -> np.ndarray:
     if isinstance(value, str):
@@ -163,8 +119,12 @@ def transient(
     part: Part = "full",
     derivatives: bool = False,
     backend: str = "numpy",
+    model: str = "linear",
+    elements: Any = None,
+    rtol: float = 1e-8,
 ) -> TransientResult:
-    """Time response of ``M U'' + R U' + K U = F(t)`` from a given initial state.
+    """Time response of ``M U'' + R U' + K U = F(t)`` from a given initial state, or of
+    the nonlinear model (``model="nonlinear"``).
 
     Parameters
     ----------
@@ -197,6 +157,18 @@ def transient(
         Also return velocities ``dU`` and accelerations ``ddU``.
     backend : {"numpy", "casadi"}
         Backend that evaluates M, R, K and F.
+    model : {"linear", "nonlinear"}
+        Eq. (1) (exact discretisation), or the nonlinear platform of
+        :mod:`suspension.nonlinear` (finite rotations, gyroscopic terms and the
+        force elements of ``elements``), integrated by an adaptive Runge-Kutta pair
+        over the batch; then ``part`` must be "full", ``U0="static"`` is the
+        nonlinear static state, and ``result.history`` holds the time with each tire
+        off the road, the peak stop forces and the largest strut travel.
+    elements : NonlinearElements, optional
+        The nonlinear model's elements (default: all linear, so it differs from
+        Eq. 1 only by the kinematics).
+    rtol : float
+        The nonlinear integration's relative tolerance (of every sample's motion).
 
     Returns
     -------
@@ -218,9 +190,16 @@ def transient(
     if not isinstance(derivatives, (bool, np.bool_)):
         raise InputError(f"derivatives is {show(derivatives)}; it must be True or False")
     t, dt = check_time_grid(t)
+    if not isinstance(model, str) or model not in ("linear", "nonlinear"):
+        raise InputError(f"model is {show(model)}; it must be 'linear' or 'nonlinear'")
     n = params.n_samples
     M, R, K = matrices(params, backend=backend)
     check_conditioning(params, M, K, R)
+    if model == "nonlinear":
+        return _nonlinear(params, t, U0, dU0, loads, z0, dz0, part, derivatives, elements,
+                          rtol)
+    if elements is not None:
+        raise InputError("elements are the nonlinear model's; give model='nonlinear'")
     # The static/dynamic split needs U_S whatever its physics (see statics.equilibrium).
     static = static_state(params, K, force(params, backend=backend))
     F_static, U_static = static.F, static.U
@@ -293,6 +272,39 @@ def transient(
     ddU = shaped(Y[..., 2 * NDOF:]) if derivatives else None
     return TransientResult(t=t, U=U, dU=dU, ddU=ddU, U_static=U_static, part=part,
                            dof_names=params.dof_names)
+
+
+def _nonlinear(params, t, U0, dU0, loads, z0, dz0, part, derivatives, elements, rtol):
+    from suspension.nonlinear import NonlinearElements, integrate, static_state
+
+    if part != "full":
+        raise InputError("the nonlinear model has no static/dynamic split: give part='full'")
+    elements = NonlinearElements() if elements is None else elements
+    if not isinstance(elements, NonlinearElements):
+        raise InputError(f"elements is {show(elements)}; it must be a NonlinearElements")
+    rtol = float(real_array("rtol", rtol, InputError, "a tolerance"))
+    if not 1e-14 <= rtol <= 1e-2:
+        raise InputError(f"rtol is {rtol:g}; it must lie in [1e-14, 1e-2]")
+    n = params.n_samples
+    # The static state without the applied loads (as for Eq. 1: constant loads
+    # switched on at t[0] are step loads); the stops' clearances count from it.
+    static = static_state(params, elements)
+    x0 = np.concatenate(np.broadcast_arrays(
+        _initial("U0", U0, n, static if n is not None else static[0], params.dof_names),
+        _initial("dU0", dU0, n, np.zeros(static.shape[-1]), params.dof_names)), axis=-1)
+    x0 = np.broadcast_to(np.atleast_2d(x0), (n or 1, x0.shape[-1]))
+    Y, history = integrate(params, t, x0, elements, loads=loads, z0=z0, dz0=dz0, rtol=rtol,
+                           static=static, derivatives=derivatives)
+    d = static.shape[-1]
+
+    def shaped(a):
+        return a if n is not None else a[0]
+
+    return TransientResult(t=t, U=shaped(Y[..., :d]),
+                           dU=shaped(Y[..., d:2 * d]) if derivatives else None,
+                           ddU=shaped(Y[..., 2 * d:]) if derivatives else None,
+                           U_static=shaped(static), part="full", dof_names=params.dof_names,
+                           history=history)
 
 
 def _powers_response(

@@ -1,0 +1,490 @@
+"""The nonlinear platform: finite rotations and nonlinear force elements, integrated in
+batches over parameter samples.
+
+The derivation's nonlinear equations (before linearisation) are generated as
+``M(q) ddq = h(q, dq, u) + G(q) f`` (``generated/numpy_nonlinear_model.py``): ``M(q)`` is
+diagonal (the plate's roll inertia is ``I_xx cos^2 phi_yy + I_zz sin^2 phi_yy``), ``h``
+holds gravity, the applied loads and the gyroscopic terms, and ``G`` maps the force of
+each element (four struts, four tires, two anti-roll bars, the seat) into the
+equations, whose kinematics (compression and its rate, or a bar's twist) are generated
+alongside. The elements' laws are applied here, so that they can leave the linear
+regime (:class:`NonlinearElements`, each off by default: the default nonlinear model
+differs from the linear one only by the kinematics):
+
+* **tire lift-off**: a tire carries no tension; it pushes with ``max(0, Kn d + Rn d')``
+  while compressed (``d > 0``) and nothing once it has left the road;
+* **bump and rebound stops**: beyond a clearance from the static compression (or
+  extension), a progressive force ``k e + k3 e^3`` on the penetration ``e``;
+* **asymmetric dampers**: the strut damper's ``R`` times ``compression_damping`` while
+  the strut compresses and ``rebound_damping`` while it extends.
+
+Which form each solver uses: the NumPy integrator (:func:`integrate`) applies these
+laws exactly, kinks and all (the adaptive step shrinks at a kink); the CasADi
+right-hand side (:func:`casadi_rhs`), meant for algorithmic differentiation, uses
+smooth forms of the same laws (``max(0, x)`` becomes ``w log(1 + exp(x / w))``, a switch
+becomes a logistic ramp), with widths given in :class:`NonlinearElements`.
+
+The integrator is the Dormand-Prince 5(4) pair with its continuous extension (the
+coefficients of SciPy's ``RK45``, checked against it in the tests) over the whole batch
+at once: one step size for all samples, controlled by the *largest* error of any
+sample, so no sample is integrated less accurately than asked.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+from dataclasses import dataclass, fields
+from typing import Any
+
+import numpy as np
+
+from suspension._generated import VARIANTS
+from suspension.errors import InputError, ParameterError
+from suspension.parameters import Parameters, real_array, show
+
+CORNERS = ("dd", "di", "td", "ti")
+
+# -- Dormand & Prince (1980), with the dense output of SciPy's RK45 (Shampine 1986) --
+_C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0])
+_A = [np.array([]), np.array([1 / 5]), np.array([3 / 40, 9 / 40]),
+      np.array([44 / 45, -56 / 15, 32 / 9]),
+      np.array([19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729]),
+      np.array([9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656])]
+_B = np.array([35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84])
+_E = np.array([-71 / 57600, 0.0, 71 / 16695, -71 / 1920, 17253 / 339200, -22 / 525, 1 / 40])
+_P = np.array([
+    [1.0, -2.8535800653862835, 3.0717434641059005, -1.1270175653862835],
+    [0.0, 0.0, 0.0, 0.0],
+    [0.0, 4.023133379230305, -6.249321565289, 2.675424484351598],
+    [0.0, -3.7324019615885042, 10.068970589843675, -5.685526961588504],
+    [0.0, 2.5548038301849423, -6.399112377351017, 3.5219323679207912],
+    [0.0, -1.3744241142186024, 3.272657752246729, -1.7672812570757455],
+    [0.0, 1.3824689317781436, -3.764937863556287, 2.382468931778144],
+])
+
+
+@dataclass(frozen=True)
+class NonlinearElements:
+    """The nonlinear force elements and settings of the nonlinear model.
+
+    Parameters
+    ----------
+    tire_lift_off : bool
+        Tires carry no tension and leave the road (default False: linear tires).
+    bump_clearance_m, rebound_clearance_m : float, optional
+        Strut travel from the static compression to the bump stop (compression) and
+        to the rebound stop (extension), m, > 0; None: no stop.
+    stop_stiffness_N_per_m : float
+        Linear rate of the stops beyond contact, N/m (needed with a clearance).
+    stop_cubic_N_per_m3 : float
+        Cubic (progressive) rate of the stops, N/m^3, >= 0.
+    compression_damping, rebound_damping : float
+        Factors on each strut's ``R`` while it compresses and while it extends,
+        >= 0 (default 1: the linear damper).
+    I_zz_kg_m2 : float, optional
+        Polar inertia of the plate (gyroscopic terms); default ``I_xx + I_yy``, a
+        flat plate (as the Exudyn model).
+    smooth_force_N, smooth_length_m, smooth_rate_mps : float
+        Widths of the smooth forms used by the CasADi right-hand side only.
+
+    Examples
+    --------
+    >>> NonlinearElements(tire_lift_off=True, rebound_damping=1.5).describe()["tire_lift_off"]
+    'True'
+    """
+
+    tire_lift_off: bool = False
+    bump_clearance_m: float | None = None
+    rebound_clearance_m: float | None = None
+    stop_stiffness_N_per_m: float = 0.0
+    stop_cubic_N_per_m3: float = 0.0
+    compression_damping: float = 1.0
+    rebound_damping: float = 1.0
+    I_zz_kg_m2: float | None = None
+    smooth_force_N: float = 1.0
+    smooth_length_m: float = 1e-4
+    smooth_rate_mps: float = 1e-3
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.tire_lift_off, (bool, np.bool_)):
+            raise InputError(f"tire_lift_off is {show(self.tire_lift_off)}; it must be True "
+                             "or False")
+        for name in ("bump_clearance_m", "rebound_clearance_m", "I_zz_kg_m2"):
+            v = getattr(self, name)
+            if v is not None:
+                object.__setattr__(self, name, _number(name, v, lambda x: x > 0, "> 0 or None"))
+        for name in ("stop_stiffness_N_per_m", "stop_cubic_N_per_m3", "compression_damping",
+                     "rebound_damping"):
+            object.__setattr__(self, name, _number(name, getattr(self, name),
+                                                   lambda x: x >= 0, ">= 0"))
+        for name in ("smooth_force_N", "smooth_length_m", "smooth_rate_mps"):
+            object.__setattr__(self, name, _number(name, getattr(self, name),
+                                                   lambda x: x > 0, "> 0"))
+        stops = self.bump_clearance_m is not None or self.rebound_clearance_m is not None
+        if stops and self.stop_stiffness_N_per_m == 0 and self.stop_cubic_N_per_m3 == 0:
+            raise InputError("a bump or rebound clearance needs stop_stiffness_N_per_m or "
+                             "stop_cubic_N_per_m3 > 0 (the stops' rates)")
+
+    def describe(self) -> dict[str, str]:
+        """The settings as text (for checkpoints and results)."""
+        return {f.name: repr(getattr(self, f.name)) for f in fields(self)}
+
+    def i_zz(self, params: Parameters):
+        return self.I_zz_kg_m2 if self.I_zz_kg_m2 is not None else params.I_xx + params.I_yy
+
+
+def _number(name: str, value: Any, ok, what: str) -> float:
+    v = real_array(name, value, InputError, f"a finite number {what}")
+    if v.ndim != 0 or not math.isfinite(float(v)) or not ok(float(v)):
+        raise InputError(f"{name} is {show(value)}; it must be a finite number {what}")
+    return float(v)
+
+
+def _module(params: Parameters):
+    return importlib.import_module(
+        f"suspension._generated.{VARIANTS[params.variant].numpy_nonlinear_module}")
+
+
+def _column(v, n: int) -> np.ndarray:
+    return np.broadcast_to(np.asarray(v, dtype=float), (n,))
+
+
+class _Model:
+    """The nonlinear right-hand side of one batch of ``n`` samples."""
+
+    def __init__(self, params: Parameters, elements: NonlinearElements) -> None:
+        self.params, self.elements = params, elements
+        self.n = params.n_samples or 1
+        self.d = len(params.dof_names)
+        self.mod = _module(params)
+        self.p = [_column(v, self.n) for v in params.args()]
+        self.I_zz = _column(elements.i_zz(params), self.n)
+        self.K = np.stack([_column(getattr(params, f"K_{c}"), self.n) for c in CORNERS], 1)
+        self.R = np.stack([_column(getattr(params, f"R_{c}"), self.n) for c in CORNERS], 1)
+        self.Kn = np.stack([_column(getattr(params, f"Kn_{c}"), self.n) for c in CORNERS], 1)
+        self.Rn = np.stack([_column(getattr(params, f"Rn_{c}"), self.n) for c in CORNERS], 1)
+        self.K_arb = np.stack([_column(params.K_arb_d, self.n), _column(params.K_arb_t, self.n)], 1)
+        if params.has_seat:
+            self.seat = (_column(params.K_seat, self.n), _column(params.R_seat, self.n))
+        self.static_strut = None  # set once the static state is known (for the stops)
+        self.n_e = len(self.mod.ELEMENTS)
+
+    def terms(self, q: np.ndarray, dq: np.ndarray, u: list):
+        return self.mod.terms(list(q.T), list(dq.T), self.p, self.I_zz, u)
+
+    def forces(self, defl: list, rate: list) -> tuple[np.ndarray, np.ndarray]:
+        """Element forces ``(n, e)`` from the deflections and rates, and the stops'
+        forces ``(n, 4)``."""
+        el = self.elements
+        n = self.n
+        D = np.stack([np.broadcast_to(v, (n,)) for v in defl], 1)
+        V = np.stack([np.broadcast_to(v, (n,)) for v in rate], 1)
+        f = np.empty((n, self.n_e))
+        s_d, s_v = D[:, :4], V[:, :4]
+        if el.compression_damping == el.rebound_damping == 1.0:
+            damper = self.R * s_v
+        else:
+            damper = self.R * s_v * np.where(s_v > 0, el.compression_damping, el.rebound_damping)
+        stop = np.zeros((n, 4))
+        if el.bump_clearance_m is not None or el.rebound_clearance_m is not None:
+            travel = s_d - self.static_strut
+            pen = np.zeros((n, 4))
+            if el.bump_clearance_m is not None:
+                pen = pen + np.maximum(travel - el.bump_clearance_m, 0.0)
+            if el.rebound_clearance_m is not None:
+                pen = pen - np.maximum(-travel - el.rebound_clearance_m, 0.0)
+            stop = el.stop_stiffness_N_per_m * pen + el.stop_cubic_N_per_m3 * pen**3
+        f[:, :4] = self.K * s_d + damper + stop
+        t_d, t_v = D[:, 4:8], V[:, 4:8]
+        tire = self.Kn * t_d + self.Rn * t_v
+        if el.tire_lift_off:
+            tire = np.where(t_d > 0, np.maximum(tire, 0.0), 0.0)
+        f[:, 4:8] = tire
+        f[:, 8:10] = self.K_arb * D[:, 8:10]
+        if self.params.has_seat:
+            f[:, 10] = self.seat[0] * D[:, 10] + self.seat[1] * V[:, 10]
+        return f, stop
+
+    def accelerations(self, q, dq, u, with_details: bool = False):
+        mass, bias, G, defl, rate = self.terms(q, dq, u)
+        f, stop = self.forces(defl, rate)
+        e = self.n_e
+        acc = np.empty((self.n, self.d))
+        for i in range(self.d):
+            total = np.broadcast_to(bias[i], (self.n,)).astype(float, copy=True)
+            for j in range(e):
+                g = G[i * e + j]
+                if isinstance(g, (int, float)) and g == 0:
+                    continue
+                total += g * f[:, j]
+            acc[:, i] = total / mass[i]
+        if with_details:
+            return acc, np.stack([np.broadcast_to(v, (self.n,)) for v in defl], 1), stop
+        return acc
+
+
+class _Inputs:
+    """Loads and road on the integration's time axis (piecewise linear on the grid)."""
+
+    def __init__(self, params: Parameters, t: np.ndarray, loads, z0, dz0) -> None:
+        from suspension._generated import ROAD_NAMES, ROAD_RATE_NAMES
+        from suspension.model import as_vector
+        from suspension.inputs import time_input as _time_input
+
+        n = params.n_samples
+        self.n = n or 1
+        self.t = t
+        self.loads = np.broadcast_to(as_vector("loads", loads, params.load_names, n),
+                                     (self.n, len(params.load_names)))
+        zs, Z = _time_input("z0", z0, ROAD_NAMES, t, n)
+        if dz0 is None and zs:
+            dzs, dZ = True, np.gradient(Z, t, axis=-2)
+        else:
+            dzs, dZ = _time_input("dz0", dz0, ROAD_RATE_NAMES, t, n)
+
+        def series(flag, value):
+            if flag:
+                return np.broadcast_to(value if value.ndim == 3 else value[None],
+                                       (self.n, t.size, 4))
+            return np.broadcast_to(np.asarray(value)[..., None, :], (self.n, 1, 4))
+
+        self.Z, self.dZ = series(zs, Z), series(dzs, dZ)
+
+    def at(self, time: float) -> list:
+        def interp(S):
+            if S.shape[1] == 1:
+                return S[:, 0]
+            k = min(max(int(np.searchsorted(self.t, time, side="right")) - 1, 0),
+                    self.t.size - 2)
+            w = (time - self.t[k]) / (self.t[k + 1] - self.t[k])
+            return S[:, k] * (1 - w) + S[:, k + 1] * w
+        z, dz = interp(self.Z), interp(self.dZ)
+        return [*self.loads.T, *z.T, *dz.T]
+
+
+@dataclass(frozen=True)
+class NonlinearHistory:
+    """What only the nonlinear model has, per sample and corner (dd, di, td, ti).
+
+    Attributes
+    ----------
+    airborne_s : ndarray (n, 4)
+        Time each tire spent off the road (no contact), s.
+    peak_stop_force_N : ndarray (n, 4)
+        Largest bump- or rebound-stop force, N (0 without stops).
+    max_travel_m : ndarray (n, 4)
+        Largest strut travel from the static compression, m.
+    n_steps : int
+        Accepted integration steps.
+    """
+
+    airborne_s: np.ndarray
+    peak_stop_force_N: np.ndarray
+    max_travel_m: np.ndarray
+    n_steps: int
+
+
+def static_state(params: Parameters, elements: NonlinearElements, loads=None,
+                 tol: float = 1e-12, max_iter: int = 50) -> np.ndarray:
+    """The nonlinear static equilibrium ``h(q, 0) + G(q) f(q, 0) = 0`` of every sample,
+    ``(n, d)``, by Newton's method from the linear one (finite-difference Jacobian)."""
+    from suspension.model import force, matrices
+    from suspension.statics import static_state as linear_static
+
+    M, R, K = matrices(params)
+    q = np.atleast_2d(linear_static(params, K, force(params, loads=loads)).U).copy()
+    model = _Model(params, NonlinearElements(I_zz_kg_m2=elements.I_zz_kg_m2))
+    inputs = _Inputs(params, np.array([0.0, 1.0]), loads, None, None).at(0.0)
+    zero = np.zeros_like(q)
+    scale = np.maximum(np.abs(q), 1e-3)
+    for _ in range(max_iter):
+        r = model.accelerations(q, zero, inputs)
+        h = 1e-7 * scale
+        J = np.empty((model.n, model.d, model.d))
+        for j in range(model.d):
+            dq_ = np.zeros_like(q)
+            dq_[:, j] = h[:, j]
+            J[:, :, j] = (model.accelerations(q + dq_, zero, inputs) - r) / h[:, j, None]
+        step = np.linalg.solve(J, -r[..., None])[..., 0]
+        q += step
+        if np.all(np.abs(step) <= tol * scale + 1e-15):
+            break
+    else:  # pragma: no cover - the static problem is mildly nonlinear
+        raise ParameterError("the nonlinear static equilibrium did not converge in "
+                             f"{max_iter} Newton steps")
+    return q
+
+
+def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
+              elements: NonlinearElements = NonlinearElements(), loads=None, z0=None,
+              dz0=None, rtol: float = 1e-8, atol: float = 1e-10,
+              static: np.ndarray | None = None,
+              derivatives: bool = False) -> tuple[np.ndarray, NonlinearHistory]:
+    """Integrate the nonlinear model of every sample over the uniform grid ``t``.
+
+    Parameters
+    ----------
+    x0 : ndarray (n, 2d)
+        Initial ``[q, dq]`` of every sample.
+    rtol, atol : float
+        Tolerances of every sample's every state, relative to its motion about the
+        static state (the coordinates are absolute heights: relative to them, small
+        motions would be integrated coarsely) and absolute (m, rad, m/s, rad/s).
+    static : ndarray (n, d), optional
+        The static state the stops' clearances count from (default computed).
+
+    Returns
+    -------
+    Y : ndarray (n, T, 2d) or (n, T, 3d)
+        ``[q, dq]`` (and ``ddq`` with ``derivatives``) at every time of ``t``.
+    NonlinearHistory
+    """
+    model = _Model(params, elements)
+    inputs = _Inputs(params, t, loads, z0, dz0)
+    n, d = model.n, model.d
+    if static is None:
+        static = static_state(params, elements, loads)
+    zero = np.zeros((n, d))
+    _, _, _, defl0, _ = model.terms(static, zero, inputs.at(t[0]))
+    model.static_strut = np.stack([np.broadcast_to(v, (n,)) for v in defl0[:4]], 1)
+    rtol, atol = float(rtol), float(atol)
+    x_ref = np.concatenate([static, zero], axis=1)
+
+    def rhs(time: float, x: np.ndarray, details: bool = False):
+        out = model.accelerations(x[:, :d], x[:, d:], inputs.at(time), details)
+        acc = out[0] if details else out
+        dx = np.concatenate([x[:, d:], acc], axis=1)
+        return (dx, out[1], out[2]) if details else dx
+
+    rows = 3 * d if derivatives else 2 * d
+    Y = np.empty((n, t.size, rows))
+    x = np.array(x0, dtype=float, copy=True)
+    k1, D, stop = rhs(t[0], x, True)
+    Y[:, 0, :2 * d] = x
+    if derivatives:
+        Y[:, 0, 2 * d:] = k1[:, d:]
+    airborne = np.zeros((n, 4))
+    peak_stop = np.abs(stop)
+    travel = np.abs(D[:, :4] - model.static_strut)
+    tire_prev = D[:, 4:8]
+    t_now, t_end = float(t[0]), float(t[-1])
+    dt_out = (t_end - t_now) / (t.size - 1)
+    h = min(dt_out, 1e-3)
+    k_out = 1
+    steps = 0
+    K = np.empty((7,) + x.shape)
+    while t_now < t_end - 1e-12 * max(1.0, abs(t_end)):
+        h = min(h, t_end - t_now)
+        K[0] = k1
+        for s in range(1, 6):
+            K[s] = rhs(t_now + _C[s] * h, x + h * np.tensordot(_A[s], K[:s], axes=1))
+        x_new = x + h * np.tensordot(_B, K[:6], axes=1)
+        k_new, D, stop = rhs(t_now + h, x_new, True)
+        K[6] = k_new
+        err = h * np.tensordot(_E, K, axes=1)
+        scale = atol + rtol * np.maximum(np.abs(x - x_ref), np.abs(x_new - x_ref))
+        err_norm = float(np.max(np.sqrt(np.mean((err / scale) ** 2, axis=1))))
+        if not np.isfinite(err_norm):
+            raise ParameterError("the nonlinear integration diverged (a non-finite state); "
+                                 "look at the initial state, the loads and the elements")
+        if err_norm > 1.0:
+            h *= max(0.2, 0.9 * err_norm ** -0.2)
+            if h < 1e-12 * max(1.0, t_end):
+                raise ParameterError(f"the nonlinear integration's step fell below "
+                                     f"{h:.3g} s at t = {t_now:.6g} s")
+            continue
+        # dense output at the grid times inside (t_now, t_now + h]
+        t_new = t_now + h
+        Q = np.tensordot(_P.T, K, axes=([1], [0]))  # (4, n, 2d)
+        while k_out < t.size and t[k_out] <= t_new + 1e-12 * dt_out:
+            sigma = (t[k_out] - t_now) / h
+            powers = np.array([sigma ** (i + 1) for i in range(4)])
+            Y[:, k_out, :2 * d] = x + h * np.tensordot(powers, Q, axes=1)
+            k_out += 1
+        # detection: tire contact lost and regained, stops, travel (at step ends;
+        # the airborne share of a step from the linear interpolation of the tire's
+        # compression across it)
+        tire = D[:, 4:8]
+        a, b = tire_prev, tire
+        both = (a <= 0) & (b <= 0)
+        cross = (a > 0) != (b > 0)
+        frac = np.where(cross, np.where(b <= 0, b / np.where(b - a == 0, 1, b - a),
+                                        a / np.where(a - b == 0, 1, a - b)), 0.0)
+        frac = np.clip(np.abs(frac), 0.0, 1.0)
+        airborne += h * np.where(both, 1.0, np.where(cross, frac, 0.0))
+        tire_prev = tire
+        peak_stop = np.maximum(peak_stop, np.abs(stop))
+        travel = np.maximum(travel, np.abs(D[:, :4] - model.static_strut))
+        x, k1, t_now = x_new, k_new, t_new
+        steps += 1
+        h *= min(5.0, max(0.2, 0.9 * max(err_norm, 1e-10) ** -0.2))
+    if k_out < t.size:  # the last grid time, exactly
+        Y[:, k_out:, :2 * d] = x[:, None, :]
+    if derivatives:
+        for k in range(1, t.size):
+            Y[:, k, 2 * d:] = rhs(t[k], Y[:, k, :2 * d])[:, d:]
+    return Y, NonlinearHistory(airborne_s=airborne, peak_stop_force_N=peak_stop,
+                               max_travel_m=travel, n_steps=steps)
+
+
+def casadi_rhs(params: Parameters, elements: NonlinearElements = NonlinearElements()):
+    """The nonlinear right-hand side ``xdot = f(x, u, p, s)`` as a ``casadi.Function``,
+    with the elements' smooth forms (``x`` = [q, dq], ``u`` loads + road + road rates
+    in the variant's order, ``p`` the variant's parameters, ``s`` the four static strut
+    compressions the stops count from). For gradients and optimisation; the NumPy
+    integrator uses the exact forms."""
+    import casadi
+
+    mod = importlib.import_module(
+        f"suspension._generated.{VARIANTS[params.variant].casadi_nonlinear_module}")
+    terms = mod.terms()
+    d = len(params.dof_names)
+    n_p, n_u = len(params.names), len(params.load_names) + 8
+    x = casadi.SX.sym("x", 2 * d)
+    u = casadi.SX.sym("u", n_u)
+    p = casadi.SX.sym("p", n_p)
+    s = casadi.SX.sym("s", 4)
+    names = params.names
+    I_zz = (p[names.index("I_xx")] + p[names.index("I_yy")] if elements.I_zz_kg_m2 is None
+            else elements.I_zz_kg_m2)
+    mass, bias, G, D, V = terms(x[:d], x[d:], p, I_zz, u)
+    el = elements
+    wf, wl, wv = el.smooth_force_N, el.smooth_length_m, el.smooth_rate_mps
+
+    def softplus(z, w):
+        return w * casadi.log1p(casadi.exp(-casadi.fabs(z) / w)) + casadi.fmax(z, 0)
+
+    def ramp(z, w):  # a smooth switch from 0 (z << -w) to 1 (z >> w)
+        return 0.5 * (1 + casadi.tanh(z / w))
+
+    def par(stem, c):
+        return p[names.index(f"{stem}_{c}")]
+
+    f = []
+    for k, c in enumerate(CORNERS):
+        rate = V[k]
+        factor = el.rebound_damping + (el.compression_damping - el.rebound_damping) * ramp(rate, wv)
+        force = par("K", c) * D[k] + par("R", c) * rate * factor
+        travel = D[k] - s[k]
+        if el.bump_clearance_m is not None:
+            e = softplus(travel - el.bump_clearance_m, wl)
+            force += el.stop_stiffness_N_per_m * e + el.stop_cubic_N_per_m3 * e**3
+        if el.rebound_clearance_m is not None:
+            e = softplus(-travel - el.rebound_clearance_m, wl)
+            force -= el.stop_stiffness_N_per_m * e + el.stop_cubic_N_per_m3 * e**3
+        f.append(force)
+    for k, c in enumerate(CORNERS):
+        tire = par("Kn", c) * D[4 + k] + par("Rn", c) * V[4 + k]
+        if el.tire_lift_off:
+            tire = softplus(tire, wf) * ramp(D[4 + k], wl)
+        f.append(tire)
+    f += [p[names.index("K_arb_d")] * D[8], p[names.index("K_arb_t")] * D[9]]
+    if params.has_seat:
+        f.append(p[names.index("K_seat")] * D[10] + p[names.index("R_seat")] * V[10])
+    acc = (bias + casadi.mtimes(G, casadi.vertcat(*f))) / mass
+    return casadi.Function("nonlinear_rhs", [x, u, p, s], [casadi.vertcat(x[d:], acc)],
+                           ["x", "u", "p", "s"], ["xdot"])
+
+
+__all__ = ["NonlinearElements", "NonlinearHistory", "casadi_rhs", "integrate", "static_state"]
