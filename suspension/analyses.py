@@ -276,6 +276,8 @@ class TransientAnalysis:
     part: str = "full"
     conv_window: tuple[float, float] | None = None
     variant: str = "platform"
+    model: str = "linear"
+    elements: Any = None
     kind: str = field(default="transient", init=False)
 
     def __post_init__(self) -> None:
@@ -283,6 +285,21 @@ class TransientAnalysis:
         if not isinstance(self.part, str) or self.part not in ("full", "dynamic"):
             raise InputError(f"part is {show(self.part)}; it must be 'full' or 'dynamic'")
         v = VARIANTS[check_variant(self.variant)]
+        if not isinstance(self.model, str) or self.model not in ("linear", "nonlinear"):
+            raise InputError(f"model is {show(self.model)}; it must be 'linear' or 'nonlinear'")
+        if self.model == "nonlinear":
+            from suspension.nonlinear import NonlinearElements
+
+            if self.elements is None:
+                object.__setattr__(self, "elements", NonlinearElements())
+            elif not isinstance(self.elements, NonlinearElements):
+                raise InputError(f"elements is {show(self.elements)}; it must be a "
+                                 "NonlinearElements")
+            if self.part != "full":
+                raise InputError("the nonlinear model has no static/dynamic split: give "
+                                 "part='full'")
+        elif self.elements is not None:
+            raise InputError("elements are the nonlinear model's; give model='nonlinear'")
         _check_input("U0", self.U0, v.dof_names, None, allow=("static",))
         _check_input("dU0", self.dU0, v.dof_names, None, allow=("static",))
         _check_input("loads", self.loads, v.load_names, t.size)
@@ -310,7 +327,8 @@ class TransientAnalysis:
     def evaluate(self, params: Parameters, backend: str = "numpy"):
         check_same_variant(self, params)
         r = transient(params, self.t, U0=self.U0, dU0=self.dU0, loads=self.loads,
-                      z0=self.z0, dz0=self.dz0, part=self.part, backend=backend)
+                      z0=self.z0, dz0=self.dz0, part=self.part, backend=backend,
+                      model=self.model, elements=self.elements)
         U = r.U if r.U.ndim == 3 else r.U[None]
         return U, None
 
@@ -324,7 +342,10 @@ class TransientAnalysis:
                 "conv_window": repr(self.conv_window), "loads": describe_value(self.loads),
                 "z0": describe_value(self.z0), "dz0": describe_value(self.dz0),
                 "U0": describe_value(self.U0), "dU0": describe_value(self.dU0),
-                **_variant_settings(self)}
+                **_variant_settings(self),
+                **({} if self.model == "linear" else
+                   {"model": "nonlinear", **{f"nonlinear_{k}": v for k, v in
+                                              self.elements.describe().items()}})}
 
 
 @dataclass(frozen=True)

@@ -21,6 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
+from suspension.parameters import DEFAULTS
+
 from suspension.analyses import points_digest
 from suspension.blocks import BlockResult, RunSpec
 from suspension.errors import CheckpointError
@@ -45,7 +47,10 @@ def fingerprint(spec: RunSpec, stop_rtol: float | None = None) -> str:
     return json.dumps({
         "seed": spec.seed, "sampler": spec.sampler, "n_total": spec.n_total,
         "backend": spec.backend, "bins": spec.bins, "keep": spec.keep, "block": BLOCK,
-        "mean": {k: float(v) for k, v in spec.model.mean.to_dict().items()},
+        # Parameters at their default (no anti-roll bar) are left out, so that the
+        # platform's checkpoints written before the bars existed still match.
+        "mean": {k: float(v) for k, v in spec.model.mean.to_dict().items()
+                 if not (k in DEFAULTS and float(v) == DEFAULTS[k])},
         "dispersions": spec.model.dispersions, "analysis": spec.analysis.describe(),
         "kind": spec.analysis.kind, "points_sha256": points_digest(spec.analysis),
         "components": list(spec.analysis.components),

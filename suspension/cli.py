@@ -210,11 +210,16 @@ def _cmd_transient(args: argparse.Namespace) -> int:
     t = sc.times()
     r = suspension.transient(sc.params(), t, U0=sc.U0, dU0=sc.dU0, loads=sc.loads or None,
                              z0=sc.road or None, part=sc.part, derivatives=True,
-                             backend=sc.backend)
+                             backend=sc.backend, **sc.transient_model())
     written = [out]
     write_netcdf(r.to_xarray(), out, overwrite=args.overwrite, recover=True)
     peak = np.abs(r.U).max(axis=0)
     print("peak |U|:", ", ".join(f"{n} {v:.4g}" for n, v in zip(r.dof_names, peak)))
+    if r.history is not None:
+        h = r.history
+        for k, c in enumerate(("dd", "di", "td", "ti")):
+            print(f"  {c}: {h.airborne_s[0, k]:.4g} s off the road, peak stop force "
+                  f"{h.peak_stop_force_N[0, k]:.4g} N, largest travel {1000 * h.max_travel_m[0, k]:.1f} mm")
     if args.plot:
         from suspension import plots
 
@@ -257,7 +262,7 @@ def _cmd_mc(args: argparse.Namespace) -> int:
         analysis = suspension.TransientAnalysis(sc.times(), U0=sc.U0, dU0=sc.dU0,
                                                 loads=sc.loads or None, z0=sc.road or None,
                                                 part=sc.part, conv_window=sc.conv_window_s,
-                                                variant=sc.variant)
+                                                variant=sc.variant, **sc.transient_model())
     elif sc.analysis == "ride":
         analysis = suspension.RideAnalysis(sc.road_class, sc.speed_mps, seat_xy_m=sc.seat_xy_m,
                                            rattle_space_m=sc.rattle_space_m)
@@ -301,7 +306,8 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
     model = sc.model(default_paper_delta=0.05)
     load, road = sc.frf_inputs()
     q = Quantities(list(sc.quantities), freqs_hz=sc.freqs(), load=load or None, road=road,
-                   output=sc.output, band_hz=sc.band_hz, t=sc.times(), variant=sc.variant)
+                   output=sc.output, band_hz=sc.band_hz, t=sc.times(), variant=sc.variant,
+                   transient_kwargs=sc.transient_model())
     r = sobol_indices(model, q, n_base=sc.n_base, seed=sc.sens_seed, bootstrap=sc.bootstrap,
                       backend=sc.backend, scheduler=args.scheduler, address=args.address,
                       n_workers=args.workers)

@@ -4,6 +4,18 @@ Every table and key is optional; anything not given takes the paper's value::
 
     [model]
     variant = "platform"   # or "platform+seat": a seated occupant, the 8th DOF u_seat
+    dynamics = "linear"    # or "nonlinear": finite rotations and [nonlinear] elements
+                           # (transient analyses: transient, mc, sensitivity)
+
+    [nonlinear]         # the nonlinear model's elements, each off by default
+    tire_lift_off = true
+    bump_clearance_m = 0.05      # strut travel from static to the bump stop
+    rebound_clearance_m = 0.08   # and to the rebound stop
+    stop_stiffness_N_per_m = 2e5
+    stop_cubic_N_per_m3 = 5e7
+    compression_damping = 0.7    # factors on R while compressing / extending
+    rebound_damping = 1.4
+    I_zz_kg_m2 = 26000.0         # default I_xx + I_yy
 
     [parameters]        # overrides of the paper's Sec. 4 values, SI units
     K_dd = 150000.0
@@ -90,7 +102,11 @@ from suspension.stochastic import PAPER_VARIABLES, SAMPLERS, SEED_MAX, Probabili
 _NUMBER = (int, float)
 
 _SCHEMA: dict[str, dict[str, tuple]] = {
-    "model": {"variant": (str,)},
+    "model": {"variant": (str,), "dynamics": (str,)},
+    "nonlinear": {"tire_lift_off": (bool,), "bump_clearance_m": (_NUMBER,),
+                  "rebound_clearance_m": (_NUMBER,), "stop_stiffness_N_per_m": (_NUMBER,),
+                  "stop_cubic_N_per_m3": (_NUMBER,), "compression_damping": (_NUMBER,),
+                  "rebound_damping": (_NUMBER,), "I_zz_kg_m2": (_NUMBER,)},
     "time": {"t_end_s": (_NUMBER,), "dt_s": (_NUMBER,), "part": (str,),
              "conv_window_s": (list,)},
     "frequency": {"f_min_hz": (_NUMBER,), "f_max_hz": (_NUMBER,), "n": (int,),
@@ -114,6 +130,8 @@ class Scenario:
     """A validated scenario: everything the analysis commands need."""
 
     variant: str = "platform"
+    dynamics: str = "linear"
+    nonlinear: dict[str, Any] = field(default_factory=dict)
     parameters: dict[str, float] = field(default_factory=dict)
     dispersions: dict[str, float] = field(default_factory=dict)
     loads: dict[str, float] = field(default_factory=dict)
@@ -166,6 +184,18 @@ class Scenario:
     @property
     def dof_names(self) -> tuple[str, ...]:
         return VARIANTS[self.variant].dof_names
+
+    def transient_model(self) -> dict[str, Any]:
+        """The transient solver's model settings: ``{}`` for Eq. (1), else
+        ``model="nonlinear"`` with the ``[nonlinear]`` elements."""
+        if self.dynamics == "linear":
+            return {}
+        from suspension.nonlinear import NonlinearElements
+
+        try:
+            return {"model": "nonlinear", "elements": NonlinearElements(**self.nonlinear)}
+        except SuspensionError as exc:
+            raise ConfigError(f"[nonlinear]: {exc}") from None
 
     def model(self, default_paper_delta: float | None = None) -> ProbabilisticModel:
         """The probabilistic model of ``[dispersions]``; when the table declares
@@ -259,9 +289,9 @@ def parse(data: dict[str, Any]) -> Scenario:
         raise ConfigError(f"a scenario is a table of tables; got {_show(data)}")
     sc = Scenario()
     model = data.get("model") if isinstance(data.get("model"), dict) else {}
-    variant = model.get("variant", "platform")
-    if isinstance(variant, str) and variant in VARIANTS:
-        sc.variant = variant  # first: the DOF vectors and tables below follow it
+    if "variant" in model:  # first: the DOF vectors and tables below follow it
+        _check_type("[model] variant", model["variant"], (str,))
+        _assign(sc, "model", "variant", model["variant"], "[model] variant")
     for table, content in data.items():
         if not isinstance(table, str) or (table not in _SCHEMA and table not in _FREE_TABLES):
             allowed = ", ".join(sorted([*_SCHEMA, *_FREE_TABLES]))
@@ -317,6 +347,12 @@ def _assign(sc: Scenario, table: str, key: str, value: Any, where: str) -> None:
             sc.U0 = _vector(where, value, sc.dof_names)
     elif key == "dU0":
         sc.dU0 = _vector(where, value, sc.dof_names)
+    elif table == "nonlinear":
+        sc.nonlinear[key] = float(value) if not isinstance(value, bool) else value
+    elif key == "dynamics":
+        if value not in ("linear", "nonlinear"):
+            raise ConfigError(f"{where} is {_show(value)}; it must be 'linear' or 'nonlinear'")
+        sc.dynamics = value
     elif key == "variant":
         if value not in VARIANTS:
             raise ConfigError(f"{where} is {_show(value)}; it must be one of "
@@ -339,10 +375,12 @@ def _validate(sc: Scenario) -> None:
             seat = [k for k in getattr(sc, table) if k in SEAT_PARAMETER_NAMES]
             if seat:
                 raise ConfigError(f"[{table}] {seat[0]} belongs to the seated occupant; set "
-                                  "[model] variant = 'platform+seat' to have one")
+                                  "[model] variant = 'platform+seat' (or --variant "
+                                  "platform+seat) to have one")
         if "F_seat" in sc.loads:
             raise ConfigError("[loads] F_seat acts on the seated occupant; set [model] "
-                              "variant = 'platform+seat' to have one")
+                              "variant = 'platform+seat' (or --variant platform+seat) to "
+                              "have one")
     positive("[time] t_end_s", sc.t_end_s)
     positive("[time] dt_s", sc.dt_s)
     if not sc.t_end_s / sc.dt_s < 2**53:
@@ -417,11 +455,21 @@ def _validate(sc: Scenario) -> None:
                           "0 <= start < end (Hz)")
     # Values that need the model: checked now so that a run never starts on a bad file.
     sc.model()
-    from suspension.quantities import _parse
+    if sc.nonlinear and sc.dynamics != "nonlinear":
+        raise ConfigError("[nonlinear] sets the nonlinear model's elements; set [model] "
+                          "dynamics = 'nonlinear' to use them")
+    sc.transient_model()
+    if sc.dynamics == "nonlinear" and sc.part != "full":
+        raise ConfigError("[time] part = 'dynamic' has no meaning for the nonlinear model "
+                          "(no static/dynamic split); use part = 'full'")
+    from suspension.quantities import NONLINEAR_KINDS, _parse
 
     for q in sc.quantities:
         try:
             _parse(q, sc.dof_names)
+            if q.split(":")[0] in NONLINEAR_KINDS and sc.dynamics != "nonlinear":
+                raise ConfigError(f"{q!r} exists only for the nonlinear model; set [model] "
+                                  "dynamics = 'nonlinear'")
         except (SuspensionError, ValueError) as exc:
             raise ConfigError(f"[sensitivity] quantities: {exc}") from None
 

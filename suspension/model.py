@@ -73,8 +73,11 @@ def as_vector(
     if isinstance(value, Mapping):
         unknown = sorted(set(value) - set(names))
         if unknown:
+            hint = ("; it acts on the seated occupant of the variant 'platform+seat'"
+                    if unknown[0] in ("F_seat", "u_seat") else "")
             raise InputError(
                 f"{arg} has unknown component {unknown[0]!r}; allowed are {', '.join(names)}"
+                f"{hint}"
             )
         parts = [real_array(f"{arg}[{name!r}]", value.get(name, 0.0), InputError,
                             "a real number or a 1-D array of real numbers")

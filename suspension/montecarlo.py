@@ -532,7 +532,7 @@ def _finish(spec, state, levels, confidence, t_start, run, resumed_from) -> Mont
         "elapsed_s": round(time.perf_counter() - t_start, 3),
         "stop_rtol": "none" if stop_rtol is None else stop_rtol,
         "stopped_early": "yes" if state.n_done < spec.n_total else "no",
-        "resumed_from": int(resumed_from),
+        "resumed_from": int(resumed_from), "model_variant": model.mean.variant,
         **model.attrs(), **{f"analysis_{k}": v for k, v in analysis.describe().items()},
     })
 

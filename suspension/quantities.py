@@ -9,7 +9,13 @@ A quantity is named by a string, ``"KIND:ARGUMENT"``:
 ``frf:u_dd``                the whole curve ``|H(f)|`` (indices per frequency)
 ``frequency:1``             undamped natural frequency of mode 1..7 (8), Hz
 ``transient_peak:u_ss``     peak ``|U|`` of a DOF over the transient grid
+``airborne:dd``             time the tire of a corner is off the road, s (nonlinear)
+``stop_force:dd``           peak bump/rebound-stop force of a corner, N (nonlinear)
+``max_travel:dd``           largest strut travel from static of a corner, m (nonlinear)
 ==========================  =====================================================
+
+The last three exist only for the nonlinear model: they need
+``transient_kwargs={"model": "nonlinear", "elements": ...}``.
 
 or given as ``(name, function)`` with ``function(params) -> (n,)`` for a
 user-defined quantity of a batch of parameter samples.
@@ -30,7 +36,11 @@ from suspension.modal import modes
 from suspension.parameters import Parameters
 from suspension.transient import check_time_grid, transient
 
-KINDS = ("peak", "peak_frequency", "rms", "frf", "frequency", "transient_peak")
+KINDS = ("peak", "peak_frequency", "rms", "frf", "frequency", "transient_peak", "airborne",
+         "stop_force", "max_travel")
+#: The quantities only the nonlinear model has, by corner.
+NONLINEAR_KINDS = ("airborne", "stop_force", "max_travel")
+_CORNERS = ("dd", "di", "td", "ti")
 SCALAR_KINDS = ("peak", "peak_frequency", "rms", "frequency", "transient_peak")
 
 
@@ -50,8 +60,14 @@ def _parse(spec: Any, DOF_NAMES: tuple[str, ...] = DOF_NAMES) -> tuple[str, str,
         if not (arg.isascii() and arg.isdigit()) or not 1 <= int(arg) <= nd:
             raise InputError(f"quantity {spec!r}: the mode must be 1..{nd}")
         return spec, kind, int(arg) - 1
+    if kind in NONLINEAR_KINDS:
+        if arg not in _CORNERS:
+            raise InputError(f"quantity {spec!r}: {arg!r} is not a corner (dd, di, td, ti)")
+        return spec, kind, _CORNERS.index(arg)
     if arg not in DOF_NAMES:
-        raise InputError(f"quantity {spec!r}: {arg!r} is not a DOF ({', '.join(DOF_NAMES)})")
+        hint = "; it belongs to the variant 'platform+seat'" if arg == "u_seat" else ""
+        raise InputError(f"quantity {spec!r}: {arg!r} is not a DOF ({', '.join(DOF_NAMES)})"
+                         f"{hint}")
     return spec, kind, DOF_NAMES.index(arg)
 
 
@@ -129,6 +145,11 @@ class Quantities:
             raise InputError(f"band_hz is ({lo:g}, {hi:g}); it must lie inside the grid "
                              f"[{f[0]:g}, {f[-1]:g}] Hz")
         t = check_time_grid(np.linspace(0.0, 5.0, 5001) if self.t is None else self.t)[0]
+        if (any(k in NONLINEAR_KINDS for _, k, _ in parsed)
+                and self.transient_kwargs.get("model", "linear") != "nonlinear"):
+            raise InputError("airborne, stop_force and max_travel exist only for the "
+                             "nonlinear model: give transient_kwargs={'model': 'nonlinear', "
+                             "'elements': NonlinearElements(...)}")
         object.__setattr__(self, "freqs_hz", f)
         object.__setattr__(self, "t", t)
         object.__setattr__(self, "_parsed", parsed)
@@ -170,7 +191,8 @@ class Quantities:
                         else "m") if kind not in ("frequency", "user") else ""
             unit = {"peak": f"{dof_unit}{time}/{per}", "rms": f"{dof_unit}{time}/{per}",
                     "frf": f"{dof_unit}{time}/{per}", "peak_frequency": "Hz", "frequency": "Hz",
-                    "transient_peak": dof_unit, "user": ""}[kind]
+                    "transient_peak": dof_unit, "user": "", "airborne": "s",
+                    "stop_force": "N", "max_travel": "m"}[kind]
             out += [unit] * (self.freqs_hz.size if kind == "frf" else 1)
         return tuple(out)
 
@@ -210,9 +232,10 @@ class Quantities:
         if "frequency" in kinds:
             fn = modes(params, backend=backend).freqs_hz
             fn = fn if fn.ndim == 2 else fn[None]
-        if "transient_peak" in kinds:
-            U = transient(params, self.t, backend=backend, **self.transient_kwargs).U
-            U = U if U.ndim == 3 else U[None]
+        if kinds & {"transient_peak", *NONLINEAR_KINDS}:
+            tr = transient(params, self.t, backend=backend, **self.transient_kwargs)
+            U = tr.U if tr.U.ndim == 3 else tr.U[None]
+            history = tr.history
         f = self.freqs_hz
         lo, hi = self.band_hz
         band = (f >= lo) & (f <= hi)
@@ -230,6 +253,12 @@ class Quantities:
                 out[name] = fn[:, arg]
             elif kind == "transient_peak":
                 out[name] = np.abs(U[:, :, arg]).max(axis=1)
+            elif kind == "airborne":
+                out[name] = history.airborne_s[:, arg]
+            elif kind == "stop_force":
+                out[name] = history.peak_stop_force_N[:, arg]
+            elif kind == "max_travel":
+                out[name] = history.max_travel_m[:, arg]
             else:
                 value = np.asarray(arg(params), dtype=float)
                 if value.shape != (n,):

@@ -73,7 +73,22 @@ class TransientResult:
         if self.ddU is not None:
             data["ddU"] = (dims, self.ddU, {"long_name": "acceleration (m/s^2 or rad/s^2)"})
         data["U_static"] = (tuple(d for d in dims if d != "time"), self.U_static)
-        return xr.Dataset(data, coords=coords, attrs={"part": self.part})
+        attrs = {"part": self.part}
+        if self.history is not None:  # the nonlinear model's own quantities
+            lead = ("sample", "corner") if self.U.ndim == 3 else ("corner",)
+            pick = (lambda a: a) if self.U.ndim == 3 else (lambda a: a[0])
+            h = self.history
+            data["airborne_s"] = (lead, pick(h.airborne_s),
+                                  {"long_name": "time with the tire off the road", "units": "s"})
+            data["peak_stop_force_N"] = (lead, pick(h.peak_stop_force_N),
+                                         {"long_name": "peak bump or rebound stop force",
+                                          "units": "N"})
+            data["max_travel_m"] = (lead, pick(h.max_travel_m),
+                                    {"long_name": "largest strut travel from static",
+                                     "units": "m"})
+            coords["corner"] = ["dd", "di", "td", "ti"]
+            attrs.update(model="nonlinear", integration_steps=h.n_steps)
+        return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
 def check_time_grid(t: Any) -> tuple[np.ndarray, float]:

@@ -201,3 +201,28 @@ def test_uncertain_bars_and_seat_through_the_engine():
     expected = np.mean(np.sqrt(ks / mean.M_seat)) / (2 * np.pi)
     se = r1.std[0, seat] / np.sqrt(r1.n_samples)
     assert abs(r1.mean[0, seat] - expected) < 4 * se + 0.02 * expected
+
+
+def test_checkpoints_of_the_platform_keep_their_fingerprint():
+    """A run without bars records the same settings as before the bars existed (its
+    checkpoints resume); a bar is a different run."""
+    from suspension.blocks import RunSpec
+    from suspension.checkpoint import fingerprint
+
+    def fp(mean):
+        return fingerprint(RunSpec(ProbabilisticModel.paper(0.05, mean=mean),
+                                   s.ModalAnalysis(), 1, "mc", 10, "numpy", 256, False))
+
+    assert "K_arb" not in fp(Parameters.paper())
+    assert fp(Parameters.paper().replace(K_arb_d=1e5)) != fp(Parameters.paper())
+
+
+def test_scenario_variant_is_read_before_the_tables_that_follow_it():
+    from suspension import config
+
+    with pytest.raises(s.ConfigError, match=r"\[model\] variant is 'platform\+seats'"):
+        config.parse({"initial": {"U0": [0.0] * 8}, "model": {"variant": "platform+seats"}})
+    sc = config.parse({"initial": {"U0": [0.0] * 8}, "model": {"variant": "platform+seat"}})
+    assert sc.params().has_seat and len(sc.U0) == 8
+    with pytest.raises(s.ConfigError, match=r"--variant platform\+seat"):
+        config.parse({"parameters": {"M_seat": 80.0}})
