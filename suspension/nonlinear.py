@@ -26,8 +26,9 @@ becomes a logistic ramp), with widths given in :class:`NonlinearElements`.
 
 The integrator is the Dormand-Prince 5(4) pair with its continuous extension (the
 coefficients of SciPy's ``RK45``, checked against it in the tests) over the whole batch
-at once: one step size for all samples, controlled by the *largest* error of any
-sample, so no sample is integrated less accurately than asked.
+at once, each sample with its own time and step size, accepted or rejected on its own
+error: no sample is integrated less accurately than asked, and a tire landing in one
+sample does not shorten the steps of the others.
 """
 
 from __future__ import annotations
@@ -250,15 +251,23 @@ class _Inputs:
             return np.broadcast_to(np.asarray(value)[..., None, :], (self.n, 1, 4))
 
         self.Z, self.dZ = series(zs, Z), series(dzs, dZ)
+        #: The longest step that still sees every feature of the inputs: a road given
+        #: on the grid is piecewise linear between its points.
+        self.max_step = float(t[1] - t[0]) if (zs or dzs) else math.inf
 
-    def at(self, time: float) -> list:
+    def at(self, time) -> list:
+        """The inputs at ``time``: one time for all samples, or one per sample ``(n,)``."""
+        time = np.asarray(time, dtype=float)
+
         def interp(S):
             if S.shape[1] == 1:
                 return S[:, 0]
-            k = min(max(int(np.searchsorted(self.t, time, side="right")) - 1, 0),
-                    self.t.size - 2)
+            k = np.clip(np.searchsorted(self.t, time, side="right") - 1, 0, self.t.size - 2)
             w = (time - self.t[k]) / (self.t[k + 1] - self.t[k])
-            return S[:, k] * (1 - w) + S[:, k + 1] * w
+            if time.ndim == 0:
+                return S[:, k] * (1 - w) + S[:, k + 1] * w
+            rows = np.arange(S.shape[0])
+            return S[rows, k] * (1 - w)[:, None] + S[rows, k + 1] * w[:, None]
         z, dz = interp(self.Z), interp(self.dZ)
         return [*self.loads.T, *z.T, *dz.T]
 
@@ -276,7 +285,7 @@ class NonlinearHistory:
     max_travel_m : ndarray (n, 4)
         Largest strut travel from the static compression, m.
     n_steps : int
-        Accepted integration steps.
+        Accepted integration steps of the sample that needed the most.
     """
 
     airborne_s: np.ndarray
@@ -323,6 +332,11 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
               derivatives: bool = False) -> tuple[np.ndarray, NonlinearHistory]:
     """Integrate the nonlinear model of every sample over the uniform grid ``t``.
 
+    Every sample keeps its own time and step size (a landing in one sample does not
+    shorten the steps of the others); each iteration advances all unfinished samples
+    by one Dormand-Prince attempt in one batched evaluation per stage, and accepts or
+    rejects each sample's step on its own error.
+
     Parameters
     ----------
     x0 : ndarray (n, 2d)
@@ -351,7 +365,7 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
     rtol, atol = float(rtol), float(atol)
     x_ref = np.concatenate([static, zero], axis=1)
 
-    def rhs(time: float, x: np.ndarray, details: bool = False):
+    def rhs(time, x: np.ndarray, details: bool = False):
         out = model.accelerations(x[:, :d], x[:, d:], inputs.at(time), details)
         acc = out[0] if details else out
         dx = np.concatenate([x[:, d:], acc], axis=1)
@@ -362,70 +376,92 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
     x = np.array(x0, dtype=float, copy=True)
     k1, D, stop = rhs(t[0], x, True)
     Y[:, 0, :2 * d] = x
-    if derivatives:
-        Y[:, 0, 2 * d:] = k1[:, d:]
     airborne = np.zeros((n, 4))
     peak_stop = np.abs(stop)
     travel = np.abs(D[:, :4] - model.static_strut)
     tire_prev = D[:, 4:8]
-    t_now, t_end = float(t[0]), float(t[-1])
-    dt_out = (t_end - t_now) / (t.size - 1)
-    h = min(dt_out, 1e-3)
-    k_out = 1
-    steps = 0
+    t_end = float(t[-1])
+    dt_out = (t_end - float(t[0])) / (t.size - 1)
+    eps = 1e-12 * max(1.0, abs(t_end))
+    h_max = min(inputs.max_step, 0.1 * (t_end - float(t[0])))
+    t_now = np.full(n, float(t[0]))
+    h = np.full(n, min(dt_out, 1e-3))
+    k_out = np.ones(n, dtype=np.int64)
+    steps = np.zeros(n, dtype=np.int64)
     K = np.empty((7,) + x.shape)
-    while t_now < t_end - 1e-12 * max(1.0, abs(t_end)):
-        h = min(h, t_end - t_now)
+    rows_n = np.arange(n)
+    while True:
+        active = t_now < t_end - eps
+        if not active.any():
+            break
+        h = np.minimum(h, h_max)
+        hh = np.where(active, np.minimum(h, t_end - t_now), 0.0)  # finished: null steps
         K[0] = k1
         for s in range(1, 6):
-            K[s] = rhs(t_now + _C[s] * h, x + h * np.tensordot(_A[s], K[:s], axes=1))
-        x_new = x + h * np.tensordot(_B, K[:6], axes=1)
-        k_new, D, stop = rhs(t_now + h, x_new, True)
+            K[s] = rhs(t_now + _C[s] * hh, x + hh[:, None] * np.tensordot(_A[s], K[:s], axes=1))
+        x_new = x + hh[:, None] * np.tensordot(_B, K[:6], axes=1)
+        k_new, D, stop = rhs(t_now + hh, x_new, True)
         K[6] = k_new
-        err = h * np.tensordot(_E, K, axes=1)
+        err = hh[:, None] * np.tensordot(_E, K, axes=1)
         scale = atol + rtol * np.maximum(np.abs(x - x_ref), np.abs(x_new - x_ref))
-        err_norm = float(np.max(np.sqrt(np.mean((err / scale) ** 2, axis=1))))
-        if not np.isfinite(err_norm):
-            raise ParameterError("the nonlinear integration diverged (a non-finite state); "
-                                 "look at the initial state, the loads and the elements")
-        if err_norm > 1.0:
-            h *= max(0.2, 0.9 * err_norm ** -0.2)
-            if h < 1e-12 * max(1.0, t_end):
-                raise ParameterError(f"the nonlinear integration's step fell below "
-                                     f"{h:.3g} s at t = {t_now:.6g} s")
-            continue
-        # dense output at the grid times inside (t_now, t_now + h]
-        t_new = t_now + h
-        Q = np.tensordot(_P.T, K, axes=([1], [0]))  # (4, n, 2d)
-        while k_out < t.size and t[k_out] <= t_new + 1e-12 * dt_out:
-            sigma = (t[k_out] - t_now) / h
-            powers = np.array([sigma ** (i + 1) for i in range(4)])
-            Y[:, k_out, :2 * d] = x + h * np.tensordot(powers, Q, axes=1)
-            k_out += 1
-        # detection: tire contact lost and regained, stops, travel (at step ends;
-        # the airborne share of a step from the linear interpolation of the tire's
-        # compression across it)
-        tire = D[:, 4:8]
-        a, b = tire_prev, tire
-        both = (a <= 0) & (b <= 0)
-        cross = (a > 0) != (b > 0)
-        frac = np.where(cross, np.where(b <= 0, b / np.where(b - a == 0, 1, b - a),
-                                        a / np.where(a - b == 0, 1, a - b)), 0.0)
-        frac = np.clip(np.abs(frac), 0.0, 1.0)
-        airborne += h * np.where(both, 1.0, np.where(cross, frac, 0.0))
-        tire_prev = tire
-        peak_stop = np.maximum(peak_stop, np.abs(stop))
-        travel = np.maximum(travel, np.abs(D[:, :4] - model.static_strut))
-        x, k1, t_now = x_new, k_new, t_new
-        steps += 1
-        h *= min(5.0, max(0.2, 0.9 * max(err_norm, 1e-10) ** -0.2))
-    if k_out < t.size:  # the last grid time, exactly
-        Y[:, k_out:, :2 * d] = x[:, None, :]
+        err_norm = np.sqrt(np.mean((err / scale) ** 2, axis=1))
+        if not np.all(np.isfinite(err_norm[active])):
+            i = int(np.argmax(~np.isfinite(err_norm) & active))
+            where = "" if params.n_samples is None else f" in sample {i}"
+            raise ParameterError(f"the nonlinear integration diverged{where} (a non-finite "
+                                 "state); look at the initial state, the loads and the elements")
+        ok = active & (err_norm <= 1.0)
+        bad = active & ~ok
+        h = np.where(bad, h * np.maximum(0.2, 0.9 * np.maximum(err_norm, 1e-10) ** -0.2), h)
+        if np.any(bad & (h < 1e-12 * max(1.0, t_end))):
+            i = int(np.argmax(bad & (h < 1e-12 * max(1.0, t_end))))
+            raise ParameterError(f"the nonlinear integration's step fell below {h[i]:.3g} s "
+                                 f"at t = {t_now[i]:.6g} s (sample {i})")
+        if ok.any():
+            t_new = t_now + hh
+            Q = np.tensordot(_P.T, K, axes=([1], [0]))  # (4, n, 2d)
+            # dense output at the grid times inside (t_now, t_new] of the accepted samples
+            pending = ok & (k_out < t.size)
+            pending[pending] = t[k_out[pending]] <= t_new[pending] + 1e-12 * dt_out
+            while pending.any():
+                i = rows_n[pending]
+                sigma = (t[k_out[i]] - t_now[i]) / hh[i]
+                powers = np.stack([sigma ** (j + 1) for j in range(4)])  # (4, m)
+                Y[i, k_out[i], :2 * d] = x[i] + hh[i, None] * np.einsum(
+                    "jm,jmc->mc", powers, Q[:, i])
+                k_out[i] += 1
+                pending[i] = (k_out[i] < t.size)
+                pending[i[pending[i]]] = (t[k_out[i[pending[i]]]]
+                                          <= t_new[i[pending[i]]] + 1e-12 * dt_out)
+            # detection: contact lost and regained (the airborne share of a step from
+            # the linear interpolation of the tire's compression across it), stops, travel
+            tire = D[:, 4:8]
+            a, b = tire_prev, tire
+            both = (a <= 0) & (b <= 0)
+            cross = (a > 0) != (b > 0)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                frac = np.where(b <= 0, b / (b - a), a / (a - b))
+            frac = np.where(cross, np.clip(np.nan_to_num(frac), 0.0, 1.0), 0.0)
+            share = np.where(both, 1.0, frac)
+            airborne += np.where(ok[:, None], hh[:, None] * share, 0.0)
+            tire_prev = np.where(ok[:, None], tire, tire_prev)
+            peak_stop = np.where(ok[:, None], np.maximum(peak_stop, np.abs(stop)), peak_stop)
+            travel = np.where(ok[:, None], np.maximum(travel, np.abs(D[:, :4] - model.static_strut)),
+                              travel)
+            x = np.where(ok[:, None], x_new, x)
+            k1 = np.where(ok[:, None], k_new, k1)
+            t_now = np.where(ok, t_new, t_now)
+            steps += ok
+            grow = np.minimum(5.0, np.maximum(0.2, 0.9 * np.maximum(err_norm, 1e-10) ** -0.2))
+            h = np.where(ok, h * grow, h)
+    left = k_out < t.size  # the last grid time, exactly at the end
+    for i in rows_n[left]:
+        Y[i, k_out[i]:, :2 * d] = x[i]
     if derivatives:
-        for k in range(1, t.size):
+        for k in range(t.size):
             Y[:, k, 2 * d:] = rhs(t[k], Y[:, k, :2 * d])[:, d:]
     return Y, NonlinearHistory(airborne_s=airborne, peak_stop_force_N=peak_stop,
-                               max_travel_m=travel, n_steps=steps)
+                               max_travel_m=travel, n_steps=int(steps.max()))
 
 
 def casadi_rhs(params: Parameters, elements: NonlinearElements = NonlinearElements()):

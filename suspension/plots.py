@@ -160,6 +160,29 @@ def band_overlay(results: dict, dof: str, title: str, output: str = "displacemen
     return fig
 
 
+def linearity_sweep(panels: Sequence[dict], level: float = 0.01):
+    """Where the linear model stops being enough: the linear/nonlinear difference
+    (relative to the nonlinear peak) against the amplitude of each case, one panel per
+    sweep (``{"title", "xlabel", "curves": {label: (amplitudes, differences)},
+    "thresholds": {label: amplitude or None}}``)."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, len(panels), figsize=(6 * len(panels), 4.2), squeeze=False)
+    for ax, panel in zip(axes[0], panels):
+        for j, (label, (a, d)) in enumerate(panel["curves"].items()):
+            ax.loglog(a, 100 * np.asarray(d), "o-", color=f"C{j}", label=label)
+            thr = panel["thresholds"].get(label)
+            if thr is not None:
+                ax.axvline(thr, color=f"C{j}", ls=":", lw=1)
+        ax.axhline(100 * level, color="k", ls="--", lw=0.8, label=f"{100 * level:g} % of peak")
+        ax.set_xlabel(panel["xlabel"])
+        ax.set_ylabel("max |nonlinear - linear| / peak (%)")
+        ax.set_title(panel["title"], fontsize=10)
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
 def transient_band(result, dofs: Sequence[str], title: str):
     """Mean, nominal and band of a transient Monte Carlo study."""
     plt = _pyplot()

@@ -43,11 +43,12 @@ T_END_S, DT_S = 5.0, 1e-3
 _FIGURES = ("fig2_multibody", "fig3_convergence", "fig4_histograms", "fig5_frf_front",
             "fig6_frf_plate", "fig7a_frf_front", "fig8a_frf_plate", "fig7b_frf_front",
             "fig8b_frf_plate", "sensitivity_bars", "sensitivity_vs_frequency",
-            "ride_measures", "ride_tradeoff", "antiroll_roll_frf")
+            "ride_measures", "ride_tradeoff", "antiroll_roll_frf", "nonlinear_threshold")
 _RESULTS = ("fig2_release.nc", "frf_delta_0.05.nc", "frf_high_damping_uncertainty_a.nc",
             "frf_high_damping_uncertainty_b.nc", "transient_release_delta_0.05.nc",
             "sobol_indices.nc", "ride_delta_0.05.nc", "ride_tradeoff.nc", "ride_sobol.nc",
-            "antiroll_roll_frf.nc", "antiroll_modes.nc", "occupant_ride.nc")
+            "antiroll_roll_frf.nc", "antiroll_modes.nc", "occupant_ride.nc",
+            "nonlinear_sweep.nc")
 #: The road of the ride section, and the damper sweep of its trade-off figure.
 RIDE_ROAD, RIDE_SPEED_MPS = "C", 20.0
 DAMPER_SCALES = (0.25, 0.35, 0.5, 0.7, 1.0, 1.4, 2.0, 2.8, 4.0)
@@ -201,6 +202,7 @@ def _study(target: OutputDirectory, n: int, seed: int, progress, log, t_start: f
         ("sensitivity (Sobol', 18432 runs; AD)", _sensitivity_step),
         (f"ride (Monte Carlo x {1 + len(DAMPER_SCALES)}, Sobol')", _ride_step),
         ("anti-roll bar and occupant (Monte Carlo x 5)", _bar_and_seat_section),
+        ("nonlinear platform (amplitude sweeps)", _nonlinear_section),
     ]
     lines: list[str] = []
     timings: dict[str, float] = {}
@@ -708,6 +710,138 @@ def _bar_and_seat_section(ctx: _Study) -> list[str]:
               f"occupant, who feels {more(a_seat, a_cg)} the CG. The "
               "occupant's a_w checks against a hand-built spectral computation in "
               "`tests/test_variants.py`.", ""]
+    return lines
+
+
+#: The amplitude sweeps of the nonlinear section: release angles (rad) and bump heights (m).
+RELEASE_ANGLES = tuple(np.geomspace(0.005, 0.3, 8))
+BUMP_HEIGHTS_M = tuple(np.geomspace(0.01, 0.2, 8))
+BUMP_LENGTH_M, BUMP_SPEED_MPS = 0.5, 10.0
+
+
+def _crossing(amplitudes, differences, level: float = 0.01) -> float | None:
+    """The amplitude where the difference first reaches ``level`` (log-log
+    interpolation), or None when it never does (or does from the smallest one)."""
+    a, d = np.log(np.asarray(amplitudes)), np.asarray(differences)
+    above = np.flatnonzero(d >= level)
+    if above.size == 0 or above[0] == 0:
+        return None
+    k = above[0]
+    w = (np.log(level) - np.log(d[k - 1])) / (np.log(d[k]) - np.log(d[k - 1]))
+    return float(np.exp(a[k - 1] + w * (a[k] - a[k - 1])))
+
+
+def _relative_gap(nl, lin) -> np.ndarray:
+    """Per case, the largest difference of the motions about each model's own static
+    state, relative to the nonlinear motion's peak, over DOFs: ``(n,)``."""
+    d_nl = nl.U - nl.U_static[:, None]
+    d_lin = lin.U - lin.U_static[:, None]
+    peak = np.abs(d_nl).max(axis=1)  # (n, d)
+    # a DOF that hardly moves (the roll of a symmetric case) is measured against the
+    # largest motion of its kind (translations, rotations), not against itself
+    kinds = [slice(0, 5), slice(5, 7)] + ([slice(7, 8)] if peak.shape[1] > 7 else [])
+    floor = np.empty_like(peak)
+    for k in kinds:
+        floor[:, k] = 1e-3 * peak[:, k].max(axis=1, keepdims=True)
+    return (np.abs(d_nl - d_lin).max(axis=1) / np.maximum(peak, floor)).max(axis=1)
+
+
+def _nonlinear_section(ctx: _Study) -> list[str]:
+    """Where the linear model stops being enough: releases of growing roll and pitch,
+    and road bumps of growing height (with lift-off and bump stops), each solved by
+    the linear and the nonlinear model."""
+    import xarray as xr
+
+    from suspension.nonlinear import NonlinearElements
+
+    target = ctx.target
+    t = np.linspace(0.0, 3.0, 1501)
+    angles = np.array(RELEASE_ANGLES)
+    direction = np.array([0, 0, 0, 0, 0, 1.0, 0.5])  # roll A, pitch A / 2
+    cases = {"the paper's platform (static pitch 0.056 rad)": Parameters.paper(),
+             "balanced (e_d = e_t = 1 m, no static angle)": Parameters.paper().replace(
+                 e_d=1.0, e_t=1.0)}
+    release, thresholds = {}, {}
+    for label, p in cases.items():
+        ps = p.replace(M_s=np.full(angles.size, p.M_s))
+        nl_static = transient(ps, t[:2], U0="static", model="nonlinear").U_static
+        lin_static = transient(ps, t[:2], U0="static").U_static
+        nl = transient(ps, t, U0=nl_static + angles[:, None] * direction, model="nonlinear",
+                       rtol=1e-9)
+        lin = transient(ps, t, U0=lin_static + angles[:, None] * direction)
+        release[label] = _relative_gap(nl, lin)
+        thresholds[label] = _crossing(angles, release[label])
+    # a half-cosine bump under the left wheels (the rear one a wheelbase later)
+    p = Parameters.paper()
+    heights = np.array(BUMP_HEIGHTS_M)
+    ps = p.replace(M_s=np.full(heights.size, p.M_s))
+    z = np.zeros((heights.size, t.size, 4))
+    for k, c in enumerate(CORNERS):
+        if c[1] == "i":
+            x = p.e_d if c[0] == "d" else -p.e_t
+            s_ = BUMP_SPEED_MPS * t - (p.e_d - x) - 1.0  # 1 m ahead of the front wheels
+            inside = (s_ > 0) & (s_ < BUMP_LENGTH_M)
+            z[:, :, k] = heights[:, None] * np.where(
+                inside, 0.5 * (1 - np.cos(2 * np.pi * s_ / BUMP_LENGTH_M)), 0.0)[None]
+    elements = NonlinearElements(tire_lift_off=True, bump_clearance_m=0.06,
+                                 stop_stiffness_N_per_m=2e5, stop_cubic_N_per_m3=5e7)
+    nl = transient(ps, t, U0="static", z0=z, model="nonlinear", elements=elements, rtol=1e-8)
+    lin = transient(ps, t, U0="static", z0=z)
+    bump = _relative_gap(nl, lin)
+    bump_threshold = _crossing(heights, bump)
+    labels = list(cases)
+    _figure(target, plots.linearity_sweep([
+        {"title": "Release from static, roll A and pitch A/2", "xlabel": "A (rad)",
+         "curves": {lab: (angles, release[lab]) for lab in labels}, "thresholds": thresholds},
+        {"title": f"Half-cosine bump under the left wheels, {BUMP_LENGTH_M:g} m long, "
+                  f"{BUMP_SPEED_MPS:g} m/s", "xlabel": "bump height (m)",
+         "curves": {"paper's platform, lift-off and bump stops": (heights, bump)},
+         "thresholds": {"paper's platform, lift-off and bump stops": bump_threshold}},
+    ]), "nonlinear_threshold")
+    _netcdf(target, xr.Dataset(
+        {"release_gap_paper": (("angle",), release[labels[0]]),
+         "release_gap_balanced": (("angle",), release[labels[1]]),
+         "bump_gap": (("height",), bump),
+         "bump_airborne_s": (("height", "corner"), nl.history.airborne_s),
+         "bump_peak_stop_force_N": (("height", "corner"), nl.history.peak_stop_force_N)},
+        coords={"angle": angles, "height": heights, "corner": list(CORNERS)},
+        attrs={"gap": "max over time and DOFs of |nonlinear - linear| (motions about each "
+                      "model's static state) / peak of the nonlinear motion",
+               "bump_elements": repr(elements.describe())}), "nonlinear_sweep.nc")
+
+    def thr(v):
+        return "never (the gap is above 1 % from the smallest amplitude)" if v is None else f"{v:.3g}"
+
+    floor = release[labels[0]][0]
+    lines = ["## Where the linear model stops being enough (beyond the paper)", "",
+             "The nonlinear platform (`transient(..., model=\"nonlinear\")`: the derivation's "
+             "equations before linearisation, finite roll and pitch, gyroscopic terms, "
+             "I_zz = I_xx + I_yy) against Eq. (1), for growing amplitudes; the gap is the "
+             "largest difference of the motions about each model's own static state, "
+             "relative to the nonlinear motion's peak, over 3 s and all DOFs.", "",
+             "| release amplitude A (rad) | " + " | ".join(labels) + " |",
+             "|---|---|---|"]
+    for j, a in enumerate(angles):
+        lines.append(f"| {a:.3g} | " + " | ".join(f"{100 * release[lab][j]:.2f} %"
+                                                  for lab in labels) + " |")
+    lines += ["", f"1 % of the peak is reached at A = {thr(thresholds[labels[1]])} rad for the "
+              f"balanced platform. The paper's platform is {100 * floor:.1f} % off even for "
+              "the smallest release: it rests pitched by 0.056 rad (e_d = 0.8 m, e_t = 1.2 m, "
+              "equal springs), and Eq. (1) linearises about zero angles, not about that "
+              "state; its gap reaches 2 % at A = "
+              f"{_crossing(angles, release[labels[0]], 0.02) or float('nan'):.3g} rad.", "",
+              f"Road bumps (tire lift-off, bump stops 6 cm from static with 2e5 N/m and "
+              f"5e7 N/m^3):", "",
+              "| bump height (m) | gap | longest time off the road (s) | peak stop force (N) |",
+              "|---|---|---|---|"]
+    for j, hgt in enumerate(heights):
+        lines.append(f"| {hgt:.3g} | {100 * bump[j]:.2f} % | "
+                     f"{nl.history.airborne_s[j].max():.4f} | "
+                     f"{nl.history.peak_stop_force_N[j].max():.4g} |")
+    lines += ["", f"The gap reaches 1 % at a bump of {thr(bump_threshold)} m: a tire whose "
+              "damper would have to pull (it unloads before it leaves the road) is the first "
+              "nonlinearity a bump meets, then lift-off, then the stops.", "",
+              "![linear against nonlinear](figures/nonlinear_threshold.png)", ""]
     return lines
 
 

@@ -39,7 +39,7 @@ def test_paper_study_small(tmp_path):
     report = (study / "report.md").read_text()
     for fig in ("fig2_multibody", "fig3_convergence", "fig4_histograms", "fig5_frf_front",
                 "fig6_frf_plate", "fig7a_frf_front", "fig7b_frf_front", "fig8a_frf_plate",
-                "fig8b_frf_plate", "antiroll_roll_frf"):
+                "fig8b_frf_plate", "antiroll_roll_frf", "nonlinear_threshold"):
         assert (study / "figures" / f"{fig}.png").stat().st_size > 10_000
         assert (study / "figures" / f"{fig}.pdf").exists()
         assert f"figures/{fig}.png" in report
@@ -51,6 +51,9 @@ def test_paper_study_small(tmp_path):
     assert len(rows) == 2  # the bar cuts the static roll and raises the roll frequency
     assert float(rows[1][1]) < float(rows[0][1]) and float(rows[1][2]) > float(rows[0][2])
     assert "| the occupant (u_seat) |" in report and "| the plate's CG |" in report
+    # the balanced platform's linear model holds to 1 % up to about 0.1 rad
+    found = re.search(r"1 % of the peak is reached at A = ([0-9.]+) rad", report)
+    assert found and 0.05 < float(found.group(1)) < 0.2
     from test_study import check_tables
 
     assert check_tables(report) >= 15  # every table renders
