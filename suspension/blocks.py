@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from suspension.analyses import Analysis, response_of
+from suspension.nonparametric import realise
 from suspension.statistics import StreamingStats, _histogram
 from suspension.stochastic import BLOCK, ProbabilisticModel
 
@@ -52,7 +53,8 @@ class RunSpec:
 def evaluate(spec: RunSpec, first: int, last: int):
     start, stop = first * BLOCK, min(last * BLOCK, spec.n_total)
     values = spec.model.sample_values(start, stop, spec.seed, spec.sampler, spec.n_total)
-    response, raw = response_of(spec.analysis, spec.model.parameters(values), spec.backend)
+    samples = realise(spec.model, values, start, stop, spec.seed)
+    response, raw = response_of(spec.analysis, samples, spec.backend)
     return start, values, response, raw, spec.analysis.energy(response)
 
 

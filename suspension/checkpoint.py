@@ -55,6 +55,9 @@ def fingerprint(spec: RunSpec, stop_rtol: float | None = None) -> str:
         "kind": spec.analysis.kind, "points_sha256": points_digest(spec.analysis),
         "components": list(spec.analysis.components),
         "stop_rtol": None if stop_rtol is None else float(stop_rtol),
+        # the matrices' dispersions of a nonparametric model (absent otherwise, so the
+        # parametric checkpoints keep their fingerprints)
+        **({"nonparametric": spec.model.settings()} if hasattr(spec.model, "settings") else {}),
     }, sort_keys=True)
 
 

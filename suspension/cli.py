@@ -251,7 +251,7 @@ def _cmd_frf(args: argparse.Namespace) -> int:
 def _cmd_mc(args: argparse.Namespace) -> int:
     sc = _scenario(args)
     model = sc.model(default_paper_delta=0.05)  # nothing declared: the paper's first study
-    if not model.variables:
+    if not model.variables and not sc.nonparametric:
         raise ConfigError("[dispersions] makes every variable deterministic (all delta = 0)")
     if sc.analysis == "frf":
         load, road = sc.frf_inputs()

@@ -66,6 +66,11 @@ Every table and key is optional; anything not given takes the paper's value::
     seat_xy_m = [0.0, 0.0]   # seat on the plate, from the CG (x forward, y left)
     rattle_space_m = 0.08    # optional: suspension working space, m
 
+    [nonparametric]     # Soize's random matrices (SE+) around the mean model, or around
+    delta_K = 0.2       # each sample of [dispersions] (the generalised model); each
+    delta_M = 0.0       # in [0, sqrt((n+1)/(n+5))) = [0, 0.816) for the platform
+    delta_R = 0.0
+
     [monte_carlo]
     analysis = "frf"    # "frf", "transient", "modal" or "ride" ([comfort] road)
     samples = 1000
@@ -103,6 +108,7 @@ _NUMBER = (int, float)
 
 _SCHEMA: dict[str, dict[str, tuple]] = {
     "model": {"variant": (str,), "dynamics": (str,)},
+    "nonparametric": {"delta_M": (_NUMBER,), "delta_R": (_NUMBER,), "delta_K": (_NUMBER,)},
     "nonlinear": {"tire_lift_off": (bool,), "bump_clearance_m": (_NUMBER,),
                   "rebound_clearance_m": (_NUMBER,), "stop_stiffness_N_per_m": (_NUMBER,),
                   "stop_cubic_N_per_m3": (_NUMBER,), "compression_damping": (_NUMBER,),
@@ -132,6 +138,7 @@ class Scenario:
     variant: str = "platform"
     dynamics: str = "linear"
     nonlinear: dict[str, Any] = field(default_factory=dict)
+    nonparametric: dict[str, float] = field(default_factory=dict)
     parameters: dict[str, float] = field(default_factory=dict)
     dispersions: dict[str, float] = field(default_factory=dict)
     loads: dict[str, float] = field(default_factory=dict)
@@ -201,12 +208,21 @@ class Scenario:
         """The probabilistic model of ``[dispersions]``; when the table declares
         nothing and ``default_paper_delta`` is given, that delta on the paper's 16."""
         d = dict(self.dispersions)
-        if not d and default_paper_delta is not None:
+        if not d and default_paper_delta is not None and not self.nonparametric:
             d = {"paper": default_paper_delta}
         paper = d.pop("paper", None)
         full = {v: paper for v in PAPER_VARIABLES} if paper is not None else {}
         full.update(d)
         try:
+            if self.nonparametric:
+                from suspension.nonparametric import NonparametricModel
+
+                try:
+                    return NonparametricModel(self.params(), full, **self.nonparametric)
+                except SuspensionError as exc:
+                    if "delta_" in str(exc) or "positive definite" in str(exc):
+                        raise ConfigError(f"[nonparametric]: {exc}") from None
+                    raise
             return ProbabilisticModel(self.params(), full)
         except SuspensionError as exc:
             raise ConfigError(f"[dispersions]: {exc}") from None
@@ -347,6 +363,8 @@ def _assign(sc: Scenario, table: str, key: str, value: Any, where: str) -> None:
             sc.U0 = _vector(where, value, sc.dof_names)
     elif key == "dU0":
         sc.dU0 = _vector(where, value, sc.dof_names)
+    elif table == "nonparametric":
+        sc.nonparametric[key] = float(value)
     elif table == "nonlinear":
         sc.nonlinear[key] = float(value) if not isinstance(value, bool) else value
     elif key == "dynamics":

@@ -111,7 +111,8 @@ def _label(fraction: np.ndarray, shape: np.ndarray) -> str:
 
 
 def _pair(lam: np.ndarray, disp: np.ndarray, shapes: np.ndarray, mdiag: np.ndarray) -> dict:
-    """Pair damped eigenvalues with undamped modes by shape (MAC, optimal assignment).
+    """Pair damped eigenvalues with undamped modes by shape (MAC, optimal assignment;
+    ``mdiag`` the mass matrices ``(n, d, d)``).
 
     Candidates are the eigenvalues with Im >= 0 (one of each conjugate pair,
     every real one); an overdamped mode is described by the two real
@@ -127,7 +128,7 @@ def _pair(lam: np.ndarray, disp: np.ndarray, shapes: np.ndarray, mdiag: np.ndarr
         real = np.abs(li.imag) <= 1e-9 * np.maximum(np.abs(li), 1e-300)
         cand = np.flatnonzero((li.imag > 0) | real)
         psi = disp[i][:, cand]  # (d, c)
-        Mpsi = mdiag[i][:, None] * psi
+        Mpsi = mdiag[i] @ psi
         mac = np.abs(shapes[i].T @ Mpsi) ** 2 / np.real(np.sum(np.conj(psi) * Mpsi, axis=0))[None]
         rows, cols = linear_sum_assignment(-mac)
         used = set(cand[cols])
@@ -181,15 +182,23 @@ def modes(params: Parameters, backend: str = "numpy") -> ModalResult:
     check_conditioning(params, M, K, R)
     scalar = params.n_samples is None
     M, R, K = (a if a.ndim == 3 else a[None] for a in (M, R, K))
-    # M is diagonal (Eq. 2): scale to a symmetric standard eigenproblem.
-    m_isqrt = 1.0 / np.sqrt(np.diagonal(M, axis1=1, axis2=2))
-    S = K * m_isqrt[:, :, None] * m_isqrt[:, None, :]
-    w2, V = np.linalg.eigh(S)
-    shapes = V * m_isqrt[:, :, None]
+    diagonal = np.all(M == np.diagonal(M, axis1=1, axis2=2)[:, :, None] * np.eye(M.shape[-1]))
+    if diagonal:  # M is diagonal (Eq. 2): scale to a symmetric standard eigenproblem
+        m_isqrt = 1.0 / np.sqrt(np.diagonal(M, axis1=1, axis2=2))
+        S = K * m_isqrt[:, :, None] * m_isqrt[:, None, :]
+        w2, V = np.linalg.eigh(S)
+        shapes = V * m_isqrt[:, :, None]
+    else:  # a full M (sampled matrices): through its Cholesky factor M = C C^T
+        C = np.linalg.cholesky(M)
+        Ci = np.linalg.inv(C)
+        w2, V = np.linalg.eigh(Ci @ K @ np.swapaxes(Ci, 1, 2))
+        shapes = np.swapaxes(Ci, 1, 2) @ V
     idx = np.argmax(np.abs(shapes), axis=1)
     sign = np.sign(np.take_along_axis(shapes, idx[:, None, :], axis=1))
     shapes = shapes * sign
-    fractions = np.diagonal(M, axis1=1, axis2=2)[:, :, None] * shapes**2
+    # kinetic-energy shares phi_i (M phi)_i (columns sum to 1): M_ii phi_i^2 for diagonal M
+    fractions = (np.diagonal(M, axis1=1, axis2=2)[:, :, None] * shapes**2 if diagonal
+                 else shapes * (M @ shapes))
     freqs = np.sqrt(np.clip(w2, 0.0, None)) / (2 * np.pi)
     labels = np.array(
         [[_label(fractions[i, :, j], shapes[i, :, j]) for j in range(M.shape[-1])]
@@ -197,7 +206,7 @@ def modes(params: Parameters, backend: str = "numpy") -> ModalResult:
     )
     A, _ = state_matrices(M, R, K)
     lam, vec = np.linalg.eig(A)
-    paired = _pair(lam, vec[:, :M.shape[-1], :], shapes, np.diagonal(M, axis1=1, axis2=2))
+    paired = _pair(lam, vec[:, :M.shape[-1], :], shapes, M)
     order = np.lexsort((-lam.imag, np.abs(lam)), axis=-1)
     lam = np.take_along_axis(lam, order, axis=-1)
     absl = np.abs(lam)

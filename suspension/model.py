@@ -42,8 +42,48 @@ def _check_backend(backend: str) -> None:
         )
 
 
+class MatrixSample:
+    """Parameters whose M, R and K are given as sampled matrices ``(n, d, d)`` (the
+    nonparametric model's, :mod:`suspension.nonparametric`), everything else (the
+    loads, the road input) from the parameters. Every solver takes it where it takes
+    :class:`Parameters`; attributes not set here are the parameters'.
+
+    The random matrices act on the motion about the parameters' own static state
+    ``U_S = K_p^-1 F_p``: the force is ``F_p + (K - K_p) U_S``, so that the static
+    state stays the parameters' (with the absolute heights of Eq. 7, F holds the
+    springs' ``K L`` terms; a random K against the parameters' F would move the
+    static state by metres) and the random operator governs the dynamics."""
+
+    def __init__(self, params: Parameters, M: np.ndarray, R: np.ndarray, K: np.ndarray) -> None:
+        if not isinstance(params, Parameters):
+            raise TypeError(f"params is a {type(params).__name__}; it must be a Parameters")
+        d = len(params.dof_names)
+        for name, A in (("M", M), ("R", R), ("K", K)):
+            if A.ndim != 3 or A.shape[1:] != (d, d):
+                raise InputError(f"{name} has shape {A.shape}; it must be (n, {d}, {d})")
+        n = M.shape[0]
+        if params.n_samples not in (None, n) or R.shape[0] != n or K.shape[0] != n:
+            raise InputError("the sampled matrices and the parameters must hold the same "
+                             "number of samples")
+        self.params, self.M, self.R, self.K = params, M, R, K
+        _, _, Kp = matrices(params)
+        U_S = np.linalg.solve(Kp, force(params)[..., None])  # (n or 1, d, 1)
+        self.static_offset = ((K - Kp) @ U_S)[..., 0]        # (n, d)
+
+    @property
+    def n_samples(self) -> int:
+        return self.M.shape[0]
+
+    def sample(self, i: int) -> Parameters:
+        """The parameters of sample ``i`` (for messages; the matrices are not kept)."""
+        return self.params.sample(i) if self.params.n_samples is not None else self.params
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.params, name)
+
+
 def _check_params(params: Any) -> Parameters:
-    if not isinstance(params, Parameters):
+    if not isinstance(params, (Parameters, MatrixSample)):
         raise TypeError(
             f"params is a {type(params).__name__}; it must be a suspension.Parameters"
         )
@@ -153,6 +193,8 @@ def matrices(
     """
     params = _check_params(params)
     _check_backend(backend)
+    if isinstance(params, MatrixSample):
+        return params.M, params.R, params.K
     if backend == "casadi":
         out = tuple(
             _casadi_eval(name, params)
@@ -272,6 +314,8 @@ def force(
     158866.0
     """
     params = _check_params(params)
+    if isinstance(params, MatrixSample):  # the parameters' F, about their static state
+        return force(params.params, loads, z0, dz0, backend) + params.static_offset
     _check_backend(backend)
     n = params.n_samples
     L = as_vector("loads", loads, params.load_names, n)
@@ -522,6 +566,8 @@ def road_input_matrices(params: Parameters) -> tuple[np.ndarray, np.ndarray]:
         ``(d, 4)`` or ``(n, d, 4)``; columns are the corners ``dd, di, td, ti``.
     """
     params = _check_params(params)
+    if isinstance(params, MatrixSample):
+        params = params.params
     a = params.args()
     numpy_model = generated_module(params.variant)
     with _overflow_guard(params, "the road input matrices"):

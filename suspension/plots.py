@@ -136,11 +136,23 @@ def frf_band(result, dofs: Sequence[str], title: str, output: str = "displacemen
     return fig
 
 
-def band_overlay(results: dict, dof: str, title: str, output: str = "displacement"):
-    """Mean and confidence band of |H| of one DOF for several Monte Carlo results on
-    one axis (e.g. a design with and without a part), each in its own colour."""
+def band_overlay(results: dict, dof: str | Sequence[str], title: str,
+                 output: str = "displacement"):
+    """Mean and confidence band of |H| of one DOF (or one panel per DOF) for several
+    Monte Carlo results on one axis (e.g. a design with and without a part, or two
+    models of uncertainty), each in its own colour."""
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    dofs = [dof] if isinstance(dof, str) else list(dof)
+    fig, axes = plt.subplots(1, len(dofs), figsize=(7 * len(dofs), 4.5), squeeze=False)
+    for ax, name in zip(axes[0], dofs):
+        _band_axis(ax, results, name, output)
+    axes[0][0].legend(fontsize=8)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def _band_axis(ax, results: dict, dof: str, output: str) -> None:
     unit = FRF_UNITS[output].replace("m", "rad", 1) if DOF_UNITS[dof] == "rad" else FRF_UNITS[output]
     for j, (label, r) in enumerate(results.items()):
         k = r.components.index(dof)
@@ -153,11 +165,8 @@ def band_overlay(results: dict, dof: str, title: str, output: str = "displacemen
     ax.set_yscale("log")
     ax.set_xlabel("frequency (Hz)")
     ax.set_ylabel(f"|H| of {dof} ({unit})")
-    ax.set_title(title, fontsize=10)
+    ax.set_title(f"{DOF_WORDS[dof]} ({dof})", fontsize=10)
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    return fig
 
 
 def linearity_sweep(panels: Sequence[dict], level: float = 0.01):

@@ -43,12 +43,13 @@ T_END_S, DT_S = 5.0, 1e-3
 _FIGURES = ("fig2_multibody", "fig3_convergence", "fig4_histograms", "fig5_frf_front",
             "fig6_frf_plate", "fig7a_frf_front", "fig8a_frf_plate", "fig7b_frf_front",
             "fig8b_frf_plate", "sensitivity_bars", "sensitivity_vs_frequency",
-            "ride_measures", "ride_tradeoff", "antiroll_roll_frf", "nonlinear_threshold")
+            "ride_measures", "ride_tradeoff", "antiroll_roll_frf", "nonlinear_threshold",
+            "nonparametric_frf")
 _RESULTS = ("fig2_release.nc", "frf_delta_0.05.nc", "frf_high_damping_uncertainty_a.nc",
             "frf_high_damping_uncertainty_b.nc", "transient_release_delta_0.05.nc",
             "sobol_indices.nc", "ride_delta_0.05.nc", "ride_tradeoff.nc", "ride_sobol.nc",
             "antiroll_roll_frf.nc", "antiroll_modes.nc", "occupant_ride.nc",
-            "nonlinear_sweep.nc")
+            "nonlinear_sweep.nc", "frf_nonparametric.nc")
 #: The road of the ride section, and the damper sweep of its trade-off figure.
 RIDE_ROAD, RIDE_SPEED_MPS = "C", 20.0
 DAMPER_SCALES = (0.25, 0.35, 0.5, 0.7, 1.0, 1.4, 2.0, 2.8, 4.0)
@@ -203,6 +204,7 @@ def _study(target: OutputDirectory, n: int, seed: int, progress, log, t_start: f
         (f"ride (Monte Carlo x {1 + len(DAMPER_SCALES)}, Sobol')", _ride_step),
         ("anti-roll bar and occupant (Monte Carlo x 5)", _bar_and_seat_section),
         ("nonlinear platform (amplitude sweeps)", _nonlinear_section),
+        ("nonparametric (calibration and Monte Carlo)", _nonparametric_section),
     ]
     lines: list[str] = []
     timings: dict[str, float] = {}
@@ -842,6 +844,82 @@ def _nonlinear_section(ctx: _Study) -> list[str]:
               "damper would have to pull (it unloads before it leaves the road) is the first "
               "nonlinearity a bump meets, then lift-off, then the stops.", "",
               "![linear against nonlinear](figures/nonlinear_threshold.png)", ""]
+    return lines
+
+
+def _nonparametric_section(ctx: _Study) -> list[str]:
+    """Parametric against nonparametric (Soize's SE+) bands on the paper's FRFs, with
+    the stiffness dispersion delta_K calibrated so that both give the same band at the
+    platform's heave peak."""
+    from suspension.nonparametric import NonparametricModel, delta_bound
+
+    target, n, seed, progress, log = ctx.target, ctx.n, ctx.seed, ctx.progress, ctx.log
+    r5 = ctx.results["r5"]
+    k = r5.components.index("u_ss")
+    i_peak = int(np.argmax(r5.nominal[:, k]))
+    f_peak = float(r5.points[i_peak])
+
+    def width(r, i, kk):
+        return float((r.band_high[i, kk] - r.band_low[i, kk]) / r.mean[i, kk])
+
+    goal = width(r5, i_peak, k)
+    near = FrequencyAnalysis(FREQS_HZ[max(i_peak - 1, 0):i_peak + 2], load=dict(PAPER_LOAD))
+    j = list(near.points).index(FREQS_HZ[i_peak])
+    p = Parameters.paper()
+    lo, hi = 1e-3, 0.999 * delta_bound(len(p.dof_names))
+    for _ in range(20):  # bisection, common random numbers: the width grows with delta_K
+        mid = 0.5 * (lo + hi)
+        r = monte_carlo(NonparametricModel(p, delta_K=mid), near, n, seed, progress=False)
+        lo, hi = (mid, hi) if width(r, j, k) < goal else (lo, mid)
+        if hi - lo < 1e-4:
+            break
+    delta_K = 0.5 * (lo + hi)
+    log(f"nonparametric FRF study, delta_K = {delta_K:.4f}, {n} samples")
+    rn = monte_carlo(NonparametricModel(p, delta_K=delta_K), FrequencyAnalysis(
+        FREQS_HZ, load=dict(PAPER_LOAD)), n, seed, progress=progress)
+    _netcdf(target, rn.to_xarray(), "frf_nonparametric.nc")
+    both = {"parametric (Gamma, delta = 0.05 on V1-V16)": r5,
+            f"nonparametric (SE+, delta_K = {delta_K:.3f})": rn}
+    _figure(target, plots.band_overlay(both, ["u_dd", "u_ss"], "Parametric against "
+                                       "nonparametric uncertainty, the same band at the heave "
+                                       f"peak ({f_peak:.2f} Hz)"), "nonparametric_frf")
+    kd = r5.components.index("u_dd")
+    i_hop = int(np.argmax(np.where((r5.points > 7.0) & (r5.points < 15.0), r5.nominal[:, kd],
+                                   0.0)))
+    band = (r5.points >= BAND_HZ[0]) & (r5.points <= BAND_HZ[1])
+
+    def band_width(r, kk):
+        return float(np.mean((r.band_high[band, kk] - r.band_low[band, kk]) / r.mean[band, kk]))
+
+    rows = [(f"plate heave at its peak ({f_peak:.2f} Hz)", width(r5, i_peak, k), width(rn, i_peak, k)),
+            (f"front wheel at its hop peak ({r5.points[i_hop]:.2f} Hz)", width(r5, i_hop, kd),
+             width(rn, i_hop, kd)),
+            (f"front wheel, mean over {BAND_HZ[0]:g}-{BAND_HZ[1]:g} Hz", band_width(r5, kd),
+             band_width(rn, kd)),
+            (f"plate heave, mean over {BAND_HZ[0]:g}-{BAND_HZ[1]:g} Hz", band_width(r5, k),
+             band_width(rn, k))]
+    lines = ["## Parametric against nonparametric uncertainty (beyond the paper)", "",
+             "The paper's Gamma laws make the *parameters* uncertain in a model taken as exact; "
+             "Soize's nonparametric approach (the paper's own references) makes the *matrices* "
+             "random, from the maximum-entropy ensemble SE+ of positive-definite matrices, so "
+             "that errors of the model itself are represented too (`suspension.nonparametric`, "
+             "the dispersion bound sqrt((n+1)/(n+5)) = "
+             f"{delta_bound(len(p.dof_names)):.3f} for n = {len(p.dof_names)}). Here only K is "
+             f"random, with delta_K = {delta_K:.4f}, calibrated (bisection, {n} samples, "
+             "common random numbers) so that the 95 % band of the plate's heave at its peak "
+             f"is as wide as the parametric study's ({100 * goal:.1f} % of the mean). The "
+             "relative width (band over mean) where they differ:", "",
+             "| where | parametric | nonparametric |", "|---|---|---|"]
+    for name, a, b in rows:
+        lines.append(f"| {name} | {100 * a:.1f} % | {100 * b:.1f} % |")
+    lines += ["", f"They agree at the calibration point and part elsewhere: a dispersion of "
+              f"{100 * delta_K:.1f} % of K as a whole gives the heave peak the scatter that 5 % "
+              "on each of the 16 springs and dampers gives it, but away from the resonances "
+              "the parametric band is wider, because there the scatter of the dampers (R is "
+              "not random in this nonparametric model) governs the response. A model error "
+              "of the stiffness alone would show as the nonparametric band.", "",
+              "![parametric against nonparametric](figures/nonparametric_frf.png)", ""]
+    ctx.results["delta_K"] = delta_K
     return lines
 
 

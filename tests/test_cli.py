@@ -39,7 +39,8 @@ def test_paper_study_small(tmp_path):
     report = (study / "report.md").read_text()
     for fig in ("fig2_multibody", "fig3_convergence", "fig4_histograms", "fig5_frf_front",
                 "fig6_frf_plate", "fig7a_frf_front", "fig7b_frf_front", "fig8a_frf_plate",
-                "fig8b_frf_plate", "antiroll_roll_frf", "nonlinear_threshold"):
+                "fig8b_frf_plate", "antiroll_roll_frf", "nonlinear_threshold",
+                "nonparametric_frf"):
         assert (study / "figures" / f"{fig}.png").stat().st_size > 10_000
         assert (study / "figures" / f"{fig}.pdf").exists()
         assert f"figures/{fig}.png" in report
@@ -54,6 +55,10 @@ def test_paper_study_small(tmp_path):
     # the balanced platform's linear model holds to 1 % up to about 0.1 rad
     found = re.search(r"1 % of the peak is reached at A = ([0-9.]+) rad", report)
     assert found and 0.05 < float(found.group(1)) < 0.2
+    # the calibrated delta_K gives the heave peak the parametric band (bisection to 1e-4)
+    rows = re.findall(r"^\| plate heave at its peak [^|]*\| ([0-9.]+) % \| ([0-9.]+) % \|",
+                      report, flags=re.M)
+    assert len(rows) == 1 and abs(float(rows[0][0]) - float(rows[0][1])) < 1.0
     from test_study import check_tables
 
     assert check_tables(report) >= 15  # every table renders
