@@ -298,6 +298,9 @@ class TransientAnalysis:
             if self.part != "full":
                 raise InputError("the nonlinear model has no static/dynamic split: give "
                                  "part='full'")
+            if callable(self.loads) or np.ndim(self.loads) >= 2:
+                raise InputError("the nonlinear model takes constant loads; give varying "
+                                 "inputs as a road z0")
         elif self.elements is not None:
             raise InputError("elements are the nonlinear model's; give model='nonlinear'")
         _check_input("U0", self.U0, v.dof_names, None, allow=("static",))

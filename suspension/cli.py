@@ -189,6 +189,7 @@ def _cmd_model(args: argparse.Namespace) -> int:
 
 def _cmd_modes(args: argparse.Namespace) -> int:
     sc = _scenario(args)
+    _linear_only(sc, "the modal analysis")
     out = _outputs(args)
     m = suspension.modes(sc.params(), backend=sc.backend)
     print(f"{'mode':>4}  {'f (Hz)':>9}  label")
@@ -230,6 +231,7 @@ def _cmd_transient(args: argparse.Namespace) -> int:
 
 def _cmd_frf(args: argparse.Namespace) -> int:
     sc = _scenario(args)
+    _linear_only(sc, "the FRF")
     out = _outputs(args)
     load, road = sc.frf_inputs()
     r = suspension.frf(sc.params(), sc.freqs(), load=load or None, road=road, output=sc.output,
@@ -248,8 +250,18 @@ def _cmd_frf(args: argparse.Namespace) -> int:
     return 0
 
 
+def _linear_only(sc: cfg.Scenario, what: str) -> None:
+    """Refuse ``[model] dynamics = "nonlinear"`` where only Eq. (1) applies."""
+    if sc.dynamics == "nonlinear":
+        raise ConfigError(f"[model] dynamics = 'nonlinear' applies to transient analyses; "
+                          f"{what} is computed on the linear model (Eq. 1): remove it or use "
+                          "a transient analysis")
+
+
 def _cmd_mc(args: argparse.Namespace) -> int:
     sc = _scenario(args)
+    if sc.analysis != "transient":
+        _linear_only(sc, f"[monte_carlo] analysis = {sc.analysis!r}")
     model = sc.model(default_paper_delta=0.05)  # nothing declared: the paper's first study
     if not model.variables and not sc.nonparametric:
         raise ConfigError("[dispersions] makes every variable deterministic (all delta = 0)")
@@ -307,7 +319,9 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
     load, road = sc.frf_inputs()
     q = Quantities(list(sc.quantities), freqs_hz=sc.freqs(), load=load or None, road=road,
                    output=sc.output, band_hz=sc.band_hz, t=sc.times(), variant=sc.variant,
-                   transient_kwargs=sc.transient_model())
+                   transient_kwargs={"U0": sc.U0, "dU0": sc.dU0, "loads": sc.loads or None,
+                                     "z0": sc.road or None, "part": sc.part,
+                                     **sc.transient_model()})
     r = sobol_indices(model, q, n_base=sc.n_base, seed=sc.sens_seed, bootstrap=sc.bootstrap,
                       backend=sc.backend, scheduler=args.scheduler, address=args.address,
                       n_workers=args.workers)
@@ -351,6 +365,7 @@ def _cmd_comfort(args: argparse.Namespace) -> int:
     from suspension.ride import RideAnalysis
 
     sc = _scenario(args)
+    _linear_only(sc, "the ride measures")
     out = _outputs(args)
     p = sc.params()
     ride = RideAnalysis(sc.road_class, sc.speed_mps, seat_xy_m=sc.seat_xy_m,

@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import importlib
 import math
+import warnings
 from dataclasses import dataclass, fields
 from typing import Any
 
@@ -236,6 +237,11 @@ class _Inputs:
         n = params.n_samples
         self.n = n or 1
         self.t = t
+        if callable(loads) or (isinstance(loads, (np.ndarray, list, tuple))
+                               and np.ndim(loads) >= 2):
+            raise InputError("the nonlinear model takes constant loads (a mapping or one "
+                             "number per load); give varying inputs as a road z0, or use the "
+                             "linear model for loads that vary in time")
         self.loads = np.broadcast_to(as_vector("loads", loads, params.load_names, n),
                                      (self.n, len(params.load_names)))
         zs, Z = _time_input("z0", z0, ROAD_NAMES, t, n)
@@ -279,7 +285,9 @@ class NonlinearHistory:
     Attributes
     ----------
     airborne_s : ndarray (n, 4)
-        Time each tire spent off the road (no contact), s.
+        Time each tire spent off the road (compression <= 0), s; without
+        ``tire_lift_off`` the time a linear tire was stretched beyond its free length
+        (where a real one would have left the road).
     peak_stop_force_N : ndarray (n, 4)
         Largest bump- or rebound-stop force, N (0 without stops).
     max_travel_m : ndarray (n, 4)
@@ -328,8 +336,8 @@ def static_state(params: Parameters, elements: NonlinearElements, loads=None,
 def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
               elements: NonlinearElements = NonlinearElements(), loads=None, z0=None,
               dz0=None, rtol: float = 1e-8, atol: float = 1e-10,
-              static: np.ndarray | None = None,
-              derivatives: bool = False) -> tuple[np.ndarray, NonlinearHistory]:
+              static: np.ndarray | None = None, derivatives: bool = False,
+              max_steps: int = 200_000) -> tuple[np.ndarray, NonlinearHistory]:
     """Integrate the nonlinear model of every sample over the uniform grid ``t``.
 
     Every sample keeps its own time and step size (a landing in one sample does not
@@ -347,6 +355,10 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
         motions would be integrated coarsely) and absolute (m, rad, m/s, rad/s).
     static : ndarray (n, d), optional
         The static state the stops' clearances count from (default computed).
+    max_steps : int
+        Refuse (ParameterError) a run whose any sample needs more accepted steps: a
+        stiff problem (a stop or tire far stiffer than the rest) that an explicit
+        integrator crawls through.
 
     Returns
     -------
@@ -364,6 +376,7 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
     model.static_strut = np.stack([np.broadcast_to(v, (n,)) for v in defl0[:4]], 1)
     rtol, atol = float(rtol), float(atol)
     x_ref = np.concatenate([static, zero], axis=1)
+    _check_start_outside_stops(model, x0, inputs)
 
     def rhs(time, x: np.ndarray, details: bool = False):
         out = model.accelerations(x[:, :d], x[:, d:], inputs.at(time), details)
@@ -384,6 +397,7 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
     dt_out = (t_end - float(t[0])) / (t.size - 1)
     eps = 1e-12 * max(1.0, abs(t_end))
     h_max = min(inputs.max_step, 0.1 * (t_end - float(t[0])))
+    grid_steps = math.isfinite(inputs.max_step)  # a road on the grid: step from point to point
     t_now = np.full(n, float(t[0]))
     h = np.full(n, min(dt_out, 1e-3))
     k_out = np.ones(n, dtype=np.int64)
@@ -395,7 +409,11 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
         if not active.any():
             break
         h = np.minimum(h, h_max)
-        hh = np.where(active, np.minimum(h, t_end - t_now), 0.0)  # finished: null steps
+        reach = t_end - t_now
+        if grid_steps:  # never straddle a kink of the piecewise-linear road
+            nxt = t[np.minimum(np.searchsorted(t, t_now + eps, side="right"), t.size - 1)]
+            reach = np.where(nxt > t_now + eps, nxt - t_now, reach)
+        hh = np.where(active, np.minimum(h, reach), 0.0)  # finished: null steps
         K[0] = k1
         for s in range(1, 6):
             K[s] = rhs(t_now + _C[s] * hh, x + hh[:, None] * np.tensordot(_A[s], K[:s], axes=1))
@@ -452,6 +470,13 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
             k1 = np.where(ok[:, None], k_new, k1)
             t_now = np.where(ok, t_new, t_now)
             steps += ok
+            if steps.max() > max_steps:
+                i = int(np.argmax(steps))
+                raise ParameterError(
+                    f"the nonlinear integration needed more than {max_steps} steps (sample {i} "
+                    f"at t = {t_now[i]:.4g} s of {t_end:g} s): the problem is stiff (a stop or "
+                    "tire far stiffer than the rest, or a coarse tolerance fighting a kink); "
+                    "soften the stiffest element or raise max_steps")
             grow = np.minimum(5.0, np.maximum(0.2, 0.9 * np.maximum(err_norm, 1e-10) ** -0.2))
             h = np.where(ok, h * grow, h)
     left = k_out < t.size  # the last grid time, exactly at the end
@@ -462,6 +487,36 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
             Y[:, k, 2 * d:] = rhs(t[k], Y[:, k, :2 * d])[:, d:]
     return Y, NonlinearHistory(airborne_s=airborne, peak_stop_force_N=peak_stop,
                                max_travel_m=travel, n_steps=int(steps.max()))
+
+
+class StartInStopWarning(UserWarning):
+    """The nonlinear model starts with a strut past its bump or rebound stop."""
+
+
+def _check_start_outside_stops(model: _Model, x0: np.ndarray, inputs: _Inputs) -> None:
+    """Warn (:class:`StartInStopWarning`) when the initial state puts a strut past its
+    bump or rebound stop: a release from there is launched by the stop, which is
+    rarely meant (the paper's release from ``U(0) = 0`` starts every strut tens of
+    centimetres past static)."""
+    el = model.elements
+    if el.bump_clearance_m is None and el.rebound_clearance_m is None:
+        return
+    d = model.d
+    _, _, _, defl, _ = model.terms(x0[:, :d], x0[:, d:], inputs.at(inputs.t[0]))
+    travel = np.stack([np.broadcast_to(v, (model.n,)) for v in defl[:4]], 1) - model.static_strut
+    for clearance, sign, word in ((el.bump_clearance_m, 1.0, "bump"),
+                                  (el.rebound_clearance_m, -1.0, "rebound")):
+        if clearance is None:
+            continue
+        past = sign * travel - clearance
+        if np.any(past > 0):
+            i, k = np.unravel_index(int(np.argmax(past)), past.shape)
+            warnings.warn(
+                f"the initial state puts the {CORNERS[k]} strut {past[i, k]:.3g} m past its "
+                f"{word} stop (sample {i}; clearance {clearance:g} m from the static "
+                "compression): the stop launches the release; start closer to the static "
+                "state (U0='static' plus the release) unless that is meant",
+                StartInStopWarning, stacklevel=4)
 
 
 def casadi_rhs(params: Parameters, elements: NonlinearElements = NonlinearElements()):
@@ -523,4 +578,5 @@ def casadi_rhs(params: Parameters, elements: NonlinearElements = NonlinearElemen
                            ["x", "u", "p", "s"], ["xdot"])
 
 
-__all__ = ["NonlinearElements", "NonlinearHistory", "casadi_rhs", "integrate", "static_state"]
+__all__ = ["NonlinearElements", "NonlinearHistory", "StartInStopWarning", "casadi_rhs",
+           "integrate", "static_state"]

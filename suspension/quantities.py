@@ -145,6 +145,14 @@ class Quantities:
             raise InputError(f"band_hz is ({lo:g}, {hi:g}); it must lie inside the grid "
                              f"[{f[0]:g}, {f[-1]:g}] Hz")
         t = check_time_grid(np.linspace(0.0, 5.0, 5001) if self.t is None else self.t)[0]
+        allowed = ("U0", "dU0", "loads", "z0", "dz0", "part", "model", "elements", "rtol")
+        if not isinstance(self.transient_kwargs, dict):
+            raise InputError(f"transient_kwargs is {self.transient_kwargs!r}; it must be a dict "
+                             f"of transient() arguments ({', '.join(allowed)})")
+        unknown = sorted(set(map(str, self.transient_kwargs)) - set(allowed))
+        if unknown:
+            raise InputError(f"transient_kwargs has unknown argument {unknown[0]!r}; allowed are "
+                             f"{', '.join(allowed)} (t is the quantities' own)")
         if (any(k in NONLINEAR_KINDS for _, k, _ in parsed)
                 and self.transient_kwargs.get("model", "linear") != "nonlinear"):
             raise InputError("airborne, stop_force and max_travel exist only for the "

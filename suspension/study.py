@@ -775,22 +775,34 @@ def _nonlinear_section(ctx: _Study) -> list[str]:
         thresholds[label] = _crossing(angles, release[label])
     # a half-cosine bump under the left wheels (the rear one a wheelbase later)
     p = Parameters.paper()
-    heights = np.array(BUMP_HEIGHTS_M)
-    ps = p.replace(M_s=np.full(heights.size, p.M_s))
-    z = np.zeros((heights.size, t.size, 4))
-    for k, c in enumerate(CORNERS):
-        if c[1] == "i":
-            x = p.e_d if c[0] == "d" else -p.e_t
-            s_ = BUMP_SPEED_MPS * t - (p.e_d - x) - 1.0  # 1 m ahead of the front wheels
-            inside = (s_ > 0) & (s_ < BUMP_LENGTH_M)
-            z[:, :, k] = heights[:, None] * np.where(
-                inside, 0.5 * (1 - np.cos(2 * np.pi * s_ / BUMP_LENGTH_M)), 0.0)[None]
     elements = NonlinearElements(tire_lift_off=True, bump_clearance_m=0.06,
                                  stop_stiffness_N_per_m=2e5, stop_cubic_N_per_m3=5e7)
-    nl = transient(ps, t, U0="static", z0=z, model="nonlinear", elements=elements, rtol=1e-8)
-    lin = transient(ps, t, U0="static", z0=z)
-    bump = _relative_gap(nl, lin)
-    bump_threshold = _crossing(heights, bump)
+
+    def bumps(heights: np.ndarray):
+        ps = p.replace(M_s=np.full(heights.size, p.M_s))
+        z = np.zeros((heights.size, t.size, 4))
+        for k, c in enumerate(CORNERS):
+            if c[1] == "i":
+                x = p.e_d if c[0] == "d" else -p.e_t
+                s_ = BUMP_SPEED_MPS * t - (p.e_d - x) - 1.0  # 1 m ahead of the front wheels
+                inside = (s_ > 0) & (s_ < BUMP_LENGTH_M)
+                z[:, :, k] = heights[:, None] * np.where(
+                    inside, 0.5 * (1 - np.cos(2 * np.pi * s_ / BUMP_LENGTH_M)), 0.0)[None]
+        nl = transient(ps, t, U0="static", z0=z, model="nonlinear", elements=elements,
+                       rtol=1e-8)
+        return nl, _relative_gap(nl, transient(ps, t, U0="static", z0=z))
+
+    heights = np.array(BUMP_HEIGHTS_M)
+    nl, bump = bumps(heights)
+    # the gap jumps where the tires begin to unload: refine between the bracketing heights
+    above = np.flatnonzero(bump >= 0.01)
+    bump_threshold, bracket = None, None
+    if above.size and above[0] > 0:
+        fine = np.linspace(heights[above[0] - 1], heights[above[0]], 10)
+        _, fine_gap = bumps(fine)
+        bump_threshold = _crossing(fine, fine_gap)
+        k = int(np.flatnonzero(fine_gap >= 0.01)[0])
+        bracket = (fine[k - 1], fine[k])
     labels = list(cases)
     _figure(target, plots.linearity_sweep([
         {"title": "Release from static, roll A and pitch A/2", "xlabel": "A (rad)",
@@ -827,10 +839,10 @@ def _nonlinear_section(ctx: _Study) -> list[str]:
         lines.append(f"| {a:.3g} | " + " | ".join(f"{100 * release[lab][j]:.2f} %"
                                                   for lab in labels) + " |")
     lines += ["", f"1 % of the peak is reached at A = {thr(thresholds[labels[1]])} rad for the "
-              f"balanced platform. The paper's platform is {100 * floor:.1f} % off even for "
-              "the smallest release: it rests pitched by 0.056 rad (e_d = 0.8 m, e_t = 1.2 m, "
-              "equal springs), and Eq. (1) linearises about zero angles, not about that "
-              "state; its gap reaches 2 % at A = "
+              f"balanced platform. The paper's platform is at least {100 * floor:.1f} % off, "
+              "even for the smallest release: it rests pitched by 0.056 rad (e_d = 0.8 m, "
+              "e_t = 1.2 m, equal springs), and Eq. (1) linearises about zero angles, not "
+              "about that state; its gap reaches 2 % at A = "
               f"{_crossing(angles, release[labels[0]], 0.02) or float('nan'):.3g} rad.", "",
               f"Road bumps (tire lift-off, bump stops 6 cm from static with 2e5 N/m and "
               f"5e7 N/m^3):", "",
@@ -840,9 +852,14 @@ def _nonlinear_section(ctx: _Study) -> list[str]:
         lines.append(f"| {hgt:.3g} | {100 * bump[j]:.2f} % | "
                      f"{nl.history.airborne_s[j].max():.4f} | "
                      f"{nl.history.peak_stop_force_N[j].max():.4g} |")
-    lines += ["", f"The gap reaches 1 % at a bump of {thr(bump_threshold)} m: a tire whose "
-              "damper would have to pull (it unloads before it leaves the road) is the first "
-              "nonlinearity a bump meets, then lift-off, then the stops.", "",
+    where = ("" if bracket is None else
+             f" (between {bracket[0]:.4g} and {bracket[1]:.4g} m on a refined sweep of 10 "
+             "heights)")
+    lines += ["", f"The floor of {100 * bump[0]:.2f} % for small bumps is, as for the "
+              "releases, the paper's static pitch. The gap jumps to 1 % and beyond at a bump of "
+              f"{thr(bump_threshold)} m{where}: a tire whose damper would have to pull (it "
+              "unloads before it leaves the road) is the first nonlinearity a bump meets, then "
+              "lift-off, then the stops.", "",
               "![linear against nonlinear](figures/nonlinear_threshold.png)", ""]
     return lines
 

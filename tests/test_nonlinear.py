@@ -165,7 +165,11 @@ def test_bump_stops_conserve_energy_without_dampers():
     static = static_state(p, el)[0]
     U0 = static + np.array([0, 0, 0, 0, -0.12, 0.05, 0.0])
     t = np.linspace(0.0, 1.5, 1501)
-    r = s.transient(p, t, U0=U0, model="nonlinear", elements=el, rtol=1e-10, derivatives=True)
+    from suspension.nonlinear import StartInStopWarning
+
+    with pytest.warns(StartInStopWarning, match=r"strut 0.1[0-9]* m past its bump stop"):
+        r = s.transient(p, t, U0=U0, model="nonlinear", elements=el, rtol=1e-10,
+                        derivatives=True)
     model = _Model(p, el)
     _, _, _, defl, _ = model.terms(static[None], np.zeros((1, 7)), _Inputs(p, t, None, None,
                                                                            None).at(0.0))
@@ -229,6 +233,20 @@ def test_nonlinear_input_is_checked():
         NonlinearElements(rebound_damping=-1)
     with pytest.raises(InputError, match="tire_lift_off is 'yes'"):
         NonlinearElements(tire_lift_off="yes")
+    with pytest.raises(InputError, match="the nonlinear model takes constant loads"):
+        s.transient(p, t, model="nonlinear", loads=np.zeros((t.size, 7)))
+    with pytest.raises(InputError, match="the nonlinear model takes constant loads"):
+        s.TransientAnalysis(t, model="nonlinear", loads=np.zeros((t.size, 7)))
+    from suspension.quantities import Quantities
+
+    with pytest.raises(InputError, match="transient_kwargs has unknown argument 'elemnts'"):
+        Quantities(["transient_peak:u_ss"], transient_kwargs={"elemnts": None})
+    stiff = Parameters.paper().replace(**{f"Kn_{c}": 1e12 for c in CORNERS})
+    with pytest.raises(s.ParameterError, match="needed more than 50 steps .* stiff"):
+        from suspension.nonlinear import integrate as _integrate
+
+        x0 = np.concatenate([s.equilibrium(stiff).U, np.ones(7) * 0.1])[None]
+        _integrate(stiff, np.linspace(0, 0.1, 11), x0, max_steps=50)
 
 
 def test_batched_equals_one_by_one_and_seat_variant_runs():

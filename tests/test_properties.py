@@ -40,7 +40,8 @@ FAST = settings(max_examples=300, deadline=None, database=None,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 NOMINAL = Parameters.paper().to_dict()
 #: Parameters that may be 0 (damping, free lengths, g); the others must be > 0.
-MAY_BE_ZERO = {n for n in PARAMETER_NAMES if n.split("_")[0] in ("R", "Rn", "L", "Ln") or n == "g"}
+MAY_BE_ZERO = {n for n in PARAMETER_NAMES
+               if n.split("_")[0] in ("R", "Rn", "L", "Ln") or n in ("g", "K_arb_d", "K_arb_t")}
 
 # -- building blocks ----------------------------------------------------------------
 #: Things that are not real numbers, whatever NumPy's float conversion makes of them.
