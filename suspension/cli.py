@@ -423,6 +423,43 @@ def _cmd_comfort(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_design(args: argparse.Namespace) -> int:
+    """Robust design of the springs and dampers ([design]), with the deterministic
+    design beside it, an out-of-sample rating and, optionally, the Pareto front."""
+    from suspension.design import VARIABLES, optimise, pareto, rate, report
+    from suspension.outputs import markdown_mark
+
+    sc = _scenario(args)
+    _linear_only(sc, "the design")
+    problem = sc.design_problem()
+    out = _outputs(args)
+    md = check_output_file(out.with_suffix(".md"), overwrite=args.overwrite)
+    starts = sc.design.get("starts", 2)
+    print(f"robust design: {len(problem.names)} variables, {problem.n_samples} samples, "
+          f"{len(problem.cases)} road case(s), {starts} start(s)", file=sys.stderr)
+    robust = optimise(problem, robust=True, starts=starts)
+    deterministic = optimise(problem, robust=False, starts=starts)
+    p0 = problem.model.mean
+    paper = {v: float(getattr(p0, VARIABLES[v][0])) for v in problem.names}
+    ratings = rate(problem, {"robust": robust.design, "deterministic": deterministic.design,
+                             "paper": paper})
+    front = pareto(problem, sc.design["pareto"], starts=1) if sc.design.get("pareto") else None
+    text, ds = report(problem, robust, deterministic, ratings, front)
+    write_netcdf(ds, out, overwrite=args.overwrite, recover=True)
+    atomic_write(md, lambda tmp: Path(tmp).write_text(text + "\n" + markdown_mark(md.name)))
+    written = [out, md]
+    if args.plot and front is not None:
+        from suspension import plots
+
+        written.append(_write_figure(plots.design_front(front), out))
+    for name, r in (("robust", robust), ("deterministic", deterministic)):
+        print(f"{name}: " + ", ".join(f"{k} = {v:.5g}" for k, v in r.design.items())
+              + f"; objective {r.objective:.4f} m/s^2, feasible {r.feasible}, "
+              f"active: {', '.join(r.active) or 'none'}")
+    _done(written, f"design done in {robust.elapsed_s + deterministic.elapsed_s:.1f} s")
+    return 0
+
+
 def _cmd_derive(args: argparse.Namespace) -> int:
     root = Path(suspension.__file__).resolve().parent.parent
     if not (root / "derive" / "__main__.py").is_file():
@@ -583,6 +620,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=_positive_int, metavar="N")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_comfort)
+
+    p = sub.add_parser("design", help="robust design of the springs and dampers",
+                       description="Choose the suspension stiffness and damping per axle (and "
+                       "the anti-roll bars) that minimise the risk (mean + k std) of a_w over "
+                       "the parts' scatter, with chance constraints on road holding and "
+                       "working space ([design], [dispersions]); IPOPT with CasADi's exact "
+                       "gradients; writes NetCDF, a markdown report beside it and, with "
+                       "--plot and [design] pareto, the trade-off figure.")
+    _common(p, "design.nc")
+    p.set_defaults(func=_cmd_design)
 
     p = sub.add_parser("derive", help="regenerate or check generated/ (source checkouts)")
     p.add_argument("--check", action="store_true",

@@ -71,6 +71,17 @@ Every table and key is optional; anything not given takes the paper's value::
     delta_M = 0.0       # in [0, sqrt((n+1)/(n+5))) = [0, 0.816) for the platform
     delta_R = 0.0
 
+    [design]            # suspension design: robust design of springs and dampers
+    variables = { K_front = [5e4, 4e5], R_front = [2e3, 4e4] }  # bounds, SI units
+    cases = [["C", 20.0, 1.0]]   # [ISO 8608 class, speed m/s, weight], one or more
+    samples = 500       # common random samples ([dispersions]: the parts' scatter)
+    seed = 1
+    k = 1.645           # risk = mean + k std, for a_w and every constraint
+    tire_load_limit = 0.3        # RMS dynamic / static tire load, every wheel
+    travel_limit_m = 0.02        # RMS strut travel, every corner
+    starts = 2
+    pareto = [0.22, 0.25, 0.3]   # optional: tire-load limits of an epsilon-constraint sweep
+
     [monte_carlo]
     analysis = "frf"    # "frf", "transient", "modal" or "ride" ([comfort] road)
     samples = 1000
@@ -109,6 +120,9 @@ _NUMBER = (int, float)
 _SCHEMA: dict[str, dict[str, tuple]] = {
     "model": {"variant": (str,), "dynamics": (str,)},
     "nonparametric": {"delta_M": (_NUMBER,), "delta_R": (_NUMBER,), "delta_K": (_NUMBER,)},
+    "design": {"variables": (dict,), "cases": (list,), "samples": (int,), "seed": (int,),
+               "k": (_NUMBER,), "tire_load_limit": (_NUMBER,), "travel_limit_m": (_NUMBER,),
+               "starts": (int,), "pareto": (list,)},
     "nonlinear": {"tire_lift_off": (bool,), "bump_clearance_m": (_NUMBER,),
                   "rebound_clearance_m": (_NUMBER,), "stop_stiffness_N_per_m": (_NUMBER,),
                   "stop_cubic_N_per_m3": (_NUMBER,), "compression_damping": (_NUMBER,),
@@ -139,6 +153,7 @@ class Scenario:
     dynamics: str = "linear"
     nonlinear: dict[str, Any] = field(default_factory=dict)
     nonparametric: dict[str, float] = field(default_factory=dict)
+    design: dict[str, Any] = field(default_factory=dict)
     parameters: dict[str, float] = field(default_factory=dict)
     dispersions: dict[str, float] = field(default_factory=dict)
     loads: dict[str, float] = field(default_factory=dict)
@@ -187,6 +202,30 @@ class Scenario:
             return p.with_seat(**seat) if self.variant == "platform+seat" else p
         except SuspensionError as exc:
             raise ConfigError(f"[parameters]: {exc}") from None
+
+    def design_problem(self):
+        """The ``[design]`` problem (bounds, cases, samples, limits), the scatter from
+        ``[dispersions]`` (default the paper's delta = 0.05 on V1-V16)."""
+        from suspension.design import DesignProblem, RoadCase
+
+        d = self.design
+        if "variables" not in d:
+            raise ConfigError("[design] variables is missing: give the design variables and "
+                              "their bounds, e.g. variables = { K_front = [5e4, 4e5] }")
+        try:
+            cases = tuple(RoadCase(*c) if isinstance(c, list) else RoadCase(c)
+                          for c in d.get("cases", [["C", 20.0, 1.0]]))
+            return DesignProblem(
+                {k: tuple(v) if isinstance(v, list) else v for k, v in d["variables"].items()},
+                cases=cases, model=self.model(default_paper_delta=0.05),
+                n_samples=d.get("samples", 500), seed=d.get("seed", 1), k=d.get("k", 1.645),
+                tire_load_limit=d.get("tire_load_limit", 0.3),
+                travel_limit_m=d.get("travel_limit_m", 0.02))
+        except SuspensionError as exc:
+            raise ConfigError(f"[design]: {exc}") from None
+        except TypeError as exc:
+            raise ConfigError(f"[design] cases: {exc}; each case is [class, speed_mps, "
+                              "weight]") from None
 
     @property
     def dof_names(self) -> tuple[str, ...]:
@@ -250,7 +289,8 @@ def _type_name(types: tuple) -> str:
     names = []
     for t in types:
         names += ["a number"] if t is _NUMBER else [{int: "an integer", str: "a string",
-                                                    bool: "a boolean", list: "an array"}[t]]
+                                                    bool: "a boolean", list: "an array",
+                                                    dict: "a table"}[t]]
     return " or ".join(names)
 
 
@@ -363,6 +403,8 @@ def _assign(sc: Scenario, table: str, key: str, value: Any, where: str) -> None:
             sc.U0 = _vector(where, value, sc.dof_names)
     elif key == "dU0":
         sc.dU0 = _vector(where, value, sc.dof_names)
+    elif table == "design":
+        sc.design[key] = value
     elif table == "nonparametric":
         sc.nonparametric[key] = float(value)
     elif table == "nonlinear":

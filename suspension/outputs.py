@@ -91,11 +91,26 @@ def _check_parent(path: Path, what: str) -> None:
     os.unlink(probe)
 
 
+def markdown_mark(name: str) -> str:
+    """The last line of a markdown report the package writes (see :func:`is_own_result`)."""
+    return f"<!-- created_by: {OWNER}; suspension_file: {name} -->\n"
+
+
 def is_own_result(path: str | os.PathLike) -> bool:
     """Whether ``path`` is a NetCDF file this package wrote *at this path*: its
     ``created_by`` attribute says suspension and its ``suspension_file`` attribute
     names the file (a dataset derived from a result and saved elsewhere keeps the
-    attributes but not the name, and is the user's)."""
+    attributes but not the name, and is the user's); or a markdown report ending in
+    :func:`markdown_mark` of its own name."""
+    if Path(path).suffix == ".md":
+        try:
+            with open(path, "rb") as f:
+                f.seek(0, os.SEEK_END)
+                f.seek(max(0, f.tell() - 200))
+                tail = f.read().decode("utf-8", "replace")
+        except OSError:
+            return False
+        return tail.endswith(markdown_mark(Path(path).name))
     try:
         import h5py
 

@@ -192,6 +192,24 @@ def linearity_sweep(panels: Sequence[dict], level: float = 0.01):
     return fig
 
 
+def design_front(front: dict):
+    """Comfort against road holding: the robust and deterministic designs of an
+    epsilon-constraint sweep, both read at the same risk (mean + k std)."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 5))
+    for kind, style in (("robust", "o-"), ("deterministic", "s--")):
+        ok = np.asarray(front[f"{kind}_feasible"], dtype=bool)
+        ax.plot(np.asarray(front[f"{kind}_tire"])[ok], np.asarray(front[f"{kind}_a_w"])[ok],
+                style, label=f"{kind} designs")
+    ax.set_xlabel("road holding: worst RMS dynamic / static tire load (mean + k std)")
+    ax.set_ylabel("comfort: a_w (mean + k std), m/s^2")
+    ax.set_title("Comfort against road holding under the parts' scatter", fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
 def transient_band(result, dofs: Sequence[str], title: str):
     """Mean, nominal and band of a transient Monte Carlo study."""
     plt = _pyplot()
