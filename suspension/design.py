@@ -413,10 +413,8 @@ def optimise(problem: DesignProblem, robust: bool = True, starts: int = 3,
     obj, g = _objective_constraints(graph)
     limits = _limits(problem)
     n_g = int(g.shape[0])
-    # scaled problem: the objective and each constraint by its limit
-    scale_obj = 1.0
-    nlp = {"x": graph.z, "f": obj / scale_obj,
-           "g": (g / casadi.DM(limits) if n_g else g)}
+    # scaled problem: the variables to [0, 1] by their bounds, each constraint by its limit
+    nlp = {"x": graph.z, "f": obj, "g": (g / casadi.DM(limits) if n_g else g)}
     opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.tol": tol,
             "ipopt.hessian_approximation": "limited-memory", "ipopt.max_iter": 200,
             "ipopt.sb": "yes"}
@@ -431,7 +429,7 @@ def optimise(problem: DesignProblem, robust: bool = True, starts: int = 3,
         z = np.array(sol["x"]).ravel()
         gv = np.array(sol["g"]).ravel() * (limits if n_g else 1.0)
         violation = float(np.max(np.maximum(gv / limits - 1.0, 0.0))) if n_g else 0.0
-        f = float(sol["f"]) * scale_obj
+        f = float(sol["f"])
         dual = float(stats.get("iterations", {}).get("inf_du", [np.nan])[-1]) if isinstance(
             stats.get("iterations"), dict) else float("nan")
         key = (violation > 1e-6, violation if violation > 1e-6 else f)

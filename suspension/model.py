@@ -79,6 +79,8 @@ class MatrixSample:
         return self.params.sample(i) if self.params.n_samples is not None else self.params
 
     def __getattr__(self, name: str) -> Any:
+        if name in ("params", "M", "R", "K", "static_offset") or name.startswith("__"):
+            raise AttributeError(name)  # not set yet (e.g. while unpickling)
         return getattr(self.params, name)
 
 
