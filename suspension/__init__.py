@@ -30,7 +30,8 @@ from suspension.errors import (
     SuspensionError,
 )
 from suspension.analyses import Analysis, FrequencyAnalysis, ModalAnalysis, TransientAnalysis
-from suspension.frf import PAPER_LOAD, FrequencyResult, frf
+from suspension.frf import PAPER_LOAD, FrequencyMatrix, FrequencyResult, frf, frf_matrix
+from suspension.lti import to_statespace
 from suspension.modal import ModalResult, modes
 from suspension.model import force, matrices, road_input_matrices
 from suspension.parameters import UNITS, Parameters
@@ -63,6 +64,9 @@ __all__ = [
     "TransientResult",
     "equilibrium",
     "frf",
+    "frf_matrix",
+    "FrequencyMatrix",
+    "to_statespace",
     "modes",
     "transient",
     "DOF_NAMES",

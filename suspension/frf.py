@@ -174,6 +174,86 @@ def frf(
                            dof_names=params.dof_names)
 
 
+@dataclass(frozen=True)
+class FrequencyMatrix:
+    """MIMO frequency response: every DOF to every input, one at a time.
+
+    Attributes
+    ----------
+    freqs_hz : ndarray (n_freqs,)
+    H : ndarray, complex, (n_samples, n_freqs, d, m) or (n_freqs, d, m)
+        Response of DOF ``i`` (rows, ``dof_names``) per unit of input ``j`` (columns,
+        ``input_names``): m/N or rad/N (or per N m) for loads, m/m for road elevations;
+        times ``i w`` for velocity, ``-w^2`` for acceleration.
+    input_names, dof_names : tuple of str
+    output : str
+    """
+
+    freqs_hz: np.ndarray
+    H: np.ndarray
+    input_names: tuple[str, ...]
+    dof_names: tuple[str, ...]
+    output: str
+
+    def to_xarray(self, complex_values: bool = False):
+        """An ``xarray.Dataset``: ``H`` complex in memory with ``complex_values=True``,
+        else ``H_real`` and ``H_imag`` (NetCDF has no complex type)."""
+        import xarray as xr
+
+        dims = (("sample",) if self.H.ndim == 4 else ()) + ("frequency", "dof", "input")
+        data = ({"H": (dims, self.H)} if complex_values else
+                {"H_real": (dims, self.H.real), "H_imag": (dims, self.H.imag)})
+        return xr.Dataset(data, coords={"frequency": ("frequency", self.freqs_hz, {"units": "Hz"}),
+                                        "dof": list(self.dof_names),
+                                        "input": list(self.input_names)},
+                          attrs={"output": self.output})
+
+
+def frf_matrix(params: Parameters, freqs_hz: Any, inputs: str = "loads",
+               output: Output = "displacement") -> FrequencyMatrix:
+    """The MIMO frequency response (outputs x inputs x frequencies) that python-control
+    and MATLAB users expect: every DOF to every applied load (``inputs="loads"``, the
+    variant's ``load_names``) or to the road elevation under every tire
+    (``inputs="road"``, through the tire springs and dampers), from one modal
+    decomposition per sample.
+
+    Examples
+    --------
+    >>> r = frf_matrix(Parameters.paper(), [1.0, 10.0])
+    >>> r.H.shape, r.input_names[:2]
+    ((2, 7, 7), ('F_dd', 'F_di'))
+    """
+    params = _check_params(params)
+    f_hz = check_frequencies(freqs_hz)
+    if not isinstance(inputs, str) or inputs not in ("loads", "road"):
+        raise InputError(f"inputs is {show(inputs)}; it must be 'loads' or 'road'")
+    if not isinstance(output, str) or output not in OUTPUTS:
+        raise InputError(f"output is {show(output)}; it must be one of {', '.join(OUTPUTS)}")
+    w = 2 * np.pi * f_hz
+    if inputs == "road":
+        H = np.swapaxes(road_frf(params, f_hz), -1, -2)     # (n, nf, d, 4)
+        names = ROAD_NAMES
+    else:
+        n = params.n_samples or 1
+        M, R, K = matrices(params)
+        check_conditioning(params, M, K, R)
+        nd = M.shape[-1]
+        M, R, K = (np.broadcast_to(a, (n, nd, nd)) for a in (M, R, K))
+        eye = np.broadcast_to(np.eye(nd), (n, nd, nd))
+        H = np.empty((n, w.size, nd, nd), dtype=complex)
+        for s0 in range(0, n, 64):
+            sl = slice(s0, min(n, s0 + 64))
+            H[sl] = np.swapaxes(_modal(M[sl], R[sl], K[sl], eye[sl], np.zeros_like(eye[sl]), w),
+                                -1, -2)
+        names = params.load_names
+    if output == "velocity":
+        H = H * (1j * w)[:, None, None]
+    elif output == "acceleration":
+        H = H * -(w**2)[:, None, None]
+    return FrequencyMatrix(freqs_hz=f_hz, H=H if params.n_samples is not None else H[0],
+                           input_names=tuple(names), dof_names=params.dof_names, output=output)
+
+
 def _direct(M, R, K, f0, f1, w):
     """Solve ``(K - w^2 M + i w R) H = f0 + i w f1`` for every sample and frequency;
     ``f0``, ``f1`` are ``(n, d)`` (one input) or ``(n, d, m)`` (m inputs)."""
