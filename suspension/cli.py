@@ -70,7 +70,16 @@ def _scenario(args: argparse.Namespace) -> cfg.Scenario:
     put("model", "variant", getattr(args, "variant", None))
     for name, value in getattr(args, "param", None) or []:
         put("parameters", name, value)
-    for name, value in getattr(args, "delta", None) or []:
+    deltas = getattr(args, "delta", None) or []
+    if deltas and not getattr(args, "replace_deltas", False):
+        # --delta adds to the scenario's dispersions, or to the default (the paper's
+        # delta = 0.05 on V1-V16) when the scenario declares none
+        if (getattr(args, "command", None) in ("mc", "sensitivity")
+                and not data.get("dispersions") and not data.get("nonparametric")):
+            put("dispersions", "paper", 0.05)
+    elif deltas:
+        data["dispersions"] = {}
+    for name, value in deltas:
         put("dispersions", name, value)
     for attr, table, key in [("samples", "monte_carlo", "samples"), ("seed", "monte_carlo", "seed"),
                              ("sampler", "monte_carlo", "sampler"),
@@ -80,7 +89,9 @@ def _scenario(args: argparse.Namespace) -> cfg.Scenario:
                              ("f_min", "frequency", "f_min_hz"), ("f_max", "frequency", "f_max_hz"),
                              ("n_freqs", "frequency", "n"), ("output", "frequency", "output"),
                              ("road_class", "comfort", "road_class"),
-                             ("speed", "comfort", "speed_mps")]:
+                             ("speed", "comfort", "speed_mps"),
+                             ("sens_seed", "sensitivity", "seed"),
+                             ("n_base", "sensitivity", "n_base")]:
         put(table, key, getattr(args, attr, None))
     return cfg.parse(data)
 
@@ -549,8 +560,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--analysis", choices=["frf", "transient", "modal", "ride"],
                    help="what each sample computes (ride: the [comfort] road and drive)")
     p.add_argument("--delta", metavar="NAME=VALUE", type=_kv, action="append",
-                   help="dispersion of a variable in [0, 1/sqrt(3)] (paper=0.05 for all 16, "
-                        "the default when no dispersion is given); repeatable")
+                   help="dispersion of a variable in [0, 1/sqrt(3)], added to the scenario's "
+                        "(paper=0.05 for all 16, the default when no dispersion is given); "
+                        "repeatable")
+    p.add_argument("--replace-deltas", action="store_true",
+                   help="--delta replaces the scenario's dispersions instead of adding to them")
     p.add_argument("--samples", type=int, metavar="N", help="number of samples")
     p.add_argument("--seed", type=int, metavar="S", help="random seed")
     p.add_argument("--sampler", choices=["mc", "lhs", "sobol"])
@@ -585,7 +599,14 @@ def build_parser() -> argparse.ArgumentParser:
                        "suspension.config.")
     _common(p, "sensitivity.nc")
     p.add_argument("--delta", metavar="NAME=VALUE", type=_kv, action="append",
-                   help="dispersion of a variable (default paper=0.05 for all 16); repeatable")
+                   help="dispersion of a variable, added to the scenario's (default "
+                        "paper=0.05 for all 16); repeatable")
+    p.add_argument("--replace-deltas", action="store_true",
+                   help="--delta replaces the scenario's dispersions instead of adding to them")
+    p.add_argument("--seed", dest="sens_seed", type=int, metavar="S",
+                   help="seed of the Saltelli design (default: [sensitivity] seed, else 0)")
+    p.add_argument("--n-base", type=int, metavar="N",
+                   help="Saltelli base size N: N (D + 2) model runs (default 1024)")
     p.add_argument("--f-min", type=float, metavar="HZ")
     p.add_argument("--f-max", type=float, metavar="HZ")
     p.add_argument("--n-freqs", type=int, metavar="N")
@@ -606,7 +627,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--road-class", choices=list("ABCDEFGH"), help="ISO 8608 road class")
     p.add_argument("--speed", type=float, metavar="M_PER_S", help="vehicle speed, m/s")
     p.add_argument("--delta", metavar="NAME=VALUE", type=_kv, action="append",
-                   help="dispersion of a variable (paper=0.05 for all 16): adds the distribution")
+                   help="dispersion of a variable (paper=0.05 for all 16), added to the "
+                        "scenario's: adds the distribution")
+    p.add_argument("--replace-deltas", action="store_true",
+                   help="--delta replaces the scenario's dispersions instead of adding to them")
     p.add_argument("--samples", type=int, metavar="N", help="samples of the distribution")
     p.add_argument("--seed", type=int, metavar="S", help="random seed")
     p.add_argument("--sampler", choices=["mc", "lhs", "sobol"])

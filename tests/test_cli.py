@@ -180,3 +180,24 @@ def test_mc_command_runs_any_builtin_analysis_including_ride(tmp_path):
                                     suspension.RideAnalysis("D", 15.0), 260, seed=4)
     assert r.kind == "ride" and r.components == direct.components
     np.testing.assert_array_equal(r.mean, direct.mean)
+
+
+def test_delta_adds_to_the_dispersions_unless_told_to_replace_them(tmp_path):
+    import xarray as xr
+
+    from suspension import cli
+
+    out = tmp_path / "mc.nc"
+    base = ["mc", "--analysis", "modal", "--samples", "250", "--out", str(out), "--no-progress",
+            "--overwrite", "--delta", "K_dd=0.2"]
+    assert cli.main(base) == 0
+    with xr.open_dataset(out) as ds:
+        deltas = dict(v.split("=") for v in ds.attrs["dispersions"].split())
+    assert len(deltas) == 16 and float(deltas["K_dd"]) == 0.2 and float(deltas["R_ti"]) == 0.05
+    assert cli.main(base + ["--replace-deltas"]) == 0
+    with xr.open_dataset(out) as ds:
+        assert ds.attrs["variables"] == "K_dd"
+    sobol = tmp_path / "s.nc"
+    assert cli.main(["sensitivity", "--seed", "3", "--n-base", "32", "--out", str(sobol)]) == 0
+    with xr.open_dataset(sobol) as ds:
+        assert int(ds.attrs["seed"]) == 3 and int(ds.attrs["n_base"]) == 32
