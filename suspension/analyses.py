@@ -30,7 +30,7 @@ MODE_NAMES = tuple(f"mode_{j + 1}" for j in range(7))
 #: Unit of each DOF of the platform (translations in m, rotations in rad).
 DOF_UNITS = ("m", "m", "m", "m", "m", "rad", "rad")
 #: Unit of each DOF by name (the seat's last).
-_UNIT_OF = {**dict(zip(DOF_NAMES, DOF_UNITS)), "u_seat": "m"}
+UNIT_OF = {**dict(zip(DOF_NAMES, DOF_UNITS)), "u_seat": "m"}
 
 
 def check_variant(variant: Any) -> str:
@@ -43,7 +43,7 @@ def check_variant(variant: Any) -> str:
 
 def dof_units(variant: str = "platform") -> tuple[str, ...]:
     """Unit of each DOF of a model variant."""
-    return tuple(_UNIT_OF[d] for d in VARIANTS[check_variant(variant)].dof_names)
+    return tuple(UNIT_OF[d] for d in VARIANTS[check_variant(variant)].dof_names)
 
 
 def check_same_variant(analysis: Any, params: Parameters) -> None:

@@ -29,7 +29,7 @@ import numpy as np
 from suspension.errors import InputError
 from suspension.frf import check_frequencies, road_frf
 from suspension.model import _check_params
-from suspension.parameters import Parameters, real_array, show
+from suspension.parameters import Parameters, corner_values, real_array, show
 from suspension.road import ISO8608_GD0, TRACK, iso8608_psd
 
 CORNERS = ("dd", "di", "td", "ti")
@@ -179,13 +179,6 @@ def ride_comfort(params: Parameters, road_class: str, speed_mps: float,
 
 #: (front, rear) corner index of each track: the right track, then the left.
 TRACK_WHEELS = tuple(tuple(k for k, c in enumerate(CORNERS) if TRACK[c] == t) for t in (0, 1))
-
-
-def corner_values(params: Parameters, stem: str) -> np.ndarray:
-    """The four corners' values of parameter ``stem`` (``"Kn"``, ``"Rn"``, ...), ``(n, 4)``."""
-    n = params.n_samples or 1
-    return np.stack([np.broadcast_to(np.atleast_1d(getattr(params, f"{stem}_{c}")), (n,))
-                     for c in CORNERS], axis=-1)
 
 
 #: The rows of :func:`ride_outputs`: the seat, the struts, the tires, then (with a

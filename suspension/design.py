@@ -286,8 +286,8 @@ class _Graph:
         self.loads = loads
 
     def measures(self):
-        """a_w (weighted over cases, per sample), tire-load ratios (4, N) and travels
-        (4, N) of the worst case for each measure (all cases constrain)."""
+        """a_w per sample (weighted over the road cases), and per road case the
+        tire-load ratios (4, N) and the travels (4, N) (every case constrains)."""
         import casadi
 
         total_w = sum(c.weight for c, _ in self.per_case)

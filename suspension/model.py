@@ -54,7 +54,8 @@ class MatrixSample:
     springs' ``K L`` terms; a random K against the parameters' F would move the
     static state by metres) and the random operator governs the dynamics."""
 
-    def __init__(self, params: Parameters, M: np.ndarray, R: np.ndarray, K: np.ndarray) -> None:
+    def __init__(self, params: Parameters, M: np.ndarray, R: np.ndarray, K: np.ndarray,
+                 K_params: np.ndarray | None = None) -> None:
         if not isinstance(params, Parameters):
             raise TypeError(f"params is a {type(params).__name__}; it must be a Parameters")
         d = len(params.dof_names)
@@ -66,7 +67,7 @@ class MatrixSample:
             raise InputError("the sampled matrices and the parameters must hold the same "
                              "number of samples")
         self.params, self.M, self.R, self.K = params, M, R, K
-        _, _, Kp = matrices(params)
+        Kp = matrices(params)[2] if K_params is None else K_params
         U_S = np.linalg.solve(Kp, force(params)[..., None])  # (n or 1, d, 1)
         self.static_offset = ((K - Kp) @ U_S)[..., 0]        # (n, d)
 

@@ -43,7 +43,7 @@ import numpy as np
 
 from suspension._generated import VARIANTS
 from suspension.errors import InputError, ParameterError
-from suspension.parameters import Parameters, real_array, show
+from suspension.parameters import Parameters, corner_values, real_array, show
 
 CORNERS = ("dd", "di", "td", "ti")
 
@@ -162,15 +162,14 @@ class _Model:
         self.mod = _module(params)
         self.p = [_column(v, self.n) for v in params.args()]
         self.I_zz = _column(elements.i_zz(params), self.n)
-        self.K = np.stack([_column(getattr(params, f"K_{c}"), self.n) for c in CORNERS], 1)
-        self.R = np.stack([_column(getattr(params, f"R_{c}"), self.n) for c in CORNERS], 1)
-        self.Kn = np.stack([_column(getattr(params, f"Kn_{c}"), self.n) for c in CORNERS], 1)
-        self.Rn = np.stack([_column(getattr(params, f"Rn_{c}"), self.n) for c in CORNERS], 1)
+        self.K, self.R, self.Kn, self.Rn = (corner_values(params, stem)
+                                            for stem in ("K", "R", "Kn", "Rn"))
         self.K_arb = np.stack([_column(params.K_arb_d, self.n), _column(params.K_arb_t, self.n)], 1)
         if params.has_seat:
             self.seat = (_column(params.K_seat, self.n), _column(params.R_seat, self.n))
         self.static_strut = None  # set once the static state is known (for the stops)
         self.n_e = len(self.mod.ELEMENTS)
+        self._entries = None
 
     def terms(self, q: np.ndarray, dq: np.ndarray, u: list):
         return self.mod.terms(list(q.T), list(dq.T), self.p, self.I_zz, u)
@@ -212,14 +211,15 @@ class _Model:
         mass, bias, G, defl, rate = self.terms(q, dq, u)
         f, stop = self.forces(defl, rate)
         e = self.n_e
+        if self._entries is None:  # the element map's structural zeros, found once
+            self._entries = [[j for j in range(e)  # the generator prints them as int 0
+                              if not (type(G[i * e + j]) is int and G[i * e + j] == 0)]
+                             for i in range(self.d)]
         acc = np.empty((self.n, self.d))
-        for i in range(self.d):
+        for i, columns in enumerate(self._entries):
             total = np.broadcast_to(bias[i], (self.n,)).astype(float, copy=True)
-            for j in range(e):
-                g = G[i * e + j]
-                if isinstance(g, (int, float)) and g == 0:
-                    continue
-                total += g * f[:, j]
+            for j in columns:
+                total += G[i * e + j] * f[:, j]
             acc[:, i] = total / mass[i]
         if with_details:
             return acc, np.stack([np.broadcast_to(v, (self.n,)) for v in defl], 1), stop

@@ -171,7 +171,7 @@ class NonparametricModel(ProbabilisticModel):
                 out.append(np.ascontiguousarray(A))
             else:
                 out.append(randomise(A, np.concatenate(parts[name], axis=0), name))
-        return MatrixSample(params, *out)
+        return MatrixSample(params, *out, K_params=K)
 
     def matrix_samples(self, n: int, seed: int, start: int = 0) -> MatrixSample:
         """``n`` samples (from index ``start``) with their random matrices."""

@@ -153,6 +153,15 @@ def _check(name: str, value: Any) -> Value:
     return arr
 
 
+def corner_values(params: Any, stem: str) -> np.ndarray:
+    """The four corners' values of parameter ``stem`` (``"Kn"``, ``"Rn"``, ...) of a
+    batch (``Parameters`` or anything with their attributes and ``n_samples``),
+    ``(n, 4)``, corners dd, di, td, ti."""
+    n = params.n_samples or 1
+    return np.stack([np.broadcast_to(np.atleast_1d(getattr(params, f"{stem}_{c}")), (n,))
+                     for c in ("dd", "di", "td", "ti")], axis=-1)
+
+
 def _refuse_unknown(values: Mapping[str, Any]) -> None:
     known = PARAMETER_NAMES + SEAT_PARAMETER_NAMES
     unknown = sorted(map(str, set(values) - set(known)))

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from suspension._generated import DOF_NAMES
+from suspension.analyses import UNIT_OF
 
 #: DOFs in words, for axes and legends.
 DOF_WORDS = {
@@ -20,7 +21,7 @@ DOF_WORDS = {
     "phi_yy": "plate pitch",
     "u_seat": "seated occupant",
 }
-DOF_UNITS = {name: ("rad" if name.startswith("phi") else "m") for name in DOF_WORDS}
+DOF_UNITS = UNIT_OF
 FRF_UNITS = {"displacement": "m/N", "velocity": "m/(N s)", "acceleration": "m/(N s^2)"}
 
 

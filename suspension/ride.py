@@ -36,10 +36,10 @@ import numpy as np
 from scipy.special import ndtr
 
 from suspension.analyses import describe_value
-from suspension.comfort import CORNERS, check_ride_inputs, corner_values, road_spectra, wk
+from suspension.comfort import CORNERS, check_ride_inputs, road_spectra, wk
 from suspension.road import iso8608_psd
 from suspension.errors import InputError, ParameterError
-from suspension.parameters import Parameters, real_array, show
+from suspension.parameters import Parameters, corner_values, real_array, show
 from suspension.statics import equilibrium
 
 G = 9.81  # only for the dimensionless energy of conv(N)

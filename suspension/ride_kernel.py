@@ -13,10 +13,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from suspension.comfort import TRACK_WHEELS, corner_values, ride_outputs
+from suspension.comfort import TRACK_WHEELS, ride_outputs
 from suspension.frf import modal_basis, road_input_matrices
 from suspension.model import check_conditioning, matrices
-from suspension.parameters import Parameters
+from suspension.parameters import Parameters, corner_values
 
 try:  # an optional accelerator: the NumPy route gives the same numbers
     import numba
