@@ -23,14 +23,10 @@ from suspension.errors import InputError
 from suspension.frf import OUTPUTS, PAPER_LOAD, check_frequencies, frf
 from suspension.modal import modes
 from suspension.model import as_vector
-from suspension.parameters import Parameters, real_array, show
+from suspension.parameters import DOF_UNITS, UNIT_OF, Parameters, real_array, show
 from suspension.transient import check_time_grid, transient
 
 MODE_NAMES = tuple(f"mode_{j + 1}" for j in range(7))
-#: Unit of each DOF of the platform (translations in m, rotations in rad).
-DOF_UNITS = ("m", "m", "m", "m", "m", "rad", "rad")
-#: Unit of each DOF by name (the seat's last).
-UNIT_OF = {**dict(zip(DOF_NAMES, DOF_UNITS)), "u_seat": "m"}
 
 
 def check_variant(variant: Any) -> str:

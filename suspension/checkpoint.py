@@ -420,14 +420,26 @@ class ResponseSpool:
             out[:, p0:p1] = np.percentile(cols, levels, axis=0)
         return out
 
-    def copy_into(self, path: Path, n: int, dims: tuple[str, str, str]) -> None:
+    def copy_into(self, path: Path, n: int, dims: tuple[str, str, str],
+                  attrs: dict[str, dict] | None = None) -> None:
         """Append the responses to the NetCDF file ``path`` as contiguous variables
-        (``response``, and ``H_real``, ``H_imag`` for FRFs), block by block."""
+        (``response``, and ``H_real``, ``H_imag`` for FRFs), block by block, with
+        their ``attrs`` (CF long names) and the units of ``component_units``."""
         import h5netcdf
+
+        from suspension.cf import MIXED
 
         with h5netcdf.File(path, "a") as f:
             names = ["response"] + (["H_real", "H_imag"] if self.complex_raw else [])
             out = {k: f.create_variable(k, dims, "f8", chunks=None) for k in names}
+            units = ([str(u) for u in f.variables["component_units"][...]]
+                     if "component_units" in f.variables else [])
+            for k in names:
+                meta = dict((attrs or {}).get(k, {}))
+                if units:
+                    meta.update({"units": units[0]} if len(set(units)) == 1 else
+                                {"comment": MIXED})
+                out[k].attrs.update(meta)
             for s0 in range(0, n, BLOCK):
                 s1 = min(s0 + BLOCK, n)
                 out["response"][s0:s1] = self.read(0, s0, s1)

@@ -25,8 +25,9 @@ import numpy as np
 
 import suspension
 from suspension import config as cfg
-from suspension import signals
+from suspension import provenance, signals
 from suspension.errors import ConfigError, SuspensionError
+from suspension.parameters import UNITS
 from suspension.netcdf import write_netcdf
 from suspension.outputs import atomic_write, check_output_file
 
@@ -346,9 +347,19 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
     local_q = [n for n in scalars if n.split(":")[0] in local_kinds]
     if sc.local and local_q:
         loc = local_sensitivity(sc.params(), local_q, load=load or None)
-        ds["elasticity"] = (("local_quantity", "parameter"), loc.elasticity)
-        ds["gradient"] = (("local_quantity", "parameter"), loc.gradient)
-        ds = ds.assign_coords(local_quantity=list(loc.quantities), parameter=list(loc.parameters))
+        ds["elasticity"] = (("local_quantity", "parameter"), loc.elasticity,
+                            {"long_name": "elasticity (p / y) dy/dp at the mean parameters",
+                             "units": "1"})
+        ds["gradient"] = (("local_quantity", "parameter"), loc.gradient,
+                          {"long_name": "derivative dy/dp at the mean parameters",
+                           "comment": "unit: the quantity's per the parameter's "
+                                      "(parameter_units)"})
+        ds = ds.assign_coords(
+            local_quantity=("local_quantity", list(loc.quantities),
+                            {"long_name": "quantity of the local sensitivities"}),
+            parameter=list(loc.parameters),
+            parameter_units=("parameter", [UNITS[p] for p in loc.parameters],
+                             {"long_name": "unit of each parameter"}))
         print("elasticities (p/y) dy/dp:")
         for name in loc.quantities:
             print(f"  {name}: " + ", ".join(f"{p} {e:+.3f}" for p, e in loc.ranking(name)[:4]))
@@ -680,6 +691,7 @@ def _interrupted(args: argparse.Namespace, argv: list[str], exc: KeyboardInterru
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser().parse_args(argv)
+    provenance.set_command(argv)  # the files' history records the command
     with signals.handling():
         try:
             return args.func(args)
@@ -704,6 +716,8 @@ def main(argv: list[str] | None = None) -> int:
                       "samples, frequencies or time steps", file=sys.stderr)
                 return EXIT_USAGE
             raise
+        finally:
+            provenance.set_command(None)
 
 
 if __name__ == "__main__":  # pragma: no cover

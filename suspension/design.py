@@ -566,9 +566,16 @@ def report(problem: DesignProblem, robust: DesignResult, deterministic: DesignRe
                     f"{q['paper']['tire_load']:.3f}, {1000 * q['paper']['travel_m']:.1f} mm) it "
                     f"changes a_w by {100 * (r95['a_w'] / q['paper']['a_w'] - 1):+.0f} %")
     lines += ["", "; ".join(buys) + ".", ""]
-    data = {"robust_design": (("variable",), [robust.design[v] for v in problem.names]),
-            "deterministic_design": (("variable",), [deterministic.design[v] for v in problem.names])}
-    coords = {"variable": list(problem.names)}
+    per_variable = {"comment": "unit: variable_units"}
+    data = {"robust_design": (("variable",), [robust.design[v] for v in problem.names],
+                              {"long_name": "robust optimum of each design variable",
+                               **per_variable}),
+            "deterministic_design": (("variable",), [deterministic.design[v] for v in problem.names],
+                                     {"long_name": "deterministic optimum of each design "
+                                                   "variable", **per_variable})}
+    coords = {"variable": list(problem.names),
+              "variable_units": ("variable", [UNITS[v] for v in problem.names],
+                                 {"long_name": "unit of each design variable"})}
     if front is not None:
         lines += ["## Comfort against road holding (epsilon constraint on the tire load)", "",
                   "| tire-load limit | robust risk of a_w | its worst tire-load risk | deterministic "
@@ -582,12 +589,23 @@ def report(problem: DesignProblem, robust: DesignResult, deterministic: DesignRe
         lines += ["", "Both fronts are read at the same risk (mean + k std on the robust "
                   "problem's samples); a deterministic design meets its limit only at the "
                   "nominal.", ""]
-        coords["limit"] = front["limit"]
-        for key in ("robust_a_w", "robust_tire", "deterministic_a_w", "deterministic_tire"):
-            data[f"pareto_{key}"] = (("limit",), front[key])
+        coords["limit"] = ("limit", front["limit"], {
+            "long_name": "limit on the worst tire-load risk (epsilon constraint)", "units": "1"})
+        for key, long_name, units in (
+                ("a_w", "risk (mean + k std) of the weighted seat acceleration a_w", "m/s^2"),
+                ("tire", "worst risk (mean + k std) of the RMS dynamic / static tire load",
+                 "1")):
+            for kind in ("robust", "deterministic"):
+                data[f"pareto_{kind}_{key}"] = (("limit",), front[f"{kind}_{key}"],
+                                                {"long_name": f"{kind} design's {long_name}",
+                                                 "units": units})
         for kind in ("robust", "deterministic"):
-            data[f"pareto_{kind}_design"] = (("limit", "variable"), front[f"{kind}_design"])
-    attrs = {"n_samples": problem.n_samples, "seed": problem.seed, "k": problem.k,
+            data[f"pareto_{kind}_design"] = (("limit", "variable"), front[f"{kind}_design"],
+                                             {"long_name": f"{kind} design at each limit",
+                                              **per_variable})
+    attrs = {"title": "robust design of the suspension: optimum, deterministic optimum"
+                      + (" and Pareto fronts" if front is not None else ""),
+             "n_samples": problem.n_samples, "seed": problem.seed, "k": problem.k,
              "robust_objective": robust.objective, "deterministic_objective": deterministic.objective,
              "robust_feasible": int(robust.feasible), "kkt_residual": robust.kkt_residual,
              "cases": "; ".join(f"{c.road_class} {c.speed_mps:g} m/s x{c.weight:g}" for c in problem.cases)}

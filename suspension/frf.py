@@ -20,7 +20,7 @@ from suspension._generated import DOF_NAMES, ROAD_NAMES
 from suspension.errors import InputError
 from suspension.model import (_check_params, as_vector, check_conditioning, matrices,
                               road_input_matrices)
-from suspension.parameters import Parameters, real_array, show
+from suspension.parameters import UNIT_OF, Parameters, real_array, show
 from suspension._parallel import for_chunks
 from suspension.statespace import state_matrices
 
@@ -58,6 +58,7 @@ class FrequencyResult:
     H: np.ndarray
     output: str
     dof_names: tuple[str, ...] = DOF_NAMES
+    input_unit: str | None = "N"
 
     @property
     def magnitude(self) -> np.ndarray:
@@ -65,15 +66,22 @@ class FrequencyResult:
         return np.abs(self.H)
 
     def to_xarray(self):
-        """An ``xarray.Dataset`` with ``H_real``, ``H_imag`` on ``sample``, ``frequency``, ``dof``."""
+        """An ``xarray.Dataset`` with ``H_real``, ``H_imag`` on ``sample``, ``frequency``,
+        ``dof``; the unit of each DOF's response in the coordinate ``component_units``."""
         import xarray as xr
 
         dims = ("sample", "frequency", "dof") if self.H.ndim == 3 else ("frequency", "dof")
+        units = per_input_units(tuple(UNIT_OF[d] for d in self.dof_names), self.output,
+                                self.input_unit)
+        what = f"{self.output} frequency response H per unit input"
+        coords = {"frequency": ("frequency", self.freqs_hz, {"units": "Hz"}),
+                  "dof": list(self.dof_names)}
+        if units:
+            coords["component_units"] = ("dof", list(units))
         return xr.Dataset(
-            {"H_real": (dims, self.H.real), "H_imag": (dims, self.H.imag)},
-            coords={"frequency": ("frequency", self.freqs_hz, {"units": "Hz"}),
-                    "dof": list(self.dof_names)},
-            attrs={"output": self.output},
+            {"H_real": (dims, self.H.real, {"long_name": f"real part of the {what}"}),
+             "H_imag": (dims, self.H.imag, {"long_name": f"imaginary part of the {what}"})},
+            coords=coords, attrs={"output": self.output, "title": f"frequency response ({what})"},
         )
 
 
@@ -150,6 +158,7 @@ def frf(
     # Input in DOF space: f(w) = f0 + i w f1.
     f0 = np.broadcast_to(as_vector("load", load, params.load_names, n), (batch, nd)).astype(float)
     f1 = np.zeros((batch, nd))
+    input_unit = _input_unit(f0, road is not None, params)
     if road is not None:
         Z = np.broadcast_to(as_vector("road", road, ROAD_NAMES, n), (batch, 4))
         Kz, Rz = (np.broadcast_to(a, (batch, nd, 4)) for a in road_input_matrices(params))
@@ -171,7 +180,27 @@ def frf(
     elif output == "acceleration":
         H *= -(w**2)[:, None]
     return FrequencyResult(freqs_hz=f_hz, H=H if n is not None else H[0], output=output,
-                           dof_names=params.dof_names)
+                           dof_names=params.dof_names, input_unit=input_unit)
+
+
+def _input_unit(f0: np.ndarray, road: bool, params: Parameters) -> str | None:
+    """The unit of the input ``H`` is per: N (forces), N m (moments), m (road); None
+    for a mix. ``f0``: the loads alone, ``(n, d)``."""
+    if road:
+        return "m" if not np.any(f0) else None
+    used = {name for name, on in zip(params.load_names, np.any(f0 != 0, axis=0)) if on}
+    kinds = {"N m" if name.startswith("M_") else "N" for name in used}
+    return kinds.pop() if len(kinds) == 1 else None
+
+
+def per_input_units(dof_units: tuple[str, ...], output: str, input_unit: str | None
+                    ) -> tuple[str, ...] | None:
+    """UDUNITS spelling of ``H``'s unit per DOF (``m/N``, ``rad/s/(N m)``, ...)."""
+    if input_unit is None:
+        return None
+    time = {"displacement": "", "velocity": "/s", "acceleration": "/s^2"}[output]
+    per = f"({input_unit})" if " " in input_unit else input_unit
+    return tuple(f"{u}{time}/{per}" for u in dof_units)
 
 
 @dataclass(frozen=True)
@@ -201,12 +230,23 @@ class FrequencyMatrix:
         import xarray as xr
 
         dims = (("sample",) if self.H.ndim == 4 else ()) + ("frequency", "dof", "input")
-        data = ({"H": (dims, self.H)} if complex_values else
-                {"H_real": (dims, self.H.real), "H_imag": (dims, self.H.imag)})
+        what = f"{self.output} frequency response of each DOF to each input"
+        note = {"comment": "unit: the DOF's (dof_units, per second for velocity, per second "
+                           "squared for acceleration) per the input's (input_units)"}
+        data = ({"H": (dims, self.H, {"long_name": what, **note})} if complex_values else
+                {"H_real": (dims, self.H.real, {"long_name": f"real part of the {what}", **note}),
+                 "H_imag": (dims, self.H.imag, {"long_name": f"imaginary part of the {what}",
+                                                **note})})
+        input_units = ["m" if name.startswith("z0_") else ("N m" if name.startswith("M_") else "N")
+                       for name in self.input_names]
         return xr.Dataset(data, coords={"frequency": ("frequency", self.freqs_hz, {"units": "Hz"}),
                                         "dof": list(self.dof_names),
-                                        "input": list(self.input_names)},
-                          attrs={"output": self.output})
+                                        "input": list(self.input_names),
+                                        "dof_units": ("dof", [UNIT_OF[d] for d in self.dof_names],
+                                                      {"long_name": "unit of each DOF"}),
+                                        "input_units": ("input", input_units,
+                                                        {"long_name": "unit of each input"})},
+                          attrs={"output": self.output, "title": what})
 
 
 def frf_matrix(params: Parameters, freqs_hz: Any, inputs: str = "loads",

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from suspension.netcdf import write_netcdf
+from suspension.parameters import UNITS
 
 
 @dataclass(frozen=True)
@@ -94,36 +95,73 @@ class MonteCarloResult:
         import xarray as xr
 
         P, C = self.point_dim, self.component_dim
+        meta = self.variable_attrs()
         data = {
-            "mean": ((P, C), self.mean),
-            "std": ((P, C), self.std),
-            "min": ((P, C), self.min),
-            "max": ((P, C), self.max),
-            "band_low": ((P, C), self.band_low),
-            "band_high": ((P, C), self.band_high),
-            "nominal": ((P, C), self.nominal),
-            "percentiles": (("percentile", P, C), self.percentiles),
-            "conv": (("N",), self.conv, {"long_name": "Eq. (12) convergence function"}),
-            "energy": (("sample",), self.energies),
-            "samples": (("sample", "parameter"), self.samples),
+            "mean": ((P, C), self.mean, meta["mean"]),
+            "std": ((P, C), self.std, meta["std"]),
+            "min": ((P, C), self.min, meta["min"]),
+            "max": ((P, C), self.max, meta["max"]),
+            "band_low": ((P, C), self.band_low, meta["band_low"]),
+            "band_high": ((P, C), self.band_high, meta["band_high"]),
+            "nominal": ((P, C), self.nominal, meta["nominal"]),
+            "percentiles": (("percentile", P, C), self.percentiles, meta["percentiles"]),
+            "conv": (("N",), self.conv, meta["conv"]),
+            "energy": (("sample",), self.energies, meta["energy"]),
+            "samples": (("sample", "parameter"), self.samples, meta["samples"]),
         }
         if responses and self.responses is not None:
-            data["response"] = (("sample", P, C), self.responses)
+            data["response"] = (("sample", P, C), self.responses, meta["response"])
         if responses and self.raw is not None:
-            data["H_real"] = (("sample", P, C), self.raw.real)
-            data["H_imag"] = (("sample", P, C), self.raw.imag)
+            data["H_real"] = (("sample", P, C), self.raw.real, meta["H_real"])
+            data["H_imag"] = (("sample", P, C), self.raw.imag, meta["H_imag"])
         coords = {
             P: self.points,
             C: list(self.components),
             **({"component_units": ((C,), list(self.units))} if self.units else {}),
-            "parameter": list(self.variables),
+            "parameter": np.array(self.variables, dtype=str),  # str even when empty
+            "parameter_units": (("parameter",),
+                                np.array([UNITS.get(v, "") for v in self.variables], dtype=str),
+                                {"long_name": "unit of each uncertain parameter"}),
             "percentile": self.percentile_levels,
             "N": np.arange(1, self.conv.size + 1),
             "sample": np.arange(self.conv.size),
         }
-        attrs = {**self.attrs, "kind": self.kind, "percentile_method": self.percentile_method,
+        attrs = {"title": f"Monte Carlo {self.kind} study: statistics of {self.n_samples} "
+                          "samples",
+                 **self.attrs, "kind": self.kind, "percentile_method": self.percentile_method,
                  "confidence": self.confidence}
         return xr.Dataset(data, coords=coords, attrs=attrs)
+
+    def variable_attrs(self) -> dict[str, dict[str, str]]:
+        """CF ``long_name`` (and ``units`` or a ``comment``) of each variable the result
+        writes; the components' units are filled in by :func:`suspension.cf.finish`
+        from ``component_units``."""
+        what = _WHAT.get(self.kind, f"{self.kind} response")
+        pct = f"{100 * self.confidence:g} %"
+        norm = ("a norm over the components, each in its unit (component_units), integrated "
+                f"over the {self.point_dim} axis")
+        return {
+            "mean": {"long_name": f"sample mean of the {what}"},
+            "std": {"long_name": f"sample standard deviation of the {what}"},
+            "min": {"long_name": f"sample minimum of the {what}"},
+            "max": {"long_name": f"sample maximum of the {what}"},
+            "band_low": {"long_name": f"lower bound of the central {pct} band of the {what}"},
+            "band_high": {"long_name": f"upper bound of the central {pct} band of the {what}"},
+            "nominal": {"long_name": f"{what} of the mean model"},
+            "percentiles": {"long_name": f"sample percentiles of the {what} "
+                                         f"({self.percentile_method})"},
+            "response": {"long_name": f"{what} of each sample"},
+            "H_real": {"long_name": f"real part of the complex frequency response of each "
+                                    "sample"},
+            "H_imag": {"long_name": f"imaginary part of the complex frequency response of "
+                                    "each sample"},
+            "conv": {"long_name": "Eq. (12) convergence function conv(N)",
+                     "comment": "sqrt of the running mean of energy; " + norm},
+            "energy": {"long_name": "per-sample integral of ||U||^2 inside Eq. (12)",
+                       "comment": norm},
+            "samples": {"long_name": "sampled values of the uncertain parameters",
+                        "comment": "unit: parameter_units"},
+        }
 
     def to_netcdf(self, path: str | os.PathLike, responses: bool = True) -> Path:
         """Write NetCDF (h5netcdf) atomically: a temporary file moved into place."""
@@ -136,7 +174,7 @@ class MonteCarloResult:
 
         with xr.open_dataset(path, engine="h5netcdf") as ds:
             ds = ds.load()
-        attrs = dict(ds.attrs)
+        attrs = {k: v for k, v in ds.attrs.items() if k not in _WRITTEN}
         kind = attrs.pop("kind")
         method = attrs.pop("percentile_method")
         confidence = float(attrs.pop("confidence"))
@@ -157,6 +195,16 @@ class MonteCarloResult:
             conv=ds["conv"].values, energies=ds["energy"].values, nominal=ds["nominal"].values,
             responses=ds["response"].values if "response" in ds else None, raw=raw, attrs=attrs,
         )
+
+
+#: Attributes the writer adds to every file (:func:`suspension.cf.finish`), not the
+#: result's own: not read back.
+_WRITTEN = ("Conventions", "source", "references", "created_by", "suspension_file")
+
+#: What the statistics of each kind of study are of.
+_WHAT = {"frf": "frequency response magnitude |H|", "transient": "transient response",
+         "modal": "natural frequencies", "ride": "ride measures",
+         "quantities": "quantities of interest"}
 
 
 def complex_from_parts(real: np.ndarray, imag: np.ndarray) -> np.ndarray:

@@ -8,7 +8,7 @@ import numpy as np
 
 from suspension._generated import DOF_NAMES
 from suspension.model import _check_params, check_conditioning, matrices
-from suspension.parameters import Parameters
+from suspension.parameters import UNIT_OF, Parameters
 from suspension.statespace import state_matrices
 
 _CORNER_WORDS = {"dd": "right front", "di": "left front", "td": "right rear", "ti": "left rear"}
@@ -73,18 +73,34 @@ class ModalResult:
         import xarray as xr
 
         lead = ("sample",) if self.freqs_hz.ndim == 2 else ()
+        ratio = "1"
         return xr.Dataset(
             {
-                "freqs_hz": (lead + ("mode",), self.freqs_hz, {"units": "Hz"}),
-                "shapes": (lead + ("dof", "mode"), self.shapes),
-                "labels": (lead + ("mode",), self.labels),
-                "damped_freqs_hz": (lead + ("eigenvalue",), self.damped_freqs_hz, {"units": "Hz"}),
-                "damping_ratios": (lead + ("eigenvalue",), self.damping_ratios),
-                "mode_damping_ratios": (lead + ("mode",), self.mode_damping_ratios),
+                "freqs_hz": (lead + ("mode",), self.freqs_hz,
+                             {"units": "Hz", "long_name": "undamped natural frequency"}),
+                "shapes": (lead + ("dof", "mode"), self.shapes,
+                           {"long_name": "mass-normalised undamped mode shape (phi^T M phi = I)",
+                            "comment": "unit: the DOF's (m or rad) per sqrt(kg) of modal mass; "
+                                       "see dof_units"}),
+                "labels": (lead + ("mode",), self.labels,
+                           {"long_name": "what each undamped mode is"}),
+                "damped_freqs_hz": (lead + ("eigenvalue",), self.damped_freqs_hz,
+                                    {"units": "Hz", "long_name": "damped frequency "
+                                     "|Im(lambda)|/2 pi of each state-matrix eigenvalue"}),
+                "damping_ratios": (lead + ("eigenvalue",), self.damping_ratios,
+                                   {"units": ratio, "long_name": "damping ratio "
+                                    "-Re(lambda)/|lambda| of each state-matrix eigenvalue"}),
+                "mode_damping_ratios": (lead + ("mode",), self.mode_damping_ratios,
+                                        {"units": ratio, "long_name": "damping ratio of the "
+                                         "damped mode paired with each undamped mode"}),
                 "mode_damped_freqs_hz": (lead + ("mode",), self.mode_damped_freqs_hz,
-                                         {"units": "Hz"}),
+                                         {"units": "Hz", "long_name": "damped frequency of the "
+                                          "damped mode paired with each undamped mode"}),
             },
-            coords={"dof": list(self.dof_names), "mode": np.arange(len(self.dof_names))},
+            coords={"dof": list(self.dof_names), "mode": np.arange(len(self.dof_names)),
+                    "dof_units": ("dof", [UNIT_OF[d] for d in self.dof_names],
+                                  {"long_name": "unit of each DOF"})},
+            attrs={"title": "modal analysis: natural frequencies, damping and mode shapes"},
         )
 
 

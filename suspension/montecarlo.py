@@ -259,7 +259,8 @@ def monte_carlo(
             write_netcdf(result.to_xarray(), output, overwrite=overwrite, recover=True,
                          groups={STATE_GROUP: state.to_dataset(fingerprint, samples=False)},
                          after=None if spool is None else
-                         (lambda tmp: spool.copy_into(tmp, state.n_done, dims)))
+                         (lambda tmp: spool.copy_into(tmp, state.n_done, dims,
+                                                       result.variable_attrs())))
         except KeyboardInterrupt:
             raise RunInterrupted(state.n_done, n_total, checkpoint) from None
         with contextlib.suppress(FileNotFoundError):

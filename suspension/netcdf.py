@@ -7,6 +7,7 @@ import io
 import os
 from pathlib import Path
 
+from suspension import cf
 from suspension.errors import OutputError, ResourceError
 from suspension.outputs import (
     FILE_ATTR,
@@ -34,7 +35,8 @@ def write_netcdf(ds, path: str | os.PathLike, overwrite: bool = False,
     dataset's size, and the file is written under a temporary name beside
     ``path`` and moved into place only when complete, so a failed write leaves
     no half-written file. The file is marked ``created_by = "suspension"`` and
-    ``suspension_file = <its name>``.
+    ``suspension_file = <its name>``, and carries the CF-1.10 attributes and the
+    provenance of :func:`suspension.cf.finish`.
 
     ``groups`` maps NetCDF group names to further datasets written into the same
     file; ``after(tmp_path)`` may add more (variables streamed from disk). With
@@ -64,7 +66,7 @@ def netcdf_writer(ds, groups: dict | None = None, after=None, target: Path | Non
 
     def write(tmp: Path) -> None:
         name = Path(target if target is not None else tmp).name
-        marked = ds.assign_attrs({OWNER_ATTR: OWNER, FILE_ATTR: name})
+        marked = cf.finish(ds, name).assign_attrs({OWNER_ATTR: OWNER, FILE_ATTR: name})
         # With a Dask client alive, xarray would take a *distributed* write lock,
         # i.e. ask the scheduler, which may be the thing that just failed; the
         # data are in memory, so write with Dask's synchronous scheduler.
@@ -84,7 +86,8 @@ def netcdf_writer(ds, groups: dict | None = None, after=None, target: Path | Non
                 marked.to_netcdf(buf, engine="h5netcdf")
                 for gname, group in groups.items():
                     buf.seek(0)
-                    group.to_netcdf(buf, mode="a", group=gname, engine="h5netcdf")
+                    cf.finish(group, name, title=f"{gname} of {name}").to_netcdf(
+                        buf, mode="a", group=gname, engine="h5netcdf")
                 with open(tmp, "wb") as f:
                     f.write(buf.getbuffer())
                     f.flush()
@@ -92,7 +95,8 @@ def netcdf_writer(ds, groups: dict | None = None, after=None, target: Path | Non
                 return
             marked.to_netcdf(tmp, engine="h5netcdf")
             for gname, group in groups.items():
-                group.to_netcdf(tmp, mode="a", group=gname, engine="h5netcdf")
+                cf.finish(group, name, title=f"{gname} of {name}").to_netcdf(
+                    tmp, mode="a", group=gname, engine="h5netcdf")
             if after is not None:
                 after(tmp)
 

@@ -10,7 +10,8 @@ from typing import Any, Union
 
 import numpy as np
 
-from suspension._generated import PAPER_NOMINAL, PARAMETER_NAMES, SEAT_PARAMETER_NAMES, VARIANTS
+from suspension._generated import (DOF_NAMES, PAPER_NOMINAL, PARAMETER_NAMES, SEAT_PARAMETER_NAMES,
+                                   VARIANTS)
 from suspension.errors import InputError, ParameterError, SuspensionError
 
 Value = Union[float, np.ndarray]
@@ -34,6 +35,11 @@ TYPICAL_SEAT: dict[str, float] = {
     "x_seat": 0.5,
     "y_seat": 0.4,
 }
+
+#: Unit of each DOF of the platform (translations in m, rotations in rad).
+DOF_UNITS = ("m", "m", "m", "m", "m", "rad", "rad")
+#: Unit of each DOF by name (the seat's last).
+UNIT_OF = {**dict(zip(DOF_NAMES, DOF_UNITS)), "u_seat": "m"}
 
 #: Physical unit of each parameter (SI).
 UNITS: dict[str, str] = {}

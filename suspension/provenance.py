@@ -1,9 +1,13 @@
-"""Where a result came from: the package version and the source commit."""
+"""Where a result came from: the package version, the source commit, the libraries
+that computed it and the command that asked for it."""
 
 from __future__ import annotations
 
 import functools
+import platform
+import shlex
 import subprocess
+import sys
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
@@ -45,4 +49,50 @@ def commit_id() -> str:
     return sha + ("-dirty" if status else "")
 
 
-__all__ = ["commit_id", "package_version"]
+#: The libraries whose versions decide a result's numbers (or whether it could be
+#: computed at all), recorded in every file; an absent one is recorded as such.
+LIBRARIES = ("numpy", "scipy", "casadi", "xarray", "h5netcdf", "h5py", "numba", "dask",
+             "exudyn", "SALib", "matplotlib")
+
+#: The command line recorded in ``history``; the CLI sets it (``set_command``),
+#: library use falls back to the interpreter's ``sys.argv``.
+_COMMAND: list[str] | None = None
+
+
+def set_command(argv: list[str] | None) -> None:
+    """Record the command line that is running (``suspension <argv>``)."""
+    global _COMMAND
+    _COMMAND = None if argv is None else ["suspension", *argv]
+
+
+def command_line() -> str:
+    """The command that is running, as a shell would read it."""
+    argv = _COMMAND if _COMMAND is not None else [Path(sys.argv[0]).name or "python",
+                                                      *sys.argv[1:]]
+    return shlex.join(argv)
+
+
+@functools.cache
+def library_versions() -> dict[str, str]:
+    """Installed version of each of :data:`LIBRARIES` ("not installed" if absent), and
+    Python's; read from the distributions' metadata, nothing is imported."""
+    out = {"python": platform.python_version()}
+    for name in LIBRARIES:
+        try:
+            out[name] = version(name)
+        except PackageNotFoundError:
+            out[name] = "not installed"
+    return out
+
+
+def provenance_attrs() -> dict[str, str]:
+    """The attributes every result file carries: ``suspension_version``, ``commit``
+    (``-dirty`` when the source tree was modified), ``versions`` (one
+    ``name=version`` per library, ``;``-separated) and ``platform``."""
+    return {"suspension_version": package_version(), "commit": commit_id(),
+            "versions": "; ".join(f"{k}={v}" for k, v in library_versions().items()),
+            "platform": f"{platform.system()} {platform.machine()}"}
+
+
+__all__ = ["LIBRARIES", "command_line", "commit_id", "library_versions", "package_version",
+           "provenance_attrs", "set_command"]

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import warnings
 from typing import Any
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 import numpy as np
 from scipy.stats import norm
 
@@ -67,6 +67,7 @@ class SobolResult:
     n_base: int
     confidence: float
     seed: int
+    attrs: dict = field(default_factory=dict)
 
     def ranking(self, quantity: str) -> list[tuple[str, float, float, float, float]]:
         """``(variable, S1, S1_conf, ST, ST_conf)`` sorted by decreasing total index."""
@@ -78,20 +79,67 @@ class SobolResult:
                  float(ix.ST_conf[j])) for j in order]
 
     def to_xarray(self):
-        """One ``xarray.Dataset``: ``S1_<q>``, ``ST_<q>`` (and ``_conf``) per quantity."""
+        """One ``xarray.Dataset`` with the index kind and the quantity as dimensions:
+        ``index`` (``S1`` first order, ``ST`` total), ``quantity`` (the scalar
+        quantities, e.g. ``peak:u_dd``) and ``variable`` (the uncertain parameters):
+        ``sobol_index(index, quantity, variable)`` and its bootstrap half-width
+        ``sobol_index_conf``. A
+        curve quantity (``frf:u_dd``, one index per frequency) goes into
+        ``sobol_index_curve(index, curve, variable, frequency)`` when the curves share
+        one frequency grid, else into ``sobol_index_<curve>`` on its own grid.
+
+        >>> import numpy as np
+        >>> ix = Indices(np.array([0.6, 0.3]), np.array([0.1, 0.1]),
+        ...              np.array([0.7, 0.3]), np.array([0.1, 0.1]))
+        >>> ds = SobolResult(("K_dd", "R_dd"), {"peak:u_dd": ix}, 64, 0.95, 1).to_xarray()
+        >>> float(ds.sobol_index.sel(index="ST", quantity="peak:u_dd", variable="K_dd"))
+        0.7
+        """
         import xarray as xr
 
-        data, coords = {}, {"variable": list(self.variables)}
-        for name, ix in self.indices.items():
-            key = name.replace(":", "_")
-            dims = ("variable",) if ix.coords is None else ("variable", f"frequency_{key}")
-            if ix.coords is not None:
-                coords[f"frequency_{key}"] = ix.coords
-            for field in ("S1", "S1_conf", "ST", "ST_conf"):
-                data[f"{field}_{key}"] = (dims, getattr(ix, field))
+        ci = f"{100 * self.confidence:g} %"
+        index_attrs = {"long_name": "Sobol' sensitivity index", "units": "1"}
+        conf_attrs = {"long_name": f"half-width of the {ci} bootstrap confidence interval "
+                                   "of the Sobol' index", "units": "1"}
+        scalars = [n for n, ix in self.indices.items() if ix.coords is None]
+        curves = [n for n, ix in self.indices.items() if ix.coords is not None]
+        data: dict = {}
+        coords: dict = {"index": ["S1", "ST"], "variable": list(self.variables)}
+
+        def stack(ix: Indices, conf: bool) -> np.ndarray:
+            return np.stack([ix.S1_conf, ix.ST_conf] if conf else [ix.S1, ix.ST])
+
+        if scalars:
+            coords["quantity"] = scalars
+            for conf, name, attrs in ((False, "sobol_index", index_attrs),
+                                      (True, "sobol_index_conf", conf_attrs)):
+                data[name] = (("index", "quantity", "variable"),
+                              np.stack([stack(self.indices[q], conf) for q in scalars], axis=1),
+                              attrs)
+        grids = [self.indices[c].coords for c in curves]
+        if curves and all(g.shape == grids[0].shape and np.array_equal(g, grids[0])
+                          for g in grids):
+            coords.update(curve=curves, frequency=("frequency", grids[0], {"units": "Hz"}))
+            for conf, name, attrs in ((False, "sobol_index_curve", index_attrs),
+                                      (True, "sobol_index_curve_conf", conf_attrs)):
+                data[name] = (("index", "curve", "variable", "frequency"),
+                              np.stack([stack(self.indices[c], conf) for c in curves], axis=1),
+                              attrs)
+        else:
+            for c in curves:
+                key = c.replace(":", "_")
+                coords[f"frequency_{key}"] = (f"frequency_{key}", self.indices[c].coords,
+                                              {"units": "Hz", "long_name": f"frequency of {c}"})
+                dims = ("index", "variable", f"frequency_{key}")
+                data[f"sobol_index_{key}"] = (dims, stack(self.indices[c], False),
+                                              {**index_attrs, "quantity": c})
+                data[f"sobol_index_{key}_conf"] = (dims, stack(self.indices[c], True),
+                                                   {**conf_attrs, "quantity": c})
         return xr.Dataset(data, coords=coords, attrs={
+            "title": f"Sobol' indices of {len(self.indices)} quantities, N = {self.n_base}",
             "n_base": self.n_base, "confidence": self.confidence, "seed": self.seed,
-            "estimators": "S1 Saltelli 2010, ST Jansen 1999, bootstrap intervals"})
+            "estimators": "S1 Saltelli 2010, ST Jansen 1999, bootstrap intervals",
+            **self.attrs})
 
 
 def saltelli_uniforms(d: int, n_base: int, seed: int) -> np.ndarray:
@@ -279,7 +327,10 @@ def sobol_indices(
         ix = estimate(A, B, AB, bootstrap=bootstrap, confidence=confidence, rng=rng)
         out[name] = Indices(ix.S1, ix.S1_conf, ix.ST, ix.ST_conf, quantities.coords(name))
     return SobolResult(variables=names, indices=out, n_base=int(n_base),
-                       confidence=float(confidence), seed=seed)
+                       confidence=float(confidence), seed=seed,
+                       attrs={**model.attrs(), "model_variant": model.mean.variant,
+                              "n_runs": int(n_base) * (d + 2), "bootstrap": int(bootstrap),
+                              "design": "Saltelli (SALib), scrambled Sobol' sequence"})
 
 
 def _memory_estimate(q: Quantities, n: int, d: int, bootstrap: int, batch: int) -> int:

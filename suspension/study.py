@@ -26,7 +26,7 @@ from suspension.modal import modes
 from suspension.montecarlo import MonteCarloResult, check_memory, monte_carlo
 from suspension.netcdf import netcdf_writer
 from suspension.outputs import OutputDirectory, check_free_space
-from suspension.parameters import Parameters
+from suspension.parameters import UNIT_OF, Parameters
 from suspension.provenance import package_version
 from suspension.stochastic import DELTA_MAX, ProbabilisticModel, check_seed
 from suspension.validate import integer
@@ -535,11 +535,9 @@ def _ride_section(target: OutputDirectory, n: int, seed: int, progress) -> list[
               "", "![ride measures](figures/ride_measures.png)", ""]
     which = ["a_w", "tire_load_td", "travel_dd"]
     sob = sobol_indices(base, ride, n_base=256, seed=seed, bootstrap=100)
-    ds = xr.Dataset({f"{kind}_{name}": (("parameter",), getattr(sob.indices[name], kind))
-                     for name in r.components for kind in ("S1", "ST")},
-                    coords={"parameter": list(sob.variables)},
-                    attrs={"n_base": sob.n_base, "seed": seed, "road_class": RIDE_ROAD,
-                           "speed_mps": RIDE_SPEED_MPS})
+    ds = sob.to_xarray().assign_attrs(
+        title=f"Sobol' indices of the ride measures, N = {sob.n_base}",
+        road_class=RIDE_ROAD, speed_mps=RIDE_SPEED_MPS)
     _netcdf(target, ds, "ride_sobol.nc")
     lines += ["Sobol' indices of the ride measures (base N = 256, 4608 runs), three largest "
               "total indices:", "", "| measure | largest ST |", "|---|---|"]
@@ -562,12 +560,23 @@ def _ride_section(target: OutputDirectory, n: int, seed: int, progress) -> list[
             for key, arr in (("mean", rs.mean), ("low", rs.band_low), ("high", rs.band_high),
                              ("nominal", rs.nominal)):
                 stats[name][key].append(float(arr[0, k]))
-    data = {f"{name}_{key}": (("design",), np.array(v)) for name, d in stats.items()
-            for key, v in d.items()}
-    _netcdf(target, xr.Dataset({**data, "R_Ns_per_m": (("design",), np.array(sweep["R_Ns_per_m"]))},
-                               coords={"design": np.array(sweep["scale"])},
-                               attrs={"road_class": RIDE_ROAD, "speed_mps": RIDE_SPEED_MPS,
-                                      "samples_per_design": n, "seed": seed}),
+    words = {"mean": "sample mean", "low": "lower bound of the central 95 % band",
+             "high": "upper bound of the central 95 % band", "nominal": "value of the mean model"}
+    data = {key: (("measure", "design"), np.array([stats[name][key] for name in which]),
+                  {"long_name": f"{words[key]} of the ride measure"})
+            for key in ("mean", "low", "high", "nominal")}
+    units = [rs.units[rs.components.index(name)] for name in which]
+    _netcdf(target, xr.Dataset(
+        {**data, "R_Ns_per_m": (("design",), np.array(sweep["R_Ns_per_m"]),
+                                {"long_name": "damping coefficient of every suspension damper",
+                                 "units": "N s/m"})},
+        coords={"design": ("design", np.array(sweep["scale"]),
+                           {"long_name": "damper scale factor on the paper's dampers",
+                            "units": "1"}),
+                "measure": list(which), "component_units": ("measure", units)},
+        attrs={"title": "ride comfort against road holding: a damper sweep",
+               "road_class": RIDE_ROAD, "speed_mps": RIDE_SPEED_MPS,
+               "samples_per_design": n, "seed": seed}),
             "ride_tradeoff.nc")
     _figure(target, plots.ride_tradeoff(sweep, stats), "ride_tradeoff")
     aw, tl = stats["a_w"], stats["tire_load_td"]
@@ -622,22 +631,32 @@ def _bar_and_seat_section(ctx: _Study) -> list[str]:
 
     labels = list(designs)
     k_phi = frfs[labels[0]].components.index("phi_xx")
-    ds = xr.Dataset({f"{key}_{j}": (("frequency",), getattr(frfs[lab], key)[:, k_phi])
-                     for j, lab in enumerate(labels) for key in ("mean", "band_low", "band_high",
-                                                                  "nominal")},
-                    coords={"frequency": FREQS_HZ},
-                    attrs={"designs": "; ".join(f"{j}: {lab}" for j, lab in enumerate(labels)),
+    meta = frfs[labels[0]].variable_attrs()
+    unit = frfs[labels[0]].units[k_phi]
+    ds = xr.Dataset({key: (("design", "frequency"),
+                           np.array([getattr(frfs[lab], key)[:, k_phi] for lab in labels]),
+                           {"long_name": meta[key]["long_name"].replace("|H|", "|H| of the "
+                                                                           "plate roll"),
+                            "units": unit})
+                     for key in ("mean", "band_low", "band_high", "nominal")},
+                    coords={"frequency": FREQS_HZ, "design": ("design", labels,
+                                                              {"long_name": "platform design"})},
+                    attrs={"title": "plate roll FRF with and without a front anti-roll bar",
                            "K_arb_d_Nm_per_rad": k_bar, "dof": "phi_xx", "seed": seed,
                            "n_samples": n})
     _netcdf(target, ds, "antiroll_roll_frf.nc")
     ms = {lab: modes(p) for lab, p in designs.items()}
     roll_mode = {lab: list(m.labels).index("plate roll") for lab, m in ms.items()}
     _netcdf(target, xr.Dataset(
-        {f"freqs_hz_{j}": (("sample", "mode"), np.asarray(modal[lab].responses[:, 0, :]))
-         for j, lab in enumerate(labels)},
-        coords={"mode": np.arange(1, 8)},
-        attrs={"designs": "; ".join(f"{j}: {lab}" for j, lab in enumerate(labels)),
-               "seed": seed}), "antiroll_modes.nc")
+        {"freqs_hz": (("design", "sample", "mode"),
+                      np.array([np.asarray(modal[lab].responses[:, 0, :]) for lab in labels]),
+                      {"long_name": "undamped natural frequency of each sample", "units": "Hz"})},
+        coords={"mode": ("mode", np.arange(1, 8), {"long_name": "mode number, by increasing "
+                                                                "natural frequency"}),
+                "design": ("design", labels, {"long_name": "platform design"}),
+                "sample": np.arange(n)},
+        attrs={"title": "natural frequencies with and without a front anti-roll bar",
+               "seed": seed, "n_samples": n}), "antiroll_modes.nc")
     lines = ["## Anti-roll bar and seated occupant (beyond the paper)", "",
              f"**A front anti-roll bar.** The paper's platform has none. The bar here has "
              f"K_arb_d = {k_bar:.4g} N m/rad, as stiff in roll as the front springs themselves "
@@ -812,16 +831,29 @@ def _nonlinear_section(ctx: _Study) -> list[str]:
          "curves": {"paper's platform, lift-off and bump stops": (heights, bump)},
          "thresholds": {"paper's platform, lift-off and bump stops": bump_threshold}},
     ]), "nonlinear_threshold")
+    gap = ("max over time and DOFs of |nonlinear - linear| (motions about each model's "
+           "static state) / peak of the nonlinear motion")
     _netcdf(target, xr.Dataset(
-        {"release_gap_paper": (("angle",), release[labels[0]]),
-         "release_gap_balanced": (("angle",), release[labels[1]]),
-         "bump_gap": (("height",), bump),
-         "bump_airborne_s": (("height", "corner"), nl.history.airborne_s),
-         "bump_peak_stop_force_N": (("height", "corner"), nl.history.peak_stop_force_N)},
-        coords={"angle": angles, "height": heights, "corner": list(CORNERS)},
-        attrs={"gap": "max over time and DOFs of |nonlinear - linear| (motions about each "
-                      "model's static state) / peak of the nonlinear motion",
-               "bump_elements": repr(elements.describe())}), "nonlinear_sweep.nc")
+        {"release_gap": (("platform", "angle"), np.array([release[lab] for lab in labels[:2]]),
+                         {"long_name": "relative gap between the nonlinear and the linear "
+                                       "release", "units": "1", "comment": gap}),
+         "bump_gap": (("bump_height",), bump,
+                      {"long_name": "relative gap between the nonlinear and the linear bump "
+                                    "response", "units": "1", "comment": gap}),
+         "bump_airborne_s": (("bump_height", "corner"), nl.history.airborne_s,
+                             {"long_name": "time with the tire off the road", "units": "s"}),
+         "bump_peak_stop_force_N": (("bump_height", "corner"), nl.history.peak_stop_force_N,
+                                    {"long_name": "peak bump or rebound stop force",
+                                     "units": "N"})},
+        coords={"angle": ("angle", angles, {"long_name": "initial roll A (pitch A/2) about "
+                                                         "the static state", "units": "rad"}),
+                "bump_height": ("bump_height", heights, {"long_name": "bump height",
+                                                         "units": "m"}),
+                "platform": ("platform", ["paper", "balanced"],
+                             {"long_name": "platform released"}),
+                "corner": list(CORNERS)},
+        attrs={"title": "where the linear model stops being enough: releases and bumps",
+               "gap": gap, "bump_elements": repr(elements.describe())}), "nonlinear_sweep.nc")
 
     def thr(v):
         return "never (the gap is above 1 % from the smallest amplitude)" if v is None else f"{v:.3g}"
@@ -943,7 +975,12 @@ def _nonparametric_section(ctx: _Study) -> list[str]:
 def _release_dataset(t: np.ndarray, ours: np.ndarray, theirs: np.ndarray):
     import xarray as xr
 
-    return xr.Dataset({"U_model": (("time", "dof"), ours), "U_exudyn": (("time", "dof"), theirs)},
-                    coords={"time": t, "dof": list(DOF_NAMES)},
-                    attrs={"case": "release from U(0)=0, tire damping zero",
-                           "suspension_version": package_version()})
+    units = [UNIT_OF[d] for d in DOF_NAMES]
+    return xr.Dataset(
+        {"U_model": (("time", "dof"), ours, {"long_name": "release response of the "
+                                              "linear model (displacement or rotation)"}),
+         "U_exudyn": (("time", "dof"), theirs, {"long_name": "release response of the Exudyn "
+                                                "multibody model (displacement or rotation)"})},
+        coords={"time": t, "dof": list(DOF_NAMES), "component_units": ("dof", units)},
+        attrs={"title": "Fig. 2: release from U(0) = 0, linear model against Exudyn",
+               "case": "release from U(0)=0, tire damping zero"})

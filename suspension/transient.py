@@ -22,7 +22,7 @@ from suspension._generated import DOF_NAMES, ROAD_NAMES, ROAD_RATE_NAMES
 from suspension.errors import InputError
 from suspension.model import (_check_params, as_vector, check_conditioning, force, matrices,
                               road_input_matrices)
-from suspension.parameters import Parameters, real_array, show
+from suspension.parameters import UNIT_OF, Parameters, real_array, show
 from suspension.inputs import time_input as _time_input
 from suspension.statics import static_state
 from suspension._parallel import for_chunks
@@ -66,14 +66,26 @@ class TransientResult:
         import xarray as xr
 
         dims = ("sample", "time", "dof") if self.U.ndim == 3 else ("time", "dof")
-        coords = {"time": ("time", self.t, {"units": "s"}), "dof": list(self.dof_names)}
-        data = {"U": (dims, self.U, {"long_name": "displacement (m) or rotation (rad)"})}
+        units = [UNIT_OF[d] for d in self.dof_names]
+        coords = {"time": ("time", self.t, {"units": "s"}), "dof": list(self.dof_names),
+                  "dof_units": ("dof", units, {"long_name": "unit of each DOF"})}
+        per = {"U": "", "dU": " per second", "ddU": " per second squared", "U_static": ""}
+
+        def meta(name: str, long_name: str) -> dict:
+            if len(set(units)) == 1:
+                return {"long_name": long_name, "units": units[0] + {"": "", " per second": "/s",
+                        " per second squared": "/s^2"}[per[name]]}
+            return {"long_name": long_name, "comment": f"unit: dof_units{per[name]}"}
+
+        data = {"U": (dims, self.U, meta("U", f"{self.part} displacement (m) or rotation "
+                                               "(rad)"))}
         if self.dU is not None:
-            data["dU"] = (dims, self.dU, {"long_name": "velocity (m/s or rad/s)"})
+            data["dU"] = (dims, self.dU, meta("dU", "velocity (m/s or rad/s)"))
         if self.ddU is not None:
-            data["ddU"] = (dims, self.ddU, {"long_name": "acceleration (m/s^2 or rad/s^2)"})
-        data["U_static"] = (tuple(d for d in dims if d != "time"), self.U_static)
-        attrs = {"part": self.part}
+            data["ddU"] = (dims, self.ddU, meta("ddU", "acceleration (m/s^2 or rad/s^2)"))
+        data["U_static"] = (tuple(d for d in dims if d != "time"), self.U_static,
+                            meta("U_static", "static equilibrium displacement or rotation"))
+        attrs = {"part": self.part, "title": f"transient response ({self.part} part)"}
         if self.history is not None:  # the nonlinear model's own quantities
             lead = ("sample", "corner") if self.U.ndim == 3 else ("corner",)
             pick = (lambda a: a) if self.U.ndim == 3 else (lambda a: a[0])

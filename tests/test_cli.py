@@ -62,6 +62,18 @@ def test_paper_study_small(tmp_path):
     from test_study import check_tables
 
     assert check_tables(report) >= 15  # every table renders
+    from helpers import cf_failures
+
+    results = sorted((study / "results").glob("*.nc"))
+    assert len(results) >= 14
+    assert {f.name: cf_failures(f) for f in results} == {f.name: [] for f in results}
+    with xr.open_dataset(study / "results" / "fig2_release.nc", engine="h5netcdf") as ds:
+        assert ds.attrs["commit"] and "exudyn=" in ds.attrs["versions"]
+        assert "suspension paper --samples 20" in ds.attrs["history"]
+        assert list(ds["component_units"].values) == ["m"] * 5 + ["rad"] * 2
+    with xr.open_dataset(study / "results" / "sobol_indices.nc", engine="h5netcdf") as ds:
+        assert set(ds["sobol_index"].dims) == {"index", "quantity", "variable"}
+        assert ds.attrs["dispersions"] and ds.attrs["suspension_version"]
     # the NetCDF numbers are the library's
     r = MonteCarloResult.from_netcdf(study / "results" / "frf_delta_0.05.nc")
     direct = suspension.monte_carlo(suspension.ProbabilisticModel.paper(0.05),
@@ -134,8 +146,15 @@ def test_sensitivity_command_matches_the_library(tmp_path):
                       Quantities(["peak:u_dd", "frequency:1", "frf:u_ss"],
                                  freqs_hz=np.geomspace(0.1, 30, 50)), n_base=64, seed=3,
                       bootstrap=10)
-    np.testing.assert_array_equal(ds["ST_peak_u_dd"].values, r.indices["peak:u_dd"].ST)
-    np.testing.assert_array_equal(ds["S1_frf_u_ss"].values, r.indices["frf:u_ss"].S1)
+    np.testing.assert_array_equal(
+        ds["sobol_index"].sel(index="ST", quantity="peak:u_dd").values, r.indices["peak:u_dd"].ST)
+    np.testing.assert_array_equal(
+        ds["sobol_index_curve"].sel(index="S1", curve="frf:u_ss").values,
+        r.indices["frf:u_ss"].S1)
+    np.testing.assert_array_equal(
+        ds["sobol_index_conf"].sel(index="S1", quantity="frequency:1").values,
+        r.indices["frequency:1"].S1_conf)
+    assert ds.attrs["dispersions"].startswith("K_dd=0.05") and ds.attrs["commit"]
     assert "elasticity" in ds and (tmp_path / "sens.png").exists()
     assert (tmp_path / "sens_frequency.png").exists()
 

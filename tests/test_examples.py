@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 
+from helpers import cf_failures
 from suspension import cli
 
 EXAMPLES = sorted((Path(__file__).resolve().parent.parent / "examples").glob("*.toml"))
@@ -42,4 +43,13 @@ def test_example_runs(path, tmp_path, monkeypatch):
         args[2] = str(small)
     assert cli.main(args) == 0
     if command != "model":
-        assert (tmp_path / f"{path.stem}.nc").stat().st_size > 0
+        out = tmp_path / f"{path.stem}.nc"
+        assert out.stat().st_size > 0
+        assert cf_failures(out) == []  # CF-1.10, every variable described
+        import xarray as xr
+
+        with xr.open_dataset(out, engine="h5netcdf") as ds:
+            # provenance: what ran, which code, which libraries
+            assert f"suspension {command} --config" in ds.attrs["history"]
+            assert ds.attrs["commit"] and "numpy=" in ds.attrs["versions"]
+            assert ds.attrs["Conventions"] == "CF-1.10" and ds.attrs["title"]

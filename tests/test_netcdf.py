@@ -44,3 +44,45 @@ def test_recover_writes_elsewhere_when_the_path_cannot_be_used(tmp_path, monkeyp
         nc.write_netcdf(_ds(), tmp_path / "out", recover=True)
     back = xr.open_dataset(e.value.recovery_path, engine="h5netcdf").load()
     np.testing.assert_array_equal(back["x"].values, _ds()["x"].values)
+
+
+def test_every_file_carries_cf_attributes_and_provenance(tmp_path):
+    from importlib.metadata import version
+
+    from suspension import cf, provenance
+
+    provenance.set_command(["frf", "--config", "my car.toml"])
+    try:
+        path = nc.write_netcdf(_ds(4), tmp_path / "a.nc")
+    finally:
+        provenance.set_command(None)
+    with xr.open_dataset(path, engine="h5netcdf") as ds:
+        assert ds.attrs["Conventions"] == "CF-1.10" and ds.attrs["title"]
+        # the command line as a shell reads it, quoting kept
+        assert ds.attrs["history"].endswith(": suspension frf --config 'my car.toml'")
+        assert f"numpy={version('numpy')}" in ds.attrs["versions"].split("; ")
+        assert f"scipy={version('scipy')}" in ds.attrs["versions"].split("; ")
+        assert ds.attrs["commit"] == provenance.commit_id()
+        assert ds.attrs["seed"] == 3  # the data's own attributes are kept
+        assert "_FillValue" not in ds["i"].encoding  # CF 2.5.1: none on a coordinate
+        back = ds.load()
+    # written again (a result read back and saved): the history grows, a line per write
+    again = nc.write_netcdf(back, tmp_path / "b.nc")
+    with xr.open_dataset(again, engine="h5netcdf") as ds:
+        lines = ds.attrs["history"].splitlines()
+        assert len(lines) == 2 and lines[1].endswith("'my car.toml'")
+        assert ds.attrs["Conventions"] == cf.CONVENTIONS
+
+
+def test_mixed_units_are_never_given_one_units_attribute(tmp_path):
+    ds = xr.Dataset({"U": (("time", "dof"), np.zeros((2, 3)))},
+                    coords={"time": [0.0, 1.0], "dof": ["u_zz", "phi_xx", "u_dd"],
+                            "component_units": ("dof", ["m", "rad", "m"])})
+    path = nc.write_netcdf(ds, tmp_path / "u.nc")
+    with xr.open_dataset(path, engine="h5netcdf") as back:
+        assert "units" not in back["U"].attrs and "component_units" in back["U"].attrs["comment"]
+        assert back["time"].attrs["units"] == "s"
+    same = ds.assign_coords(component_units=("dof", ["m", "m", "m"]))
+    path = nc.write_netcdf(same, tmp_path / "m.nc")
+    with xr.open_dataset(path, engine="h5netcdf") as back:
+        assert back["U"].attrs["units"] == "m"

@@ -90,7 +90,21 @@ def test_platform_indices_are_sensible(platform_study):
     ranking = r.ranking("frequency:1")
     assert {ranking[0][0], ranking[1][0]} <= {"K_dd", "K_di", "K_td", "K_ti"}
     ds = r.to_xarray()
-    assert ds["ST_frf_u_dd"].dims == ("variable", "frequency_frf_u_dd")
+    assert ds["sobol_index_curve"].dims == ("index", "curve", "variable", "frequency")
+    np.testing.assert_array_equal(ds["sobol_index_curve"].sel(index="ST", curve="frf:u_dd"),
+                                  r.indices["frf:u_dd"].ST)
+    np.testing.assert_array_equal(ds["sobol_index"].sel(index="S1", quantity="frequency:1"),
+                                  r.indices["frequency:1"].S1)
+
+
+def test_curves_on_different_grids_keep_their_own_frequency_axis():
+    from suspension.sensitivity import Indices, SobolResult
+
+    one = lambda n: Indices(*(np.full((2, n), 0.5),) * 4, coords=np.arange(n, dtype=float))  # noqa: E731
+    ds = SobolResult(("K_dd", "R_dd"), {"frf:u_dd": one(3), "frf:u_ss": one(4)}, 64, 0.95,
+                     1).to_xarray()
+    assert ds["sobol_index_frf_u_ss"].dims == ("index", "variable", "frequency_frf_u_ss")
+    assert ds["frequency_frf_u_ss"].size == 4 and "quantity" not in ds.dims
 
 
 def test_bad_input():

@@ -37,24 +37,29 @@ def test_planned_files_are_unique_and_inside_the_study():
 
 
 def check_tables(report: str) -> int:
-    """Every markdown table of ``report`` has as many cells per row as its separator
-    (GFM splits a row at every unescaped '|': a header holding |H| once broke three
-    tables of the report); returns the number of tables."""
+    """Every block of ``|`` rows in ``report`` renders as one table with a cell per
+    separator column (parsed by markdown-it-py with GFM tables, not by our own
+    rules: a header holding a bare |H| once broke three tables of the report);
+    returns the number of tables."""
     import re
 
+    from markdown_it import MarkdownIt
+
+    tokens = MarkdownIt("commonmark").enable("table").parse(report)
     lines = report.splitlines()
-    cells = lambda row: len(re.split(r"(?<!\\)\|", row.strip().strip("|")))  # noqa: E731
-    tables = 0
-    for i, line in enumerate(lines):
-        if re.fullmatch(r"\|(---\|)+", line.strip()):
-            tables += 1
-            width = line.strip().count("---")
-            assert cells(lines[i - 1]) == width, lines[i - 1]
-            for row in lines[i + 1:]:
-                if not row.startswith("|"):
-                    break
-                assert cells(row) == width, row
-    return tables
+    separators = [i for i, line in enumerate(lines) if re.fullmatch(r"\|(\s*:?-+:?\s*\|)+", line.strip())]
+    tables = [t for t in tokens if t.type == "table_open"]
+    assert len(tables) == len(separators), (
+        f"{len(separators)} table separators but {len(tables)} tables render: "
+        + "; ".join(lines[i - 1] for i in separators))
+    for sep, t in zip(separators, tables):
+        width = lines[sep].strip().count("-|")
+        # GFM silently drops a body row's extra cells: count them in the source rows
+        for i in range(*t.map):
+            if i != sep:
+                n = len(re.split(r"(?<!\\)\|", lines[i].strip().strip("|")))
+                assert n == width, f"{n} cells, the separator has {width}: {lines[i]}"
+    return len(tables)
 
 
 def test_the_table_check_catches_a_bare_bar():
