@@ -14,6 +14,9 @@ from __future__ import annotations
 
 from importlib.metadata import PackageNotFoundError, version
 
+from suspension._parallel import apply_thread_setting
+
+apply_thread_setting()  # SUSPENSION_THREADS caps BLAS's threads too, for every call
 from suspension._generated import (
     DOF_NAMES,
     LOAD_NAMES,

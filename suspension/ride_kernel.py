@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from suspension.comfort import TRACK_WHEELS, ride_outputs
+from suspension._parallel import numba_threads
 from suspension.frf import modal_basis, road_input_matrices
 from suspension.model import check_conditioning, matrices
 from suspension.parameters import Parameters, corner_values
@@ -107,6 +108,7 @@ def ride_integrals(params: Parameters, f: np.ndarray, S_z: np.ndarray, wk2: np.n
     out = np.full((n, L.shape[1]), np.nan)
     if np.any(good):
         sub = np.empty((int(good.sum()), L.shape[1]))
+        numba_threads()
         _kernel(np.ascontiguousarray(lam[good]), coef[good], np.ascontiguousarray(tau[good]),
                 np.ascontiguousarray(Kn[good]), np.ascontiguousarray(Rn[good]), front, rear,
                 w, weight, np.ascontiguousarray(wk2), sub)
