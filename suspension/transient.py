@@ -25,7 +25,7 @@ from suspension.model import (_check_params, as_vector, check_conditioning, forc
 from suspension.parameters import UNIT_OF, Parameters, real_array, show
 from suspension.inputs import time_input as _time_input
 from suspension.statics import static_state
-from suspension._parallel import for_chunks
+from suspension._parallel import for_chunks, n_threads
 from suspension.statespace import discretise, state_matrices
 
 Part = Literal["full", "dynamic"]
@@ -233,24 +233,24 @@ def transient(
 
     L_series, L = _time_input("loads", loads, params.load_names, t, n)
     Z_series, Z = _time_input("z0", z0, ROAD_NAMES, t, n)
-    if dz0 is None and Z_series:
-        dZ_series, dZ = True, np.gradient(Z, t, axis=-2)
+    if dz0 is None and Z_series:  # the rate of the road, differentiated per chunk
+        dZ_series, dZ = True, None
     else:
         dZ_series, dZ = _time_input("dz0", dz0, ROAD_RATE_NAMES, t, n)
     Kz, Rz = road_input_matrices(params)
 
     # Forcing f = F - (F_S if dynamic part), as constants (.., d) or series (.., T, d).
-    def road(mat: np.ndarray, value: np.ndarray, series: bool) -> np.ndarray:
-        if series:  # (.., T, 4) @ (.., 4, d): a batched BLAS product
-            return np.matmul(value, np.swapaxes(mat, -1, -2))
+    def road(mat: np.ndarray, value: np.ndarray) -> np.ndarray:
         return np.einsum("...ij,...j->...i", mat, value)
 
     const = (F_static if part == "full" else np.zeros_like(F_static))
     pieces_const = [const]
-    pieces_series = []
+    series_terms = []  # (value, matrix or None): built per chunk of samples, never whole
     for series, value, mat in ((L_series, L, None), (Z_series, Z, Kz), (dZ_series, dZ, Rz)):
-        term = value if mat is None else road(mat, value, series)
-        (pieces_series if series else pieces_const).append(term)
+        if series:
+            series_terms.append((value, mat))
+        else:
+            pieces_const.append(value if mat is None else road(mat, value))
     f_const = sum(np.broadcast_arrays(*pieces_const)) if len(pieces_const) > 1 else pieces_const[0]
 
     x0 = np.concatenate(
@@ -269,7 +269,7 @@ def transient(
     A, B = state_matrices(M3, R3, K3)
     rows = 3 * NDOF if derivatives else NDOF
 
-    if not pieces_series:
+    if not series_terms:
         Phi = np.empty_like(A)
 
         def exponentials(sl: slice) -> None:
@@ -287,9 +287,24 @@ def transient(
         offset[:, :NDOF] = x_eq[:, :NDOF]
         Y = _powers_response(Phi, C, x0 - x_eq, offset, t.size)
     else:
-        f = sum(np.broadcast_arrays(*pieces_series, f_const[:, None, :]))
-        f = np.broadcast_to(f, (batch, t.size, NDOF))
-        Y = _stepped_response(A, B, dt, x0, f, M3, R3, K3, derivatives)
+        def forcing(sl: slice) -> np.ndarray:
+            """The forcing of the samples ``sl`` over the whole grid, (m, T, d)."""
+            m = len(range(*sl.indices(batch)))
+            f = np.zeros((m, t.size, NDOF))
+            for value, mat in series_terms:  # the series, then the constants
+                if value is None:  # dz0 from z0, for these samples
+                    value = np.gradient(Z[sl] if Z.ndim == 3 else Z, t, axis=-2)
+                elif value.ndim == 3:
+                    value = value[sl]
+                if mat is None:
+                    f += value
+                else:
+                    mat = np.broadcast_to(mat, (batch,) + mat.shape[-2:])[sl]
+                    f += np.matmul(value, np.swapaxes(mat, -1, -2))
+            f += f_const[sl, None, :]
+            return f
+
+        Y = _stepped_response(A, B, dt, x0, forcing, t.size, M3, R3, K3, derivatives)
 
     def shaped(a: np.ndarray) -> np.ndarray:
         return a if n is not None else a[0]
@@ -370,51 +385,76 @@ def _powers_response(
     return Y.reshape(batch, nb * block, rows)[:, :T]
 
 
-def _stepped_response(A, B, dt, x0, f, M, R, K, derivatives, block: int = 32):
+#: Floats held by one chunk's work arrays in the stepped response (64 MB at most,
+#: 4 MB at least).
+_STEP_ENTRIES = 8_000_000
+_MIN_STEP_ENTRIES = 500_000
+
+
+def _stepped_response(A, B, dt, x0, forcing, T, M, R, K, derivatives, block: int = 32):
     """``x[k+1] = Phi x[k] + G0 f[k] + G1 f[k+1]`` for inputs that vary in time.
 
     Blocked like :func:`_powers_response`: within every block of ``block`` steps
     the forced response from a zero state is advanced for all blocks at once
     (one batched product per step, over all blocks of all samples), the block
     start states are chained with ``Phi^block``, and the free response from each
-    block start is added by one product per sample.
+    block start is added by one product per sample. ``forcing(sl)`` gives ``f``
+    of the samples ``sl``, ``(m, T, d)``: it is built for a bounded chunk of
+    samples at a time (:data:`_STEP_ENTRIES`), and the result (U, dU, ddU side
+    by side) is written into one array, so that the memory beyond the output is
+    a few chunks' worth, whatever the number of samples.
     """
     Phi, G0, G1 = discretise(A, B, dt)
-    batch, T, NDOF = f.shape
+    batch = A.shape[0]
+    NDOF = A.shape[-1] // 2
     ns = 2 * NDOF
-    rows = ns if derivatives else NDOF
+    sc = ns if derivatives else NDOF  # state columns kept
+    rows = 3 * NDOF if derivatives else NDOF
     nb = -(-T // block)
-    Y = np.empty((batch, nb, block, rows))
+    Y = np.empty((batch, nb * block, rows))
+    Yb = Y.reshape(batch, nb, block, rows)
+    Minv = np.linalg.inv(M) if derivatives else None
+    per_sample = nb * block * (2 * ns + NDOF)  # W, its product temporary, f
+    # a chunk's work arrays: at most _STEP_ENTRIES, and at most a quarter of the output
+    # per thread (but not so small that the per-step products lose their batch)
+    budget = min(_STEP_ENTRIES, max(_MIN_STEP_ENTRIES, Y.size // (4 * n_threads())))
+    sub = max(1, budget // per_sample)
 
-    def chunk(sl: slice) -> None:
-        P, m = Phi[sl], Phi[sl].shape[0]
+    def piece(s: slice) -> None:
+        P, m = Phi[s], Phi[s].shape[0]
         PT = np.swapaxes(P, 1, 2)
+        f = forcing(s)
         W = np.zeros((m, nb * block, ns))
-        W[:, :T - 1] = f[sl, :-1] @ np.swapaxes(G0[sl], 1, 2) + f[sl, 1:] @ np.swapaxes(G1[sl], 1, 2)
+        np.matmul(f[:, :-1], np.swapaxes(G0[s], 1, 2), out=W[:, :T - 1])
+        W[:, :T - 1] += f[:, 1:] @ np.swapaxes(G1[s], 1, 2)
         W = W.reshape(m, nb, block, ns)
         local = np.zeros((m, nb, ns))  # forced part after j steps inside each block
         for j in range(block):
-            Y[sl, :, j] = local[..., :rows]
+            Yb[s, :, j, :sc] = local[..., :sc]
             local = local @ PT + W[:, :, j]
+        del W
         starts = np.empty((m, nb, ns))
-        state = x0[sl]
+        state = x0[s]
         P_block_T = np.swapaxes(np.linalg.matrix_power(P, block), 1, 2)
         for b in range(nb):
             starts[:, b] = state
             state = np.einsum("ni,nij->nj", state, P_block_T) + local[:, b]
-        # free response from each block start: [Phi^j]^T, first `rows` columns
-        Pcat = np.empty((m, ns, block, rows))
+        # free response from each block start: [Phi^j]^T, first `sc` columns
+        Pcat = np.empty((m, ns, block, sc))
         Pj = np.broadcast_to(np.eye(ns), (m, ns, ns)).copy()
         for j in range(block):
-            Pcat[:, :, j, :] = np.swapaxes(Pj, 1, 2)[:, :, :rows]
+            Pcat[:, :, j, :] = np.swapaxes(Pj, 1, 2)[:, :, :sc]
             Pj = P @ Pj
-        Y[sl] += (starts @ Pcat.reshape(m, ns, block * rows)).reshape(m, nb, block, rows)
+        Yb[s, ..., :sc] += (starts @ Pcat.reshape(m, ns, block * sc)).reshape(m, nb, block, sc)
+        if derivatives:
+            U, dU = Y[s, :T, :NDOF], Y[s, :T, NDOF:ns]
+            acc = f - U @ np.swapaxes(K[s], 1, 2)
+            acc -= dU @ np.swapaxes(R[s], 1, 2)
+            np.matmul(acc, np.swapaxes(Minv[s], 1, 2), out=Y[s, :T, ns:])
+
+    def chunk(sl: slice) -> None:
+        for s0 in range(sl.start, sl.stop, sub):
+            piece(slice(s0, min(sl.stop, s0 + sub)))
 
     for_chunks(chunk, batch, min_chunk=16)
-    X = Y.reshape(batch, nb * block, rows)[:, :T]
-    if not derivatives:
-        return X
-    U, dU = X[..., :NDOF], X[..., NDOF:]
-    Minv = np.linalg.inv(M)
-    ddU = (f - U @ np.swapaxes(K, 1, 2) - dU @ np.swapaxes(R, 1, 2)) @ np.swapaxes(Minv, 1, 2)
-    return np.concatenate([U, dU, ddU], axis=-1)
+    return Y[:, :T]

@@ -190,3 +190,50 @@ def test_bad_inputs(release):
         transient(release, t, z0=lambda tt: [0.0, 0.0])
     with pytest.raises(InputError, match=r"z0\(t\) failed"):
         transient(release, t, z0=lambda tt: 1.0 / 0.0)
+
+
+def _road_case(n: int, T: int):
+    from suspension import ProbabilisticModel
+
+    p = ProbabilisticModel.paper(0.05).sample(n, seed=2)
+    t = np.linspace(0.0, 2.0, T)
+    z0 = np.zeros((n, t.size, 4))  # a different road under every sample
+    rng = np.random.default_rng(3)
+    z0[:, :, 0] = 0.02 * np.sin(2 * np.pi * rng.uniform(1, 4, (n, 1)) * t)
+    return p, t, z0
+
+
+def test_road_response_does_not_depend_on_the_chunking(monkeypatch):
+    """The forcing is built a few samples at a time; tiny chunks give the same bits
+    (samples' roads differ, dz0 is differentiated per chunk)."""
+    import importlib
+
+    tr = importlib.import_module("suspension.transient")  # the package exports a function too
+
+    p, t, z0 = _road_case(40, 301)
+    whole = tr.transient(p, t, z0=z0, derivatives=True)
+    monkeypatch.setattr(tr, "_STEP_ENTRIES", 1)  # one sample per chunk
+    monkeypatch.setattr(tr, "_MIN_STEP_ENTRIES", 1)
+    pieces = tr.transient(p, t, z0=z0, derivatives=True)
+    for a, b in ((whole.U, pieces.U), (whole.dU, pieces.dU), (whole.ddU, pieces.ddU)):
+        np.testing.assert_array_equal(a, b)
+    # and sample 7 alone is sample 7 of the batch (its own road)
+    one = tr.transient(p.take(7) if hasattr(p, "take") else p.replace(
+        **{k: v[7:8] for k, v in p.to_dict().items() if np.ndim(v)}), t, z0=z0[7:8])
+    np.testing.assert_allclose(one.U[0], whole.U[7], rtol=0, atol=1e-12 * np.abs(whole.U).max())
+
+
+def test_road_response_memory_stays_near_its_output():
+    """Issue 17: the road-input transient's peak memory within 2x its output (NumPy
+    reports its allocations to tracemalloc; the inputs are allocated before)."""
+    import tracemalloc
+
+    p, t, z0 = _road_case(200, 2001)
+    transient(p, t[:3], z0=z0[:, :3])  # warm caches outside the measurement
+    tracemalloc.start()
+    try:
+        r = transient(p, t, z0=z0)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert peak < 2.0 * r.U.nbytes, (peak / r.U.nbytes)
