@@ -11,6 +11,7 @@ keeps the files it finished, listed in the manifest as the package's.
 from __future__ import annotations
 
 import os
+import pickle
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -163,13 +164,61 @@ def run_paper_study(out: str | os.PathLike = "paper-study", n_samples: int = 100
 
 
 def _figure(target: OutputDirectory, fig, stem: str) -> None:
-    """Save ``fig`` as ``stem``.png and .pdf in the study directory, atomically."""
+    """Save ``fig`` as ``stem``.png and .pdf in the study directory, atomically: drawn
+    by the study's figure process (:class:`_FigureSaver`) while the computation goes
+    on, or here when there is none."""
+    saver = _SAVERS.get(id(target))
     try:
+        if saver is not None and saver.submit(fig, stem):
+            return
         for ext in ("png", "pdf"):
             target.write(f"figures/{stem}.{ext}", lambda tmp, ext=ext: fig.savefig(
-                tmp, format=ext, dpi=150, bbox_inches="tight"))
+                tmp, format=ext, **FIGURE_OPTIONS))
     finally:
         plots._pyplot().close(fig)
+
+
+#: How every figure is saved.
+FIGURE_OPTIONS = {"dpi": 150, "bbox_inches": "tight"}
+#: The figure savers of the studies running in this process, by id of their directory.
+_SAVERS: dict[int, _FigureSaver] = {}
+
+
+class _FigureSaver:
+    """Draws the study's figures in a second process
+    (:class:`suspension.figure_process.FigureProcess`: drawing them is a fifth of the
+    study's time and needs nothing computed after them) and writes each one's files,
+    atomically, from this process as soon as they are drawn. A figure that cannot
+    be pickled, or that the worker cannot draw, is drawn here; on an interruption
+    the figures not drawn yet are abandoned with the run."""
+
+    def __init__(self, target: OutputDirectory) -> None:
+        from suspension.figure_process import FigureProcess
+
+        self.target = target
+        self.process = FigureProcess()
+
+    def submit(self, fig, stem: str) -> bool:
+        try:
+            self.process.submit(stem, fig, FIGURE_OPTIONS)
+        except (pickle.PicklingError, TypeError, AttributeError):  # drawn here instead
+            return False
+        self.drain(wait=False)
+        return True
+
+    def drain(self, wait: bool) -> None:
+        """Write the figures that are drawn (all of them with ``wait``)."""
+        for stem, files in self.process.results(wait):
+            for ext, data in files.items():
+                self.target.write(f"figures/{stem}.{ext}",
+                                  lambda tmp, data=data: Path(tmp).write_bytes(data))
+
+    def close(self, wait: bool = True) -> None:
+        try:
+            if wait:
+                self.drain(wait=True)
+        finally:
+            self.process.close()
 
 
 def _netcdf(target: OutputDirectory, ds, name: str) -> None:
@@ -208,11 +257,21 @@ def _study(target: OutputDirectory, n: int, seed: int, progress, log, t_start: f
     ]
     lines: list[str] = []
     timings: dict[str, float] = {}
-    for label, step in steps:
+    saver = _SAVERS[id(target)] = _FigureSaver(target)
+    try:
+        for label, step in steps:
+            t0 = time.perf_counter()
+            lines += step(ctx)
+            if label is not None:
+                timings[label] = time.perf_counter() - t0
         t0 = time.perf_counter()
-        lines += step(ctx)
-        if label is not None:
-            timings[label] = time.perf_counter() - t0
+        saver.close(wait=True)
+        timings["figures not drawn yet at the end"] = time.perf_counter() - t0
+    except BaseException:
+        saver.close(wait=False)
+        raise
+    finally:
+        _SAVERS.pop(id(target), None)
     text = _render_report(ctx, lines, timings, time.perf_counter() - t_start)
     target.write("report.md", lambda tmp: Path(tmp).write_text(text))
     return ctx.results["verdict"]

@@ -1,0 +1,154 @@
+"""Drawing figures in a second process, while the first one computes.
+
+Drawing a figure (``savefig`` as PNG and PDF) is pure-Python work under the GIL:
+a fifth of the paper study's time. :class:`FigureProcess` hands each finished
+figure, pickled, to a worker process (``python -m suspension.figure_process``,
+started once; no ``multiprocessing``, so a user's script needs no ``__main__``
+guard) and gets the files' bytes back; the caller writes them where and how it
+writes any file. Requests and replies are pickles on the worker's stdin and
+stdout, read back by a thread so that neither side can block the other.
+
+>>> import matplotlib
+>>> matplotlib.use("Agg")
+>>> import matplotlib.pyplot as plt
+>>> fig, ax = plt.subplots()
+>>> _ = ax.plot([0, 1], [1, 0])
+>>> with FigureProcess() as fp:
+...     fp.submit("line", fig, {"dpi": 50})
+...     (stem, files), = fp.results(wait=True)
+>>> stem, sorted(files), files["png"][:4]
+('line', ['pdf', 'png'], b'\\x89PNG')
+"""
+
+from __future__ import annotations
+
+import io
+import pickle
+import queue
+import subprocess
+import sys
+import threading
+from typing import Any
+
+FORMATS = ("png", "pdf")
+
+
+class FigureProcess:
+    """A worker process drawing pickled figures into PNG and PDF bytes."""
+
+    def __init__(self) -> None:
+        self.proc = subprocess.Popen([sys.executable, "-m", "suspension.figure_process"],
+                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE)
+        self.replies: queue.Queue = queue.Queue()
+        self.outstanding = 0
+        self.alive = True
+        self.sent: dict[str, tuple[bytes, dict]] = {}  # kept until drawn
+        self.reader = threading.Thread(target=self._read, daemon=True,
+                                       name="suspension-figure-replies")
+        self.reader.start()
+
+    def _read(self) -> None:
+        try:
+            while True:
+                self.replies.put(pickle.load(self.proc.stdout))
+        except Exception as exc:  # EOF, a broken pipe or a garbled reply: the worker is gone
+            self.replies.put((None, None, repr(exc)))
+
+    def submit(self, stem: str, fig, options: dict[str, Any]) -> None:
+        """Queue ``fig`` (pickled now: later changes to it are not drawn)."""
+        data = pickle.dumps(fig)
+        self.sent[stem] = (data, options)
+        self.outstanding += 1
+        if self.alive:
+            try:
+                pickle.dump((stem, data, options), self.proc.stdin)
+                self.proc.stdin.flush()
+            except OSError:
+                self.alive = False
+
+    def results(self, wait: bool) -> list[tuple[str, dict[str, bytes]]]:
+        """The figures drawn so far (all the submitted ones with ``wait``), as
+        ``(stem, {format: bytes})``. One the worker could not draw, or all those
+        it left when it died, are drawn here instead."""
+        out = []
+        while self.outstanding and self.alive:
+            try:
+                stem, files, error = self.replies.get(block=wait)
+            except queue.Empty:
+                break
+            if stem is None:  # the worker is gone: the rest is drawn here
+                self.alive = False
+                break
+            if files is None:  # the worker could not draw it (error): try here
+                files = draw(*self.sent[stem])
+            del self.sent[stem]
+            self.outstanding -= 1
+            out.append((stem, files))
+        if not self.alive:
+            for stem in list(self.sent):
+                out.append((stem, draw(*self.sent.pop(stem))))
+            self.outstanding = 0
+        return out
+
+    def close(self) -> None:
+        """Stop the worker (figures not collected yet are dropped)."""
+        try:
+            self.proc.stdin.close()
+        except OSError:
+            pass
+        try:
+            self.proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+
+    def __enter__(self) -> FigureProcess:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def draw(data: bytes, options: dict[str, Any]) -> dict[str, bytes]:
+    """A pickled figure drawn in every format: ``{format: bytes}``."""
+    import matplotlib.pyplot as plt
+
+    fig = pickle.loads(data)
+    files = {}
+    try:
+        for ext in FORMATS:
+            buf = io.BytesIO()
+            fig.savefig(buf, format=ext, **options)
+            files[ext] = buf.getvalue()
+    finally:
+        plt.close(fig)
+    return files
+
+
+def _serve() -> None:
+    """The worker: draw each request until stdin closes (the parent exiting, however
+    it ends, closes it). Ctrl-C is the parent's to handle: ignored here."""
+    import signal
+
+    import matplotlib
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    matplotlib.use("Agg")
+    stdin, stdout = sys.stdin.buffer, sys.stdout.buffer
+    sys.stdout = sys.stderr  # a stray print must not corrupt the replies
+    while True:
+        try:
+            stem, data, options = pickle.load(stdin)
+        except EOFError:
+            return
+        try:
+            reply = (stem, draw(data, options), None)
+        except Exception as exc:  # reported to the caller, who draws it itself
+            reply = (stem, None, f"{type(exc).__name__}: {exc}")
+        pickle.dump(reply, stdout)
+        stdout.flush()
+
+
+if __name__ == "__main__":
+    _serve()

@@ -1,0 +1,64 @@
+"""Figures drawn in a second process: the same files as drawn here; a figure the
+worker cannot draw, or a dead worker, falls back to drawing here."""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from suspension.figure_process import FigureProcess, draw  # noqa: E402
+
+
+def _fig(k: int):
+    fig, ax = plt.subplots()
+    ax.plot(np.arange(10), np.arange(10) ** k)
+    ax.set_title(f"power {k}")
+    return fig
+
+
+def test_worker_draws_what_we_would_draw():
+    import io
+    import pickle
+
+    figs = {f"f{k}": _fig(k) for k in range(3)}
+    with FigureProcess() as fp:
+        for stem, fig in figs.items():
+            fp.submit(stem, fig, {"dpi": 40})
+        got = dict(fp.results(wait=True))
+    assert set(got) == set(figs)
+    for stem, fig in figs.items():
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=40)
+        # PNG from the same pickle here and there: identical bytes
+        assert got[stem]["png"] == draw(pickle.dumps(fig), {"dpi": 40})["png"]
+        assert got[stem]["pdf"].startswith(b"%PDF")
+        plt.close(fig)
+
+
+def test_a_dead_worker_leaves_nothing_undrawn():
+    fp = FigureProcess()
+    fp.proc.kill()
+    fp.proc.wait()
+    fig = _fig(1)
+    fp.submit("after", fig, {"dpi": 30})  # the pipe is broken: drawn here
+    out = dict(fp.results(wait=True))
+    fp.close()
+    plt.close(fig)
+    assert out["after"]["png"].startswith(b"\x89PNG")
+
+
+def test_a_figure_the_worker_cannot_draw_is_drawn_here(monkeypatch):
+    fig = _fig(2)
+    with FigureProcess() as fp:
+        fp.submit("bad", fig, {"dpi": 30, "format_that_does_not_exist": 1})
+        # the worker fails on the unknown option; so does the fallback, which says so
+        try:
+            fp.results(wait=True)
+        except TypeError as exc:
+            assert "format_that_does_not_exist" in str(exc)
+        else:
+            raise AssertionError("an undrawable figure was reported as drawn")
+    plt.close(fig)
