@@ -249,14 +249,17 @@ def _cmd_frf(args: argparse.Namespace) -> int:
                        backend=sc.backend)
     written = [out]
     write_netcdf(r.to_xarray(), out, overwrite=args.overwrite)
+    # |H| per N of load or per m of road, in m or rad by DOF: the analysis knows
+    units = suspension.FrequencyAnalysis(r.freqs_hz, load=load or None, road=road,
+                                         output=sc.output, variant=sc.variant).units
     mag = r.magnitude
     for k, name in enumerate(r.dof_names):
         i = int(np.argmax(mag[:, k]))
-        print(f"{name:7s} peak |H| {mag[i, k]:.4e} at {r.freqs_hz[i]:.3f} Hz")
+        print(f"{name:7s} peak |H| {mag[i, k]:.4e} {units[k]} at {r.freqs_hz[i]:.3f} Hz")
     if args.plot:
         from suspension import plots
 
-        written.append(_write_figure(plots.frf_curves(r), out))
+        written.append(_write_figure(plots.frf_curves(r, units=units), out))
     _done(written, "frequency response done")
     return 0
 

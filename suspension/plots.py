@@ -22,7 +22,21 @@ DOF_WORDS = {
     "u_seat": "seated occupant",
 }
 DOF_UNITS = UNIT_OF
-FRF_UNITS = {"displacement": "m/N", "velocity": "m/(N s)", "acceleration": "m/(N s^2)"}
+#: Unit of |H| per unit input, for a DOF's own unit ``u`` and the input's unit ``per``.
+_FRF_FORMS = {"displacement": "{u}/{per}", "velocity": "{u}/({per} s)",
+              "acceleration": "{u}/({per} s^2)"}
+#: Unit of |H| of a translation per unit force (see :func:`frf_unit` for the others).
+FRF_UNITS = {output: form.format(u="m", per="N") for output, form in _FRF_FORMS.items()}
+
+
+def frf_unit(dof: str, output: str = "displacement", per: str = "N") -> str:
+    """Unit of ``|H|`` of ``dof`` (its own unit, m or rad, from ``UNIT_OF``) per unit
+    of the input ``per`` (``"N"`` for loads, ``"m"`` for road elevations).
+
+    >>> frf_unit("phi_xx"), frf_unit("u_dd", "velocity", per="m")
+    ('rad/N', 'm/(m s)')
+    """
+    return _FRF_FORMS[output].format(u=UNIT_OF[dof], per=per)
 
 
 def _pyplot():
@@ -114,21 +128,65 @@ def parameter_histograms(samples: np.ndarray, names: Sequence[str], model, which
     return fig
 
 
-def frf_band(result, dofs: Sequence[str], title: str, output: str = "displacement"):
-    """Figs. 5-8: mean, nominal and confidence band of |H| for some DOFs."""
+def _result_unit(result, k: int, name: str, output: str) -> str:
+    """The unit of component ``k`` of a Monte Carlo FRF result: the one it carries,
+    else that of ``name`` per unit force."""
+    units = getattr(result, "units", ())
+    return units[k] if units else frf_unit(name, output)
+
+
+def frf_limits(results: Sequence, dofs: Sequence[str] | None = None,
+               margin: float = 1.25) -> dict[str, tuple[float, float]]:
+    """Common y-limits of ``|H|`` per DOF covering the bands, means and nominal
+    curves of several Monte Carlo FRF results (log axes: ``margin`` either side),
+    so that figures of different studies can be read against each other."""
+    limits: dict[str, tuple[float, float]] = {}
+    for r in results:
+        for name in (r.components if dofs is None else dofs):
+            if name not in r.components:
+                continue
+            k = r.components.index(name)
+            values = np.concatenate([r.band_low[:, k], r.band_high[:, k], r.mean[:, k],
+                                     r.nominal[:, k]])
+            values = values[np.isfinite(values) & (values > 0)]
+            if values.size == 0:
+                continue
+            lo, hi = limits.get(name, (np.inf, 0.0))
+            limits[name] = (min(lo, values.min()), max(hi, values.max()))
+    return {name: (lo / margin, hi * margin) for name, (lo, hi) in limits.items()}
+
+
+def frf_band(result, dofs: Sequence[str], title: str, output: str = "displacement",
+             reference=None, reference_label: str = "reference",
+             ylim: dict[str, tuple[float, float]] | None = None):
+    """Figs. 5-8: mean, nominal and confidence band of |H| for some DOFs.
+
+    ``reference`` (another Monte Carlo result on the same DOFs) is drawn faintly
+    behind, its band labelled ``reference_label``; ``ylim`` maps DOFs to y-limits
+    (e.g. :func:`frf_limits` of several studies, to compare figures).
+    """
     plt = _pyplot()
     fig, axes = plt.subplots(1, len(dofs), figsize=(6 * len(dofs), 4.2), squeeze=False)
     f = result.points
     for ax, name in zip(axes[0], dofs):
         k = result.components.index(name)
+        if reference is not None:
+            kr = reference.components.index(name)
+            ax.fill_between(reference.points, reference.band_low[:, kr],
+                            reference.band_high[:, kr], color="0.45", alpha=0.3, lw=0.6,
+                            ls=":", label=f"{reference_label}: "
+                                          f"{100 * reference.confidence:.0f} % band")
         ax.fill_between(f, result.band_low[:, k], result.band_high[:, k], color="C0", alpha=0.25,
                         label=f"{100 * result.confidence:.0f} % band")
         ax.plot(f, result.mean[:, k], color="C0", lw=1.4, label="mean")
         ax.plot(f, result.nominal[:, k], "k--", lw=1.0, label="nominal (mean model)")
         ax.set_xscale("log")
         ax.set_yscale("log")
+        ax.set_xlim(f.min(), f.max())
+        if ylim is not None and name in ylim:
+            ax.set_ylim(*ylim[name])
         ax.set_xlabel("frequency (Hz)")
-        ax.set_ylabel(f"|H| ({FRF_UNITS[output]})")
+        ax.set_ylabel(f"|H| ({_result_unit(result, k, name, output)})")
         ax.set_title(f"{DOF_WORDS[name]} ({name})", fontsize=10)
         ax.grid(alpha=0.3, which="both")
     axes[0][0].legend(fontsize=8)
@@ -154,7 +212,8 @@ def band_overlay(results: dict, dof: str | Sequence[str], title: str,
 
 
 def _band_axis(ax, results: dict, dof: str, output: str) -> None:
-    unit = FRF_UNITS[output].replace("m", "rad", 1) if DOF_UNITS[dof] == "rad" else FRF_UNITS[output]
+    first = next(iter(results.values()))
+    unit = _result_unit(first, first.components.index(dof), dof, output)
     for j, (label, r) in enumerate(results.items()):
         k = r.components.index(dof)
         f = r.points
@@ -368,18 +427,30 @@ def mode_shapes(m):
     return fig
 
 
-def frf_curves(r):
+def frf_curves(r, units: Sequence[str] | None = None):
     """|H| of every DOF against frequency (``frf(p, ...)`` of one platform), each in
-    its own unit: translations in m per unit input, rotations in rad."""
+    its own unit: translations (m) and rotations (rad) on their own panels.
+
+    ``units`` gives the unit of each DOF's ``|H|`` (e.g. ``FrequencyAnalysis.units``,
+    which knows whether the input is a force or a road elevation); default: per unit
+    force, from ``UNIT_OF``.
+    """
     plt = _pyplot()
+    if units is None:
+        units = [frf_unit(name, r.output) for name in r.dof_names]
+    if len(units) != len(r.dof_names):
+        raise ValueError(f"units has {len(units)} entries; give one per DOF "
+                         f"({len(r.dof_names)})")
     fig, (ax_t, ax_r) = plt.subplots(1, 2, figsize=(11, 4.2))
     mag = np.abs(r.H)
+    labels: dict = {ax_t: [], ax_r: []}
     for k, name in enumerate(r.dof_names):
         ax = ax_r if DOF_UNITS[name] == "rad" else ax_t
         ax.loglog(r.freqs_hz, mag[:, k], label=DOF_WORDS[name])
-    per = FRF_UNITS[r.output]
-    ax_t.set_ylabel(f"|H| ({per})")
-    ax_r.set_ylabel(f"|H| ({per.replace('m', 'rad', 1)})")
+        if units[k] not in labels[ax]:
+            labels[ax].append(units[k])
+    for ax, found in labels.items():
+        ax.set_ylabel(f"|H| ({', '.join(found)})")
     for ax, title in ((ax_t, "translations"), (ax_r, "rotations")):
         ax.set_xlabel("frequency (Hz)")
         ax.set_title(title, fontsize=9)

@@ -350,17 +350,21 @@ def _frf_sections(ctx: _Study) -> list[str]:
     target, n = ctx.target, ctx.n
     r5, high = ctx.results["r5"], ctx.results["high"]
     lines: list[str] = []
+    # one scale for Figs. 5-8, so that 7-8 read against 5-6, whose band they show too
+    ylim = plots.frf_limits([r5, *high.values()])
     _figure(target, plots.frf_band(r5, ["u_dd", "u_di"],
                                    "Fig. 5: front wheels, delta = 0.05, unit forces on the "
-                                   "right front and right rear masses"), "fig5_frf_front")
-    _figure(target, plots.frf_band(r5, ["u_ss"], "Fig. 6: plate heave, delta = 0.05"),
-            "fig6_frf_plate")
+                                   "right front and right rear masses", ylim=ylim),
+            "fig5_frf_front")
+    _figure(target, plots.frf_band(r5, ["u_ss"], "Fig. 6: plate heave, delta = 0.05",
+                                   ylim=ylim), "fig6_frf_plate")
+    same = dict(reference=r5, reference_label="delta = 0.05 (Figs. 5-6)", ylim=ylim)
     for k, (label, r) in enumerate(high.items()):
         tag = "ab"[k]
         _figure(target, plots.frf_band(r, ["u_dd"], f"Fig. 7{tag}: right front wheel, delta = "
-                                       f"1/sqrt(3) on {label}"), f"fig7{tag}_frf_front")
+                                       f"1/sqrt(3) on {label}", **same), f"fig7{tag}_frf_front")
         _figure(target, plots.frf_band(r, ["u_ss"], f"Fig. 8{tag}: plate heave, delta = "
-                                       f"1/sqrt(3) on {label}"), f"fig8{tag}_frf_plate")
+                                       f"1/sqrt(3) on {label}", **same), f"fig8{tag}_frf_plate")
 
     lines += ["## Figs. 5-6: FRFs, delta = 0.05 on all 16 variables", "",
               "Unit forces on the right front and right rear masses (the paper's load case); "

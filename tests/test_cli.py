@@ -201,3 +201,39 @@ def test_delta_adds_to_the_dispersions_unless_told_to_replace_them(tmp_path):
     assert cli.main(["sensitivity", "--seed", "3", "--n-base", "32", "--out", str(sobol)]) == 0
     with xr.open_dataset(sobol) as ds:
         assert int(ds.attrs["seed"]) == 3 and int(ds.attrs["n_base"]) == 32
+
+
+def _capture_figures(monkeypatch):
+    """Keep the figures the CLI would write (as Figure objects) instead of writing them."""
+    from suspension import cli
+
+    figures = []
+
+    def keep(fig, out):
+        figures.append(fig)
+        return out
+
+    monkeypatch.setattr(cli, "_write_figure", keep)
+    return figures
+
+
+def test_frf_plot_labels_each_dof_per_unit_of_its_input(tmp_path, monkeypatch):
+    from suspension import cli, plots
+
+    words = {w: d for d, w in plots.DOF_WORDS.items()}
+    units = {"m": "m", "rad": "rad"}
+    for inputs, per in (("[loads]\nF_dd = 1.0\n", "N"), ("[road]\nz0_dd = 1.0\n", "m")):
+        (tmp_path / "f.toml").write_text(inputs + "[frequency]\nn = 20\n")
+        figures = _capture_figures(monkeypatch)
+        assert cli.main(["frf", "--config", str(tmp_path / "f.toml"), "--plot", "--overwrite",
+                         "--out", str(tmp_path / "f.nc")]) == 0
+        (fig,) = figures
+        seen = set()
+        for ax in fig.axes:
+            kinds = {suspension.analyses.UNIT_OF[words[line.get_label()]]
+                     for line in ax.get_lines()}
+            (kind,) = kinds
+            assert ax.get_ylabel() == f"|H| ({units[kind]}/{per})"
+            seen.add(kind)
+        assert seen == {"m", "rad"}  # roll and pitch are there, in rad per unit input
+        plots._pyplot().close(fig)

@@ -1,0 +1,94 @@
+"""The figures, read back from the matplotlib Figure objects: axis labels, limits,
+plotted data and legends (issue 16)."""
+
+from __future__ import annotations
+
+import matplotlib
+import numpy as np
+import pytest
+
+matplotlib.use("Agg", force=True)
+
+import suspension as s  # noqa: E402
+from suspension import plots, study  # noqa: E402
+from suspension.analyses import UNIT_OF  # noqa: E402
+from suspension.sensitivity import Indices, SobolResult  # noqa: E402
+
+
+def _axis_of(fig, dof):
+    """The axis whose title names ``dof`` (the figures title panels ``words (dof)``)."""
+    found = [ax for ax in fig.axes if f"({dof})" in ax.get_title()]
+    assert len(found) == 1, [ax.get_title() for ax in fig.axes]
+    return found[0]
+
+
+def _texts(ax):
+    return " ".join(t.get_text() for t in ax.texts)
+
+
+# -- 1: units of the FRF panels ------------------------------------------------------
+
+def test_frf_curves_label_each_panel_in_its_dofs_units():
+    freqs = np.geomspace(0.5, 20.0, 30)
+    r = s.frf(s.Parameters.paper(), freqs, load=s.PAPER_LOAD, output="velocity")
+    fig = plots.frf_curves(r)
+    words = {plots.DOF_WORDS[d]: d for d in r.dof_names}
+    for ax in fig.axes:
+        dofs = {words[line.get_label()] for line in ax.get_lines()}
+        kinds = {UNIT_OF[d] for d in dofs}
+        assert len(kinds) == 1  # one panel, one kind of DOF
+        unit = kinds.pop()
+        label = ax.get_ylabel()
+        assert f"({unit}/" in label and "s" in label
+        if unit == "rad":
+            assert "m/" not in label
+    plots._pyplot().close(fig)
+
+
+# -- 4: Figs. 7-8 on the scale of Figs. 5-6, with their band --------------------------
+
+@pytest.fixture(scope="module")
+def frf_studies():
+    freqs = np.geomspace(0.1, 30.0, 60)
+    analysis = s.FrequencyAnalysis(freqs)
+    r5 = s.monte_carlo(s.ProbabilisticModel.paper(0.05), analysis, 40, seed=1, progress=False)
+    high = {label: s.monte_carlo(m, analysis, 40, seed=1, progress=False)
+            for label, m in study.damping_readings().items()}
+    return r5, high
+
+
+def test_figs_7_8_share_the_axes_of_figs_5_6_and_show_their_band(monkeypatch, frf_studies):
+    r5, high = frf_studies
+    figures = {}
+    monkeypatch.setattr(study, "_figure", lambda target, fig, stem: figures.update({stem: fig}))
+    ctx = study._Study(target=None, n=40, seed=1, progress=False, log=lambda *a: None,
+                       results={"r5": r5, "high": high})
+    study._frf_sections(ctx)
+    reference = {"u_dd": _axis_of(figures["fig5_frf_front"], "u_dd"),
+                 "u_ss": _axis_of(figures["fig6_frf_plate"], "u_ss")}
+    for (stem, dof), r in [(("fig7a_frf_front", "u_dd"), list(high.values())[0]),
+                           (("fig7b_frf_front", "u_dd"), list(high.values())[1]),
+                           (("fig8a_frf_plate", "u_ss"), list(high.values())[0]),
+                           (("fig8b_frf_plate", "u_ss"), list(high.values())[1])]:
+        ax = _axis_of(figures[stem], dof)
+        assert ax.get_ylim() == pytest.approx(reference[dof].get_ylim())
+        assert ax.get_xlim() == pytest.approx(reference[dof].get_xlim())
+        k = r.components.index(dof)
+        lo, hi = ax.get_ylim()  # nothing of either study is cut off
+        for res in (r, r5):
+            kk = res.components.index(dof)
+            assert lo <= res.band_low[:, kk].min() and res.band_high[:, kk].max() <= hi
+        # the delta = 0.05 band is drawn, with its own legend entry
+        legend = [t.get_text() for t in ax.get_legend().get_texts()]
+        assert any("delta = 0.05" in text for text in legend), legend
+        kr = r5.components.index(dof)
+        bands = [p for p in ax.collections
+                 if "delta = 0.05" in p.get_label()]
+        assert len(bands) == 1
+        y = bands[0].get_paths()[0].vertices[:, 1]
+        assert y.min() == pytest.approx(r5.band_low[:, kr].min())
+        assert y.max() == pytest.approx(r5.band_high[:, kr].max())
+        assert bands[0].get_alpha() < 0.5  # faint: behind the study's own band
+        assert r.band_high[:, k].max() > 0  # (the figure's own band is there too)
+    for fig in figures.values():
+        plots._pyplot().close(fig)
