@@ -59,17 +59,59 @@ def save(fig, stem: Path, formats: Sequence[str] = ("png", "pdf")) -> list[Path]
     return paths
 
 
+#: A DOF whose largest |x| is below this share of the largest translation's is
+#: round-off, not motion (see :func:`round_off_dofs`).
+ROUND_OFF_SHARE = 1e-9
+
+
+def round_off_dofs(names: Sequence[str], *signals: np.ndarray,
+                   share: float = ROUND_OFF_SHARE) -> dict[str, float]:
+    """The DOFs that do not move, with the bound their ``|x|`` stays under.
+
+    Rule: a DOF is round-off when ``max |x|`` over time (and over all ``signals``,
+    each ``(n_times, d)``) is below ``share`` times the largest ``max |x|`` of the
+    translations (m). Angles (rad) are measured against the same scale, since the
+    plate's lever arms are of the order of 1 m: 1e-9 is far above the round-off of
+    a unit-scale solve (about 1e-16 of the scale) and far below any real motion
+    worth a curve. Nothing is flagged when no translation moves.
+    """
+    peaks = np.max([np.abs(np.asarray(x)).max(axis=0) for x in signals], axis=0)
+    translations = [k for k, name in enumerate(names) if UNIT_OF[name] == "m"]
+    scale = float(peaks[translations].max()) if translations else 0.0
+    if not np.isfinite(scale) or scale <= 0:
+        return {}
+    bound = share * scale
+    return {name: bound for k, name in enumerate(names) if peaks[k] < bound}
+
+
 def transient_comparison(t, ours, theirs=None,
                          labels=("this model (Eq. 1)", "Exudyn multibody")):
     """Fig. 2: all 7 DOFs of a transient response, and of a second one with the
-    difference when ``theirs`` is given."""
+    difference when ``theirs`` is given.
+
+    A DOF that does not move (:func:`round_off_dofs`, e.g. the roll of a release
+    symmetric in roll) is drawn as a flat zero line with a note, not as a curve of
+    round-off noise.
+    """
     plt = _pyplot()
     fig, axes = plt.subplots(4, 2, figsize=(11, 11), sharex=True)
     names = DOF_NAMES + (("u_seat",) if ours.shape[1] == 8 else ())
+    still = round_off_dofs(names, ours, *(() if theirs is None else (theirs,)))
     for k, name in enumerate(names):
         ax = axes.flat[k]
-        ax.plot(t, ours[:, k], lw=1.6, label=labels[0])
         ax.set_title(f"{DOF_WORDS[name]} ({name})", fontsize=10)
+        if name in still:
+            ax.plot(t, np.zeros_like(t), lw=1.6, label=labels[0])
+            ax.set_ylim(-1.0, 1.0)
+            ax.set_yticks([0.0])
+            ax.text(0.5, 0.6, f"identically zero by symmetry (|{name}| < {still[name]:.0e} "
+                    f"{DOF_UNITS[name]}, below {ROUND_OFF_SHARE:.0e} of the largest "
+                    "translation)", transform=ax.transAxes, ha="center", fontsize=8,
+                    wrap=True)
+            ax.set_ylabel(DOF_UNITS[name])
+            ax.grid(alpha=0.3)
+            continue
+        ax.plot(t, ours[:, k], lw=1.6, label=labels[0])
         if theirs is not None:
             ax.plot(t, theirs[:, k], "--", lw=1.2, label=labels[1])
             peak = np.abs(ours[:, k]).max()

@@ -92,3 +92,32 @@ def test_figs_7_8_share_the_axes_of_figs_5_6_and_show_their_band(monkeypatch, fr
         assert r.band_high[:, k].max() > 0  # (the figure's own band is there too)
     for fig in figures.values():
         plots._pyplot().close(fig)
+
+
+# -- 5: Fig. 2's roll panel is not round-off noise -----------------------------------
+
+def test_a_dof_that_does_not_move_is_a_flat_line_with_a_note():
+    t = np.linspace(0.0, 1.0, 1001)
+    ours = s.transient(study.release_parameters(), t).U
+    k_roll, k_pitch = 5, 6
+    assert 0 < np.abs(ours[:, k_roll]).max() < 1e-12  # symmetric in roll: round-off
+    theirs = ours * (1 + 1e-4)
+    fig = plots.transient_comparison(t, ours, theirs)
+    roll, pitch = _axis_of(fig, "phi_xx"), _axis_of(fig, "phi_yy")
+    for line in roll.get_lines():
+        np.testing.assert_array_equal(line.get_ydata(), 0.0)
+    assert "identically zero by symmetry (|phi_xx| <" in _texts(roll)
+    # the rule: below 1e-9 of the largest translation
+    bound = 1e-9 * np.abs(ours[:, :5]).max()
+    assert f"{bound:.0e}" in _texts(roll)
+    np.testing.assert_array_equal(pitch.get_lines()[0].get_ydata(), ours[:, k_pitch])
+    assert "identically zero" not in _texts(pitch)
+    plots._pyplot().close(fig)
+    # a platform released with some roll keeps its roll curve
+    rolled = s.transient(study.release_parameters(), t,
+                         U0=np.array([0, 0, 0, 0, 0, 1e-3, 0.0])).U
+    fig = plots.transient_comparison(t, rolled, None)
+    roll = _axis_of(fig, "phi_xx")
+    np.testing.assert_array_equal(roll.get_lines()[0].get_ydata(), rolled[:, k_roll])
+    assert "identically zero" not in _texts(roll)
+    plots._pyplot().close(fig)
