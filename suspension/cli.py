@@ -338,7 +338,7 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
                                      **sc.transient_model()})
     r = sobol_indices(model, q, n_base=sc.n_base, seed=sc.sens_seed, bootstrap=sc.bootstrap,
                       backend=sc.backend, scheduler=args.scheduler, address=args.address,
-                      n_workers=args.workers)
+                      n_workers=args.workers, progress=False if args.no_progress else None)
     ds = r.to_xarray()
     scalars = [n for n in q.names if not q.is_curve(n)]
     print(f"Sobol' indices, N = {r.n_base}, {r.n_base * (len(r.variables) + 2)} runs:")
@@ -616,6 +616,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scheduler", choices=["local", "dask"], default="local")
     p.add_argument("--address", metavar="tcp://HOST:PORT")
     p.add_argument("--workers", type=_positive_int, metavar="N")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_sensitivity)
 
     p = sub.add_parser("comfort", help="ride comfort, road holding and suspension travel on "

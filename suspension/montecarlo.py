@@ -545,13 +545,16 @@ class _NoBar:
         pass
 
 
-def _progress(progress: bool | None, total: int, initial: int):
+def _progress(progress: bool | None, total: int, initial: int, desc: str = "Monte Carlo",
+              unit: str = "sample"):
+    """A tqdm bar on stderr (default: only when stderr is a terminal), or a no-op.
+    Shared by the engine and the Sobol' study."""
     show = sys.stderr.isatty() if progress is None else progress
     if not show:
         return _NoBar()
     from tqdm import tqdm
 
-    return tqdm(total=total, initial=initial, unit="sample", desc="Monte Carlo",
+    return tqdm(total=total, initial=initial, unit=unit, desc=desc,
                 file=sys.stderr, dynamic_ncols=True)
 
 

@@ -28,6 +28,7 @@ from scipy.stats import norm
 
 from suspension.analyses import Analysis, check_analysis, response_of
 from suspension.errors import InputError
+from suspension.montecarlo import _progress
 from suspension.outputs import require_memory
 from suspension.quantities import Quantities
 from suspension.stochastic import ProbabilisticModel, check_seed
@@ -200,6 +201,7 @@ def sobol_indices(
     address: str | None = None,
     n_workers: int | None = None,
     memory_limit_bytes: int | None = None,
+    progress: bool | None = None,
 ) -> SobolResult:
     """Sobol' indices of ``model``'s uncertain variables for ``quantities``.
 
@@ -228,6 +230,9 @@ def sobol_indices(
     memory_limit_bytes : int, optional
         Refuse (``ResourceError``, before allocating) a study whose estimated
         memory exceeds this; default: the memory available now.
+    progress : bool, optional
+        A progress bar of the model runs on stderr, as :func:`suspension.monte_carlo`
+        shows; default: only when stderr is a terminal.
 
     Returns
     -------
@@ -262,15 +267,26 @@ def sobol_indices(
                    "lower n_base, the frequency grid or bootstrap", memory_limit_bytes)
     values = model.quantile(saltelli_uniforms(d, int(n_base), seed))
     rows = [values[s:s + batch_size] for s in range(0, values.shape[0], batch_size)]
-    if scheduler == "local":
-        parts = [_evaluate_rows(model, quantities, r, backend) for r in rows]
-    elif scheduler == "dask":
-        from suspension.distributed import RETRIES, session
+    bar = _progress(progress, values.shape[0], 0, desc="Sobol'", unit="run")
+    try:
+        if scheduler == "local":
+            parts = []
+            for r in rows:
+                parts.append(_evaluate_rows(model, quantities, r, backend))
+                bar.update(r.shape[0])
+        elif scheduler == "dask":
+            from suspension.distributed import RETRIES, session
 
-        with session(address, n_workers) as client:
-            futures = client.map(_evaluate_rows, [model] * len(rows), [quantities] * len(rows),
-                                 rows, [backend] * len(rows), pure=False, retries=RETRIES)
-            parts = client.gather(futures)
+            with session(address, n_workers) as client:
+                futures = client.map(_evaluate_rows, [model] * len(rows),
+                                     [quantities] * len(rows), rows, [backend] * len(rows),
+                                     pure=False, retries=RETRIES)
+                parts = []
+                for r, future in zip(rows, futures):  # in design order
+                    parts.append(future.result())
+                    bar.update(r.shape[0])
+    finally:
+        bar.close()
     rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(1,)))
     out = {}
     for name in quantities.names:

@@ -419,7 +419,7 @@ def _frf_sections(ctx: _Study) -> list[str]:
 
 def _sensitivity_step(ctx: _Study) -> list[str]:
     ctx.log("sensitivity: Sobol' indices (N = 1024) and AD elasticities")
-    return _sensitivity_section(ctx.target, ctx.seed)
+    return _sensitivity_section(ctx.target, ctx.seed, progress=ctx.progress)
 
 
 def _ride_step(ctx: _Study) -> list[str]:
@@ -434,7 +434,7 @@ SENSITIVITY_QUANTITIES = ("peak:u_dd", "rms:u_dd", "peak:u_ss", "rms:u_ss", "fre
 
 
 def _sensitivity_section(target: OutputDirectory, seed: int,
-                         n_base: int = 1024) -> list[str]:
+                         n_base: int = 1024, progress: bool | None = False) -> list[str]:
     """Which parameters are "risky": the paper's open question (its Sec. 5)."""
     from suspension.local_sensitivity import local_sensitivity
     from suspension.quantities import Quantities
@@ -443,7 +443,7 @@ def _sensitivity_section(target: OutputDirectory, seed: int,
     model = ProbabilisticModel.paper(0.05)
     q = Quantities([*SENSITIVITY_QUANTITIES, "frf:u_dd", "frf:u_ss"],
                    freqs_hz=np.geomspace(0.1, 30.0, 400), band_hz=BAND_HZ)
-    r = sobol_indices(model, q, n_base=n_base, seed=seed, bootstrap=200)
+    r = sobol_indices(model, q, n_base=n_base, seed=seed, bootstrap=200, progress=progress)
 
     _netcdf(target, r.to_xarray(), "sobol_indices.nc")
     _figure(target, plots.sobol_bars(r, SENSITIVITY_QUANTITIES[:4]), "sensitivity_bars")

@@ -237,3 +237,29 @@ def test_frf_plot_labels_each_dof_per_unit_of_its_input(tmp_path, monkeypatch):
             seen.add(kind)
         assert seen == {"m", "rad"}  # roll and pitch are there, in rad per unit input
         plots._pyplot().close(fig)
+
+
+def _tiny_sobol(tmp_path, *extra):
+    (tmp_path / "s.toml").write_text(
+        "[sensitivity]\nn_base = 32\nbootstrap = 10\nlocal = false\n"
+        "quantities = ['peak:u_dd', 'rms:u_dd', 'peak:u_ss', 'rms:u_ss', 'frequency:1', "
+        "'peak_frequency:u_ss', 'frf:u_dd']\n[frequency]\nn = 20\n")
+    return ["sensitivity", "--config", str(tmp_path / "s.toml"), "--out",
+            str(tmp_path / "s.nc"), "--overwrite", *extra]
+
+
+def test_sensitivity_shows_progress_on_stderr_unless_no_progress(tmp_path, capsys, monkeypatch):
+    import sys
+
+    from suspension import cli
+
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)  # as on a terminal
+    assert cli.main(_tiny_sobol(tmp_path)) == 0
+    err = capsys.readouterr().err
+    runs = 32 * (16 + 2)  # N (D + 2) for the paper's 16 variables
+    assert "Sobol'" in err and f"{runs}/{runs}" in err
+    assert cli.main(_tiny_sobol(tmp_path, "--no-progress")) == 0
+    assert capsys.readouterr().err == ""
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: False)  # a log file: quiet by default
+    assert cli.main(_tiny_sobol(tmp_path)) == 0
+    assert capsys.readouterr().err == ""

@@ -71,6 +71,22 @@ def platform_study():
     return sobol_indices(model, q, n_base=256, seed=2, bootstrap=100)
 
 
+def test_progress_bar_of_the_runs_when_asked_and_quiet_otherwise(capsys):
+    from suspension import Parameters
+
+    model = ProbabilisticModel(Parameters.paper(), {"K_dd": 0.05, "K_di": 0.05})
+    q = Quantities(["frequency:1"])
+    kw = dict(n_base=32, bootstrap=5, batch_size=40)
+    quiet = sobol_indices(model, q, progress=False, **kw)
+    assert capsys.readouterr().err == ""
+    loud = sobol_indices(model, q, progress=True, **kw)
+    err = capsys.readouterr().err
+    runs = 32 * (2 + 2)  # N (D + 2), D = 2 variables
+    assert "Sobol'" in err and f"{runs}/{runs}" in err and "run" in err
+    # the bar changes nothing
+    np.testing.assert_array_equal(quiet.indices["frequency:1"].ST, loud.indices["frequency:1"].ST)
+
+
 def test_parameters_that_do_not_enter_get_zero(platform_study):
     r = platform_study
     dampers = [j for j, v in enumerate(r.variables) if v.startswith(("R_", "Rn_"))]
