@@ -361,7 +361,7 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
         from suspension import plots
 
         if scalars:
-            written.append(_write_figure(plots.sobol_bars(r, scalars[:4]), out))
+            written.append(_write_figure(plots.sobol_bars(r, scalars), out))
         curves = [n for n in q.names if q.is_curve(n)]
         if curves:
             written.append(_write_figure(plots.sobol_vs_frequency(r, curves),

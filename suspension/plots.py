@@ -357,12 +357,15 @@ def parameter_words(name: str) -> str:
     return f"{what}, {where}"
 
 
-def sobol_bars(result, quantities: Sequence[str], top: int = 8):
-    """Ranked first-order and total indices (with bootstrap intervals) per quantity."""
+def sobol_bars(result, quantities: Sequence[str], top: int = 8, ncols: int = 3):
+    """Ranked first-order and total indices (with bootstrap intervals) per quantity,
+    one panel per quantity (all of them, ``ncols`` panels a row)."""
     plt = _pyplot()
-    fig, axes = plt.subplots(1, len(quantities), figsize=(4.6 * len(quantities), 4.2),
-                             squeeze=False)
-    for ax, q in zip(axes[0], quantities):
+    n = len(quantities)
+    ncols = max(1, min(ncols, n))
+    nrows = -(-n // ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(4.6 * ncols, 4.2 * nrows), squeeze=False)
+    for ax, q in zip(axes.flat, quantities):
         rows = result.ranking(q)[:top]
         y = np.arange(len(rows))[::-1]
         ax.barh(y + 0.2, [r[3] for r in rows], 0.4, xerr=[r[4] for r in rows], label="total ST",
@@ -374,30 +377,62 @@ def sobol_bars(result, quantities: Sequence[str], top: int = 8):
         ax.set_title(q, fontsize=10)
         ax.set_xlabel("Sobol' index")
         ax.grid(alpha=0.3, axis="x")
+    for ax in axes.flat[n:]:
+        ax.axis("off")
     axes[0][0].legend(fontsize=8, loc="lower right")
     fig.tight_layout()
     return fig
 
 
+def variable_colours(names: Sequence[str]) -> dict[str, str]:
+    """One colour per variable name, in the order given (the same in every panel)."""
+    palette = [f"C{j}" for j in range(10)]
+    if len(names) > len(palette):
+        import matplotlib
+
+        cmap = matplotlib.colormaps["tab20"]
+        palette = [matplotlib.colors.to_hex(cmap(j % 20)) for j in range(len(names))]
+    return {name: palette[j] for j, name in enumerate(names)}
+
+
 def sobol_vs_frequency(result, curves: Sequence[str], top: int = 5):
-    """Total and first-order indices against frequency for whole FRF curves."""
+    """Total (solid) and first-order (dashed) indices against frequency for whole FRF
+    curves: each panel draws its ``top`` variables by largest ST, each variable in
+    the same colour in every panel, with one legend for the figure."""
     plt = _pyplot()
     fig, axes = plt.subplots(1, len(curves), figsize=(6.5 * len(curves), 4.4), squeeze=False)
+    chosen = {}
+    for q in curves:
+        score = result.indices[q].ST.max(axis=1)
+        chosen[q] = [int(j) for j in np.argsort(-score)[:top]]
+    # colours in order of each variable's best rank in any panel, then its panel order
+    order: list[int] = []
+    for rank in range(top):
+        for q in curves:
+            if rank < len(chosen[q]) and chosen[q][rank] not in order:
+                order.append(chosen[q][rank])
+    colours = variable_colours([result.variables[j] for j in order])
     for ax, q in zip(axes[0], curves):
         ix = result.indices[q]
         f = ix.coords
-        score = ix.ST.max(axis=1)
-        for n, j in enumerate(np.argsort(-score)[:top]):
-            ax.plot(f, ix.ST[j], color=f"C{n}", lw=1.5, label=f"{result.variables[j]} ST")
-            ax.plot(f, ix.S1[j], color=f"C{n}", lw=1.0, ls="--", label=f"{result.variables[j]} S1")
+        for j in chosen[q]:
+            v = result.variables[j]
+            ax.plot(f, ix.ST[j], color=colours[v], lw=1.5, label=f"{v} ST")
+            ax.plot(f, ix.S1[j], color=colours[v], lw=1.0, ls="--", label=f"{v} S1")
         ax.set_xscale("log")
         ax.set_ylim(-0.05, 1.05)
         ax.set_xlabel("frequency (Hz)")
         ax.set_ylabel("Sobol' index of |H|")
         ax.set_title(q, fontsize=10)
         ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=7, ncol=2)
-    fig.tight_layout()
+    from matplotlib.lines import Line2D
+
+    handles = [Line2D([], [], color=c, lw=4, label=f"{v} ({parameter_words(v)})" if "_" in v else v)
+               for v, c in colours.items()]
+    handles += [Line2D([], [], color="k", lw=1.5, label="total ST"),
+                Line2D([], [], color="k", lw=1.0, ls="--", label="first order S1")]
+    fig.tight_layout(rect=(0, 0.06 + 0.035 * (-(-len(handles) // 4)), 1, 1))
+    fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=8, frameon=False)
     return fig
 
 

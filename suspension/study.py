@@ -446,7 +446,7 @@ def _sensitivity_section(target: OutputDirectory, seed: int,
     r = sobol_indices(model, q, n_base=n_base, seed=seed, bootstrap=200, progress=progress)
 
     _netcdf(target, r.to_xarray(), "sobol_indices.nc")
-    _figure(target, plots.sobol_bars(r, SENSITIVITY_QUANTITIES[:4]), "sensitivity_bars")
+    _figure(target, plots.sobol_bars(r, SENSITIVITY_QUANTITIES), "sensitivity_bars")
     _figure(target, plots.sobol_vs_frequency(r, ["frf:u_dd", "frf:u_ss"]),
             "sensitivity_vs_frequency")
     loc = local_sensitivity(Parameters.paper(), ["peak:u_dd", "peak:u_ss", "frequency:1",

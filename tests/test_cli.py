@@ -263,3 +263,17 @@ def test_sensitivity_shows_progress_on_stderr_unless_no_progress(tmp_path, capsy
     monkeypatch.setattr(sys.stderr, "isatty", lambda: False)  # a log file: quiet by default
     assert cli.main(_tiny_sobol(tmp_path)) == 0
     assert capsys.readouterr().err == ""
+
+
+def test_sensitivity_bar_chart_shows_every_scalar_quantity(tmp_path, monkeypatch):
+    from suspension import cli, plots
+
+    figures = _capture_figures(monkeypatch)
+    assert cli.main(_tiny_sobol(tmp_path, "--plot", "--no-progress")) == 0
+    bars, curves = figures
+    scalars = {"peak:u_dd", "rms:u_dd", "peak:u_ss", "rms:u_ss", "frequency:1",
+               "peak_frequency:u_ss"}  # those of the scenario (_tiny_sobol)
+    assert {ax.get_title() for ax in bars.axes if ax.get_title()} == scalars
+    assert [ax.get_title() for ax in curves.axes] == ["frf:u_dd"]
+    for fig in figures:
+        plots._pyplot().close(fig)

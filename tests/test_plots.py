@@ -45,6 +45,81 @@ def test_frf_curves_label_each_panel_in_its_dofs_units():
     plots._pyplot().close(fig)
 
 
+# -- 2: all six scalar quantities on the Sobol' bar chart ------------------------------
+
+def test_the_studys_sobol_bar_chart_shows_every_scalar_quantity(monkeypatch):
+    import suspension.sensitivity as sensitivity
+
+    figures, results = {}, []
+    monkeypatch.setattr(study, "_figure", lambda target, fig, stem: figures.update({stem: fig}))
+    monkeypatch.setattr(study, "_netcdf", lambda target, ds, name: None)
+    real = sensitivity.sobol_indices
+
+    def keep(*args, **kwargs):
+        results.append(real(*args, **kwargs))
+        return results[-1]
+
+    monkeypatch.setattr(sensitivity, "sobol_indices", keep)
+    study._sensitivity_section(None, seed=1, n_base=32)
+    (r,) = results
+    scalars = {q for q, ix in r.indices.items() if ix.ST.ndim == 1}
+    assert len(scalars) == 6
+    fig = figures["sensitivity_bars"]
+    shown = [ax.get_title() for ax in fig.axes if ax.get_title()]
+    assert sorted(shown) == sorted(scalars)
+    for ax in fig.axes:  # each shown panel holds its bars, empty grid cells nothing
+        assert (len(ax.patches) > 0) == bool(ax.get_title())
+    for fig in figures.values():
+        plots._pyplot().close(fig)
+
+
+# -- 3: one colour per variable across the Sobol'-against-frequency panels -------------
+
+def _synthetic_sobol() -> SobolResult:
+    """Two curves whose rankings differ: K_dd > R_dd > Kn_dd > Rn_dd on the first,
+    the reverse on the second."""
+    f = np.geomspace(0.1, 30.0, 20)
+    levels = np.array([0.8, 0.6, 0.4, 0.2])
+    ones = np.ones((4, f.size))
+
+    def ix(order):
+        st = levels[order][:, None] * ones
+        return Indices(S1=0.5 * st, S1_conf=0 * st, ST=st, ST_conf=0 * st, coords=f)
+
+    return SobolResult(variables=("K_dd", "R_dd", "Kn_dd", "Rn_dd"),
+                       indices={"frf:u_dd": ix(np.array([0, 1, 2, 3])),
+                                "frf:u_ss": ix(np.array([3, 2, 1, 0]))},
+                       n_base=32, confidence=0.95, seed=1)
+
+
+def test_sobol_against_frequency_keeps_one_colour_per_variable_and_one_legend():
+    r = _synthetic_sobol()
+    fig = plots.sobol_vs_frequency(r, ["frf:u_dd", "frf:u_ss"], top=3)
+    colours: dict[str, set] = {}
+    per_panel = []
+    for ax in fig.axes:
+        names = set()
+        for line in ax.get_lines():
+            v = line.get_label().split()[0]
+            names.add(v)
+            colours.setdefault(v, set()).add(matplotlib.colors.to_hex(line.get_color()))
+        per_panel.append(names)
+        assert ax.get_legend() is None  # no legend per panel
+    assert per_panel[0] & per_panel[1]  # the check means something: shared variables
+    assert all(len(c) == 1 for c in colours.values()), colours
+    hexes = [next(iter(c)) for c in colours.values()]
+    assert len(set(hexes)) == len(hexes)  # different variables, different colours
+    assert len(fig.legends) == 1
+    legend = [t.get_text() for t in fig.legends[0].get_texts()]
+    for v in colours:
+        assert any(text.startswith(v + " ") or text == v for text in legend), legend
+    handles = {t.get_text().split()[0]: matplotlib.colors.to_hex(h.get_color())
+               for t, h in zip(fig.legends[0].get_texts(), fig.legends[0].legend_handles)}
+    for v, c in colours.items():
+        assert handles[v] == next(iter(c))
+    plots._pyplot().close(fig)
+
+
 # -- 4: Figs. 7-8 on the scale of Figs. 5-6, with their band --------------------------
 
 @pytest.fixture(scope="module")
