@@ -484,22 +484,115 @@ def _cmd_derive(args: argparse.Namespace) -> int:
 
 
 # -- the parser -----------------------------------------------------------------
+#
+# Every option says its unit (when it has one) and its default: ``%(default)s`` for
+# the parser's own defaults; for options that default to the scenario file, the
+# scenario's key and the built-in value it falls back to (from ``config.Scenario``).
 
-def _common(p: argparse.ArgumentParser, out_default: str) -> None:
-    p.add_argument("--config", metavar="FILE", help="TOML scenario file (see suspension.config)")
+_BUILTIN = cfg.Scenario()
+
+
+def _fallback(table: str, key: str, value: Any, unit: str = "") -> str:
+    """``default: the scenario's [table] key, else value unit``."""
+    shown = f"{value:g}" if isinstance(value, float) else str(value)
+    return f"default: the scenario's [{table}] {key}, else {shown}{' ' + unit if unit else ''}"
+
+
+def _scenario_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--config", metavar="FILE",
+                   help="TOML scenario file, see suspension.config (default: none: the "
+                        "paper's Sec. 4 platform and the built-in settings)")
     p.add_argument("--variant", choices=("platform", "platform+seat"), default=None,
                    help="model variant (default: the scenario's [model] variant, else "
                         "'platform'); 'platform+seat' adds a seated occupant, DOF u_seat, "
                         "a typical suspended seat unless --param M_seat=... etc. say otherwise")
     p.add_argument("--param", metavar="NAME=VALUE", type=_kv, action="append",
-                   help="override a parameter, SI units (e.g. K_dd=150000 for N/m); repeatable")
+                   help="override a parameter in SI units (N/m, N s/m, kg, kg m^2, m; e.g. "
+                        "K_dd=150000 for N/m); repeatable (default: the paper's Sec. 4 values "
+                        "with the scenario's [parameters])")
+
+
+def _common(p: argparse.ArgumentParser, out_default: str) -> None:
+    _scenario_options(p)
     p.add_argument("--out", default=out_default, metavar="FILE",
-                   help=f"NetCDF output file (default {out_default}); a file that suspension "
+                   help="NetCDF output file (default %(default)s); a file that suspension "
                         "did not write is not replaced without --overwrite")
     p.add_argument("--overwrite", action="store_true",
                    help="replace a file at --out that suspension did not write (never a "
                         "directory, device or link)")
-    p.add_argument("--plot", action="store_true", help="also write a PNG figure beside --out")
+    p.add_argument("--plot", action="store_true",
+                   help="also write a PNG figure beside --out (its name with .png)")
+
+
+def _time_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--t-end", type=float, metavar="SECONDS",
+                   help=f"end time, s ({_fallback('time', 't_end_s', _BUILTIN.t_end_s, 's')})")
+    p.add_argument("--dt", type=float, metavar="SECONDS",
+                   help=f"time step, s ({_fallback('time', 'dt_s', _BUILTIN.dt_s, 's')})")
+
+
+def _frequency_options(p: argparse.ArgumentParser, output: bool = True) -> None:
+    p.add_argument("--f-min", type=float, metavar="HZ",
+                   help="lowest frequency, Hz "
+                        f"({_fallback('frequency', 'f_min_hz', _BUILTIN.f_min_hz, 'Hz')})")
+    p.add_argument("--f-max", type=float, metavar="HZ",
+                   help="highest frequency, Hz "
+                        f"({_fallback('frequency', 'f_max_hz', _BUILTIN.f_max_hz, 'Hz')})")
+    p.add_argument("--n-freqs", type=int, metavar="N",
+                   help="number of frequencies, spaced as [frequency] spacing says "
+                        f"({_fallback('frequency', 'n', _BUILTIN.n_freqs)})")
+    if output:
+        p.add_argument("--output", choices=["displacement", "velocity", "acceleration"],
+                       help="response quantity: |H| in m/N, m/(N s) or m/(N s^2) per unit "
+                            "force (rad for roll and pitch; per m for road inputs) "
+                            f"({_fallback('frequency', 'output', _BUILTIN.output)})")
+
+
+def _delta_options(p: argparse.ArgumentParser, what: str) -> None:
+    p.add_argument("--delta", metavar="NAME=VALUE", type=_kv, action="append",
+                   help="dispersion (coefficient of variation, no unit) of a variable, in "
+                        "[0, 1/sqrt(3)], added to the scenario's; paper=0.05 sets all 16; "
+                        f"repeatable (default: {what})")
+    p.add_argument("--replace-deltas", action="store_true",
+                   help="--delta replaces the scenario's dispersions instead of adding to them")
+
+
+def _sampling_options(p: argparse.ArgumentParser, what: str = "number of samples") -> None:
+    p.add_argument("--samples", type=int, metavar="N",
+                   help=f"{what} ({_fallback('monte_carlo', 'samples', _BUILTIN.samples)})")
+    p.add_argument("--seed", type=int, metavar="S",
+                   help=f"random seed ({_fallback('monte_carlo', 'seed', _BUILTIN.seed)})")
+    p.add_argument("--sampler", choices=["mc", "lhs", "sobol"],
+                   help="plain Monte Carlo, Latin hypercube or scrambled Sobol' points "
+                        f"({_fallback('monte_carlo', 'sampler', _BUILTIN.sampler)})")
+    p.add_argument("--batch-size", type=int, metavar="N",
+                   help="samples per solver call "
+                        f"({_fallback('monte_carlo', 'batch_size', _BUILTIN.batch_size)})")
+
+
+def _run_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--resume", action="store_true",
+                   help="continue the interrupted run in OUT.partial.nc, or extend the finished "
+                        "run in OUT to more --samples (same settings)")
+    p.add_argument("--checkpoint-s", type=float, default=30.0, metavar="SECONDS",
+                   help="minimum seconds between checkpoints to OUT.partial.nc, s (default "
+                        "%(default)s; 0: after every block of 250 samples)")
+
+
+def _dask_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--scheduler", choices=["local", "dask"], default="local",
+                   help="evaluate here (local) or on a Dask cluster (default %(default)s)")
+    p.add_argument("--address", metavar="tcp://HOST:PORT",
+                   help="Dask scheduler to connect to (default: a LocalCluster here; only "
+                        "with --scheduler dask)")
+    p.add_argument("--workers", type=_positive_int, metavar="N",
+                   help="worker processes of the LocalCluster (default: one per core; only "
+                        "with --scheduler dask)")
+
+
+def _progress_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--no-progress", action="store_true",
+                   help="no progress bar on stderr (default: a bar when stderr is a terminal)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -510,7 +603,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version",
                         version=f"%(prog)s {suspension.__version__}")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser,
+                                metavar="COMMAND",
+                                help="what to run; 'suspension COMMAND --help' lists its options")
 
     p = sub.add_parser("paper", help="reproduce the paper's study (Figs. 2-8) with a report",
                        description="Reproduce the paper's whole computational study: Fig. 2 "
@@ -518,80 +613,70 @@ def build_parser() -> argparse.ArgumentParser:
                        "convergence), Fig. 4 (parameter histograms), Figs. 5-8 (FRF bands), "
                        "into DIR with report.md, PNG/PDF figures and NetCDF results.")
     p.add_argument("--out", default="paper-study", metavar="DIR",
-                   help="output directory (default ./paper-study): new, empty, or a previous "
+                   help="output directory (default ./%(default)s): new, empty, or a previous "
                         "study's (whose files are replaced)")
     p.add_argument("--overwrite", action="store_true",
                    help="write into a directory that also holds other files; they are never "
                         "touched")
     p.add_argument("--samples", type=int, default=1000, metavar="N",
-                   help="Monte Carlo samples per study, N_MS (default 1000, as the paper)")
-    p.add_argument("--seed", type=int, default=1, metavar="S", help="random seed (default 1)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bars")
+                   help="Monte Carlo samples per study, N_MS (default %(default)s, as the paper)")
+    p.add_argument("--seed", type=int, default=1, metavar="S",
+                   help="random seed of every study, Sobol' included (default %(default)s)")
+    p.add_argument("--no-progress", action="store_true",
+                   help="no progress bars on stderr (default: bars when stderr is a terminal)")
     p.set_defaults(func=_cmd_paper)
 
-    p = sub.add_parser("model", help="print M, R, K, the static F and natural frequencies")
-    p.add_argument("--config", metavar="FILE", help="TOML scenario file")
-    p.add_argument("--variant", choices=("platform", "platform+seat"), default=None,
-                   help="model variant (default: the scenario's [model] variant, else "
-                        "'platform'); 'platform+seat' adds a seated occupant, DOF u_seat, "
-                        "a typical suspended seat unless --param M_seat=... etc. say otherwise")
-    p.add_argument("--param", metavar="NAME=VALUE", type=_kv, action="append",
-                   help="override a parameter, SI units; repeatable")
+    p = sub.add_parser("model", help="print M, R, K, the static F and natural frequencies",
+                       description="Print the mass, damping and stiffness matrices M, R, K of "
+                       "Eq. (1) (kg and kg m^2; N s/m; N/m, N m/rad), the static force F of "
+                       "Eq. (7) (N, N m) and the undamped natural frequencies (Hz) with what "
+                       "moves in each mode.")
+    _scenario_options(p)
     p.set_defaults(func=_cmd_model)
 
-    p = sub.add_parser("modes", help="natural frequencies (Hz), mode shapes and labels")
+    p = sub.add_parser("modes", help="natural frequencies (Hz), mode shapes and labels",
+                       description="Modal analysis of the platform: undamped natural "
+                       "frequencies (Hz), mass-normalised mode shapes and their labels, damped "
+                       "frequencies and damping ratios, written to NetCDF; --plot maps the "
+                       "shapes. Parameters in SI units (N/m, N s/m, kg, m).")
     _common(p, "modes.nc")
     p.set_defaults(func=_cmd_modes)
 
-    p = sub.add_parser("transient", help="time response (default: the release from U(0) = 0)")
+    p = sub.add_parser("transient", help="time response (default: the release from U(0) = 0)",
+                       description="Time response of the platform (m, rad; and their rates) "
+                       "by exact discretisation of Eq. (1), or with [model] dynamics = "
+                       "'nonlinear' by the nonlinear platform; initial state, loads and road "
+                       "inputs from the scenario (default: the release from U(0) = 0).")
     _common(p, "transient.nc")
-    p.add_argument("--t-end", type=float, metavar="SECONDS", help="end time, s")
-    p.add_argument("--dt", type=float, metavar="SECONDS", help="time step, s")
+    _time_options(p)
     p.set_defaults(func=_cmd_transient)
 
-    p = sub.add_parser("frf", help="frequency response (default: the paper's load case)")
+    p = sub.add_parser("frf", help="frequency response (default: the paper's load case)",
+                       description="Frequency response |H| of every DOF to the scenario's "
+                       "load pattern (per N) and/or road amplitudes (per m); default: the "
+                       "paper's unit forces on the right front and right rear masses. "
+                       "Translations in m, roll and pitch in rad.")
     _common(p, "frf.nc")
-    p.add_argument("--f-min", type=float, metavar="HZ", help="lowest frequency, Hz")
-    p.add_argument("--f-max", type=float, metavar="HZ", help="highest frequency, Hz")
-    p.add_argument("--n-freqs", type=int, metavar="N", help="number of frequencies")
-    p.add_argument("--output", choices=["displacement", "velocity", "acceleration"],
-                   help="response quantity (m/N, m/(N s), m/(N s^2))")
+    _frequency_options(p)
     p.set_defaults(func=_cmd_frf)
 
-    p = sub.add_parser("mc", help="Monte Carlo study (frf, transient or modal)")
+    p = sub.add_parser("mc", help="Monte Carlo study (frf, transient, modal or ride)",
+                       description="Monte Carlo study of the platform under maximum-entropy "
+                       "Gamma laws (Eq. 10) on the uncertain parameters: mean, standard "
+                       "deviation, confidence band and conv(N) (Eq. 12) of FRFs, transient "
+                       "responses, natural frequencies or ride measures; checkpointed, "
+                       "resumable, on this machine or a Dask cluster.")
     _common(p, "mc.nc")
     p.add_argument("--analysis", choices=["frf", "transient", "modal", "ride"],
-                   help="what each sample computes (ride: the [comfort] road and drive)")
-    p.add_argument("--delta", metavar="NAME=VALUE", type=_kv, action="append",
-                   help="dispersion of a variable in [0, 1/sqrt(3)], added to the scenario's "
-                        "(paper=0.05 for all 16, the default when no dispersion is given); "
-                        "repeatable")
-    p.add_argument("--replace-deltas", action="store_true",
-                   help="--delta replaces the scenario's dispersions instead of adding to them")
-    p.add_argument("--samples", type=int, metavar="N", help="number of samples")
-    p.add_argument("--seed", type=int, metavar="S", help="random seed")
-    p.add_argument("--sampler", choices=["mc", "lhs", "sobol"])
-    p.add_argument("--batch-size", type=int, metavar="N", help="samples per solver call")
-    p.add_argument("--t-end", type=float, metavar="SECONDS")
-    p.add_argument("--dt", type=float, metavar="SECONDS")
-    p.add_argument("--f-min", type=float, metavar="HZ")
-    p.add_argument("--f-max", type=float, metavar="HZ")
-    p.add_argument("--n-freqs", type=int, metavar="N")
-    p.add_argument("--output", choices=["displacement", "velocity", "acceleration"])
-    p.add_argument("--resume", action="store_true",
-                   help="continue the interrupted run in OUT.partial.nc, or extend the finished "
-                        "run in OUT to more --samples (same settings)")
-    p.add_argument("--checkpoint-s", type=float, default=30.0, metavar="SECONDS",
-                   help="minimum seconds between checkpoints to OUT.partial.nc (default 30; "
-                        "0: after every block of 250 samples)")
-    p.add_argument("--scheduler", choices=["local", "dask"], default="local",
-                   help="evaluate locally (default) or on Dask")
-    p.add_argument("--address", metavar="tcp://HOST:PORT",
-                   help="Dask scheduler to connect to (default: a LocalCluster here)")
-    p.add_argument("--workers", type=_positive_int, metavar="N",
-                   help="worker processes of the LocalCluster (default: one per core; only "
-                        "with --scheduler dask)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+                   help="what each sample computes (ride: the [comfort] road and drive) "
+                        f"({_fallback('monte_carlo', 'analysis', _BUILTIN.analysis)})")
+    _delta_options(p, "the scenario's [dispersions], else paper=0.05")
+    _sampling_options(p)
+    _time_options(p)
+    _frequency_options(p)
+    _run_options(p)
+    _dask_options(p)
+    _progress_option(p)
     p.set_defaults(func=_cmd_mc)
 
     p = sub.add_parser("sensitivity", help="Sobol' indices and AD elasticities of quantities",
@@ -601,22 +686,17 @@ def build_parser() -> argparse.ArgumentParser:
                        "frequency:1 (Hz), frf:u_dd (|H| per frequency); see [sensitivity] in "
                        "suspension.config.")
     _common(p, "sensitivity.nc")
-    p.add_argument("--delta", metavar="NAME=VALUE", type=_kv, action="append",
-                   help="dispersion of a variable, added to the scenario's (default "
-                        "paper=0.05 for all 16); repeatable")
-    p.add_argument("--replace-deltas", action="store_true",
-                   help="--delta replaces the scenario's dispersions instead of adding to them")
+    _delta_options(p, "the scenario's [dispersions], else paper=0.05")
     p.add_argument("--seed", dest="sens_seed", type=int, metavar="S",
-                   help="seed of the Saltelli design (default: [sensitivity] seed, else 0)")
+                   help="seed of the Saltelli design and the bootstrap "
+                        f"({_fallback('sensitivity', 'seed', _BUILTIN.sens_seed)}, the paper "
+                        "study's seed)")
     p.add_argument("--n-base", type=int, metavar="N",
-                   help="Saltelli base size N: N (D + 2) model runs (default 1024)")
-    p.add_argument("--f-min", type=float, metavar="HZ")
-    p.add_argument("--f-max", type=float, metavar="HZ")
-    p.add_argument("--n-freqs", type=int, metavar="N")
-    p.add_argument("--scheduler", choices=["local", "dask"], default="local")
-    p.add_argument("--address", metavar="tcp://HOST:PORT")
-    p.add_argument("--workers", type=_positive_int, metavar="N")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+                   help="Saltelli base size N (>= 32): N (D + 2) model runs for D uncertain "
+                        f"variables ({_fallback('sensitivity', 'n_base', _BUILTIN.n_base)})")
+    _frequency_options(p, output=False)
+    _dask_options(p)
+    _progress_option(p)
     p.set_defaults(func=_cmd_sensitivity)
 
     p = sub.add_parser("comfort", help="ride comfort, road holding and suspension travel on "
@@ -628,25 +708,17 @@ def build_parser() -> argparse.ArgumentParser:
                        "with dispersions, their distribution from the Monte Carlo engine "
                        "(tables [comfort], [dispersions], [monte_carlo]).")
     _common(p, "comfort.nc")
-    p.add_argument("--road-class", choices=list("ABCDEFGH"), help="ISO 8608 road class")
-    p.add_argument("--speed", type=float, metavar="M_PER_S", help="vehicle speed, m/s")
-    p.add_argument("--delta", metavar="NAME=VALUE", type=_kv, action="append",
-                   help="dispersion of a variable (paper=0.05 for all 16), added to the "
-                        "scenario's: adds the distribution")
-    p.add_argument("--replace-deltas", action="store_true",
-                   help="--delta replaces the scenario's dispersions instead of adding to them")
-    p.add_argument("--samples", type=int, metavar="N", help="samples of the distribution")
-    p.add_argument("--seed", type=int, metavar="S", help="random seed")
-    p.add_argument("--sampler", choices=["mc", "lhs", "sobol"])
-    p.add_argument("--batch-size", type=int, metavar="N", help="samples per solver call")
-    p.add_argument("--resume", action="store_true",
-                   help="continue an interrupted run, or extend a finished one")
-    p.add_argument("--checkpoint-s", type=float, default=30.0, metavar="SECONDS",
-                   help="minimum seconds between checkpoints (default 30)")
-    p.add_argument("--scheduler", choices=["local", "dask"], default="local")
-    p.add_argument("--address", metavar="tcp://HOST:PORT")
-    p.add_argument("--workers", type=_positive_int, metavar="N")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--road-class", choices=list("ABCDEFGH"),
+                   help="ISO 8608 road class, A (smoothest) to H "
+                        f"({_fallback('comfort', 'road_class', _BUILTIN.road_class)})")
+    p.add_argument("--speed", type=float, metavar="M_PER_S",
+                   help="vehicle speed, m/s "
+                        f"({_fallback('comfort', 'speed_mps', _BUILTIN.speed_mps, 'm/s')})")
+    _delta_options(p, "the scenario's [dispersions], else none: the nominal measures only")
+    _sampling_options(p, "samples of the distribution")
+    _run_options(p)
+    _dask_options(p)
+    _progress_option(p)
     p.set_defaults(func=_cmd_comfort)
 
     p = sub.add_parser("design", help="robust design of the springs and dampers",
@@ -659,7 +731,10 @@ def build_parser() -> argparse.ArgumentParser:
     _common(p, "design.nc")
     p.set_defaults(func=_cmd_design)
 
-    p = sub.add_parser("derive", help="regenerate or check generated/ (source checkouts)")
+    p = sub.add_parser("derive", help="regenerate or check generated/ (source checkouts)",
+                       description="Regenerate generated/ (NumPy and CasADi code) from the "
+                       "SymPy derivation in derive/, or with --check only say whether it is "
+                       "up to date; needs a source checkout and pip install -e '.[derive]'.")
     p.add_argument("--check", action="store_true",
                    help="exit 1 naming stale files instead of regenerating")
     p.set_defaults(func=_cmd_derive)

@@ -55,7 +55,8 @@ Every table and key is optional; anything not given takes the paper's value::
     [sensitivity]       # suspension sensitivity
     quantities = ["peak:u_dd", "rms:u_dd", "frequency:1", "frf:u_dd"]
     n_base = 1024       # Saltelli base size N: N (D + 2) model runs
-    seed = 0            # integer in [0, 2**63 - 1] (stored as a 64-bit integer)
+    seed = 1            # integer in [0, 2**63 - 1] (stored as a 64-bit integer);
+                        # 1, the paper study's seed
     bootstrap = 200
     band_hz = [4.0, 20.0]
     local = true        # also AD elasticities of the scalar quantities
@@ -182,7 +183,7 @@ class Scenario:
     quantities: tuple[str, ...] = ("peak:u_dd", "rms:u_dd", "peak:u_ss", "rms:u_ss",
                                    "frequency:1", "frf:u_dd", "frf:u_ss")
     n_base: int = 1024
-    sens_seed: int = 0
+    sens_seed: int = 1  # the paper study's seed (run_paper_study, suspension paper)
     bootstrap: int = 200
     band_hz: tuple[float, float] = (4.0, 20.0)
     local: bool = True

@@ -239,6 +239,60 @@ def test_frf_plot_labels_each_dof_per_unit_of_its_input(tmp_path, monkeypatch):
         plots._pyplot().close(fig)
 
 
+def test_every_command_and_option_has_help_with_units_and_defaults():
+    import argparse
+    import re
+
+    from suspension import cli
+
+    parser = cli.build_parser()
+    assert parser.description
+    subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    assert len(subs) == 1
+    commands = subs[0].choices
+    for name in ("model", "modes", "transient", "frf", "mc", "sensitivity", "comfort",
+                 "design", "paper", "derive"):
+        assert name in commands
+    units = {"SECONDS": r"\bs\b", "HZ": r"\bHz\b", "M_PER_S": r"\bm/s\b"}
+    checked = 0
+    for name, sub in commands.items():
+        assert sub.description and sub.description.strip(), f"{name} has no description"
+        for action in sub._actions:
+            if isinstance(action, argparse._HelpAction):
+                continue
+            where = f"suspension {name} {'/'.join(action.option_strings)}"
+            assert action.help and action.help.strip(), f"{where} has no help"
+            text = action.help % dict(vars(action), prog=sub.prog)
+            if action.default not in (None, False, argparse.SUPPRESS):
+                assert str(action.default) in text, f"{where}: default {action.default!r} " \
+                                                    f"not in {text!r}"
+            elif action.option_strings and not isinstance(action, argparse._StoreTrueAction):
+                assert "default" in text, f"{where} does not say its default: {text!r}"
+            if action.metavar in units:
+                assert re.search(units[action.metavar], text), f"{where}: no unit in {text!r}"
+            checked += 1
+        # and what --help prints is what was checked
+        assert sub.format_help()
+    assert checked > 80
+
+
+def test_sensitivity_seed_defaults_to_the_paper_studys_seed():
+    import inspect
+
+    from suspension import cli
+    from suspension import config as cfg
+    from suspension.study import run_paper_study
+
+    study_seed = inspect.signature(run_paper_study).parameters["seed"].default
+    assert cfg.parse({}).sens_seed == study_seed
+    paper = cli.build_parser().parse_args(["paper"])
+    assert paper.seed == study_seed
+    # --seed and --n-base exist and reach the scenario
+    args = cli.build_parser().parse_args(["sensitivity", "--seed", "5", "--n-base", "64"])
+    sc = cli._scenario(args)
+    assert sc.sens_seed == 5 and sc.n_base == 64
+
+
 def _tiny_sobol(tmp_path, *extra):
     (tmp_path / "s.toml").write_text(
         "[sensitivity]\nn_base = 32\nbootstrap = 10\nlocal = false\n"
