@@ -104,10 +104,10 @@ def transient_comparison(t, ours, theirs=None,
             ax.plot(t, np.zeros_like(t), lw=1.6, label=labels[0])
             ax.set_ylim(-1.0, 1.0)
             ax.set_yticks([0.0])
-            ax.text(0.5, 0.6, f"identically zero by symmetry (|{name}| < {still[name]:.0e} "
-                    f"{DOF_UNITS[name]}, below {ROUND_OFF_SHARE:.0e} of the largest "
-                    "translation)", transform=ax.transAxes, ha="center", fontsize=8,
-                    wrap=True)
+            ax.text(0.5, 0.62, f"identically zero by symmetry (|{name}| < {still[name]:.0e} "
+                    f"{DOF_UNITS[name]})\nround-off: max |{name}| is below "
+                    f"{ROUND_OFF_SHARE:.0e} x the largest translation's",
+                    transform=ax.transAxes, ha="center", va="bottom", fontsize=8)
             ax.set_ylabel(DOF_UNITS[name])
             ax.grid(alpha=0.3)
             continue
@@ -129,7 +129,9 @@ def transient_comparison(t, ours, theirs=None,
         fig.suptitle("Release from U(0) = 0, tire damping zero: deterministic model vs multibody")
     for ax in axes[-1]:
         ax.set_xlabel("time (s)")
-    axes[2, 1].set_xlabel("time (s)")
+    if len(names) == 7:  # the panel above the empty one: its own time axis
+        axes[2, 1].set_xlabel("time (s)")
+        axes[2, 1].tick_params(labelbottom=True)
     fig.tight_layout()
     return fig
 
