@@ -22,7 +22,21 @@ DOF_WORDS = {
     "u_seat": "seated occupant",
 }
 DOF_UNITS = UNIT_OF
-FRF_UNITS = {"displacement": "m/N", "velocity": "m/(N s)", "acceleration": "m/(N s^2)"}
+#: Unit of |H| per unit input, for a DOF's own unit ``u`` and the input's unit ``per``.
+_FRF_FORMS = {"displacement": "{u}/{per}", "velocity": "{u}/({per} s)",
+              "acceleration": "{u}/({per} s^2)"}
+#: Unit of |H| of a translation per unit force (see :func:`frf_unit` for the others).
+FRF_UNITS = {output: form.format(u="m", per="N") for output, form in _FRF_FORMS.items()}
+
+
+def frf_unit(dof: str, output: str = "displacement", per: str = "N") -> str:
+    """Unit of ``|H|`` of ``dof`` (its own unit, m or rad, from ``UNIT_OF``) per unit
+    of the input ``per`` (``"N"`` for loads, ``"m"`` for road elevations).
+
+    >>> frf_unit("phi_xx"), frf_unit("u_dd", "velocity", per="m")
+    ('rad/N', 'm/(m s)')
+    """
+    return _FRF_FORMS[output].format(u=UNIT_OF[dof], per=per)
 
 
 def _pyplot():
@@ -45,17 +59,59 @@ def save(fig, stem: Path, formats: Sequence[str] = ("png", "pdf")) -> list[Path]
     return paths
 
 
+#: A DOF whose largest |x| is below this share of the largest translation's is
+#: round-off, not motion (see :func:`round_off_dofs`).
+ROUND_OFF_SHARE = 1e-9
+
+
+def round_off_dofs(names: Sequence[str], *signals: np.ndarray,
+                   share: float = ROUND_OFF_SHARE) -> dict[str, float]:
+    """The DOFs that do not move, with the bound their ``|x|`` stays under.
+
+    Rule: a DOF is round-off when ``max |x|`` over time (and over all ``signals``,
+    each ``(n_times, d)``) is below ``share`` times the largest ``max |x|`` of the
+    translations (m). Angles (rad) are measured against the same scale, since the
+    plate's lever arms are of the order of 1 m: 1e-9 is far above the round-off of
+    a unit-scale solve (about 1e-16 of the scale) and far below any real motion
+    worth a curve. Nothing is flagged when no translation moves.
+    """
+    peaks = np.max([np.abs(np.asarray(x)).max(axis=0) for x in signals], axis=0)
+    translations = [k for k, name in enumerate(names) if UNIT_OF[name] == "m"]
+    scale = float(peaks[translations].max()) if translations else 0.0
+    if not np.isfinite(scale) or scale <= 0:
+        return {}
+    bound = share * scale
+    return {name: bound for k, name in enumerate(names) if peaks[k] < bound}
+
+
 def transient_comparison(t, ours, theirs=None,
                          labels=("this model (Eq. 1)", "Exudyn multibody")):
     """Fig. 2: all 7 DOFs of a transient response, and of a second one with the
-    difference when ``theirs`` is given."""
+    difference when ``theirs`` is given.
+
+    A DOF that does not move (:func:`round_off_dofs`, e.g. the roll of a release
+    symmetric in roll) is drawn as a flat zero line with a note, not as a curve of
+    round-off noise.
+    """
     plt = _pyplot()
     fig, axes = plt.subplots(4, 2, figsize=(11, 11), sharex=True)
     names = DOF_NAMES + (("u_seat",) if ours.shape[1] == 8 else ())
+    still = round_off_dofs(names, ours, *(() if theirs is None else (theirs,)))
     for k, name in enumerate(names):
         ax = axes.flat[k]
-        ax.plot(t, ours[:, k], lw=1.6, label=labels[0])
         ax.set_title(f"{DOF_WORDS[name]} ({name})", fontsize=10)
+        if name in still:
+            ax.plot(t, np.zeros_like(t), lw=1.6, label=labels[0])
+            ax.set_ylim(-1.0, 1.0)
+            ax.set_yticks([0.0])
+            ax.text(0.5, 0.62, f"identically zero by symmetry (|{name}| < {still[name]:.0e} "
+                    f"{DOF_UNITS[name]})\nround-off: max |{name}| is below "
+                    f"{ROUND_OFF_SHARE:.0e} x the largest translation's",
+                    transform=ax.transAxes, ha="center", va="bottom", fontsize=8)
+            ax.set_ylabel(DOF_UNITS[name])
+            ax.grid(alpha=0.3)
+            continue
+        ax.plot(t, ours[:, k], lw=1.6, label=labels[0])
         if theirs is not None:
             ax.plot(t, theirs[:, k], "--", lw=1.2, label=labels[1])
             peak = np.abs(ours[:, k]).max()
@@ -73,7 +129,9 @@ def transient_comparison(t, ours, theirs=None,
         fig.suptitle("Release from U(0) = 0, tire damping zero: deterministic model vs multibody")
     for ax in axes[-1]:
         ax.set_xlabel("time (s)")
-    axes[2, 1].set_xlabel("time (s)")
+    if len(names) == 7:  # the panel above the empty one: its own time axis
+        axes[2, 1].set_xlabel("time (s)")
+        axes[2, 1].tick_params(labelbottom=True)
     fig.tight_layout()
     return fig
 
@@ -114,21 +172,65 @@ def parameter_histograms(samples: np.ndarray, names: Sequence[str], model, which
     return fig
 
 
-def frf_band(result, dofs: Sequence[str], title: str, output: str = "displacement"):
-    """Figs. 5-8: mean, nominal and confidence band of |H| for some DOFs."""
+def _result_unit(result, k: int, name: str, output: str) -> str:
+    """The unit of component ``k`` of a Monte Carlo FRF result: the one it carries,
+    else that of ``name`` per unit force."""
+    units = getattr(result, "units", ())
+    return units[k] if units else frf_unit(name, output)
+
+
+def frf_limits(results: Sequence, dofs: Sequence[str] | None = None,
+               margin: float = 1.25) -> dict[str, tuple[float, float]]:
+    """Common y-limits of ``|H|`` per DOF covering the bands, means and nominal
+    curves of several Monte Carlo FRF results (log axes: ``margin`` either side),
+    so that figures of different studies can be read against each other."""
+    limits: dict[str, tuple[float, float]] = {}
+    for r in results:
+        for name in (r.components if dofs is None else dofs):
+            if name not in r.components:
+                continue
+            k = r.components.index(name)
+            values = np.concatenate([r.band_low[:, k], r.band_high[:, k], r.mean[:, k],
+                                     r.nominal[:, k]])
+            values = values[np.isfinite(values) & (values > 0)]
+            if values.size == 0:
+                continue
+            lo, hi = limits.get(name, (np.inf, 0.0))
+            limits[name] = (min(lo, values.min()), max(hi, values.max()))
+    return {name: (lo / margin, hi * margin) for name, (lo, hi) in limits.items()}
+
+
+def frf_band(result, dofs: Sequence[str], title: str, output: str = "displacement",
+             reference=None, reference_label: str = "reference",
+             ylim: dict[str, tuple[float, float]] | None = None):
+    """Figs. 5-8: mean, nominal and confidence band of |H| for some DOFs.
+
+    ``reference`` (another Monte Carlo result on the same DOFs) is drawn faintly
+    behind, its band labelled ``reference_label``; ``ylim`` maps DOFs to y-limits
+    (e.g. :func:`frf_limits` of several studies, to compare figures).
+    """
     plt = _pyplot()
     fig, axes = plt.subplots(1, len(dofs), figsize=(6 * len(dofs), 4.2), squeeze=False)
     f = result.points
     for ax, name in zip(axes[0], dofs):
         k = result.components.index(name)
+        if reference is not None:
+            kr = reference.components.index(name)
+            ax.fill_between(reference.points, reference.band_low[:, kr],
+                            reference.band_high[:, kr], color="0.45", alpha=0.3, lw=0.6,
+                            ls=":", label=f"{reference_label}: "
+                                          f"{100 * reference.confidence:.0f} % band")
         ax.fill_between(f, result.band_low[:, k], result.band_high[:, k], color="C0", alpha=0.25,
                         label=f"{100 * result.confidence:.0f} % band")
         ax.plot(f, result.mean[:, k], color="C0", lw=1.4, label="mean")
         ax.plot(f, result.nominal[:, k], "k--", lw=1.0, label="nominal (mean model)")
         ax.set_xscale("log")
         ax.set_yscale("log")
+        ax.set_xlim(f.min(), f.max())
+        if ylim is not None and name in ylim:
+            ax.set_ylim(*ylim[name])
         ax.set_xlabel("frequency (Hz)")
-        ax.set_ylabel(f"|H| ({FRF_UNITS[output]})")
+        ax.set_ylabel(f"|H| ({_result_unit(result, k, name, output)})")
         ax.set_title(f"{DOF_WORDS[name]} ({name})", fontsize=10)
         ax.grid(alpha=0.3, which="both")
     axes[0][0].legend(fontsize=8)
@@ -154,7 +256,8 @@ def band_overlay(results: dict, dof: str | Sequence[str], title: str,
 
 
 def _band_axis(ax, results: dict, dof: str, output: str) -> None:
-    unit = FRF_UNITS[output].replace("m", "rad", 1) if DOF_UNITS[dof] == "rad" else FRF_UNITS[output]
+    first = next(iter(results.values()))
+    unit = _result_unit(first, first.components.index(dof), dof, output)
     for j, (label, r) in enumerate(results.items()):
         k = r.components.index(dof)
         f = r.points
@@ -256,12 +359,15 @@ def parameter_words(name: str) -> str:
     return f"{what}, {where}"
 
 
-def sobol_bars(result, quantities: Sequence[str], top: int = 8):
-    """Ranked first-order and total indices (with bootstrap intervals) per quantity."""
+def sobol_bars(result, quantities: Sequence[str], top: int = 8, ncols: int = 3):
+    """Ranked first-order and total indices (with bootstrap intervals) per quantity,
+    one panel per quantity (all of them, ``ncols`` panels a row)."""
     plt = _pyplot()
-    fig, axes = plt.subplots(1, len(quantities), figsize=(4.6 * len(quantities), 4.2),
-                             squeeze=False)
-    for ax, q in zip(axes[0], quantities):
+    n = len(quantities)
+    ncols = max(1, min(ncols, n))
+    nrows = -(-n // ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(4.6 * ncols, 4.2 * nrows), squeeze=False)
+    for ax, q in zip(axes.flat, quantities):
         rows = result.ranking(q)[:top]
         y = np.arange(len(rows))[::-1]
         ax.barh(y + 0.2, [r[3] for r in rows], 0.4, xerr=[r[4] for r in rows], label="total ST",
@@ -273,30 +379,62 @@ def sobol_bars(result, quantities: Sequence[str], top: int = 8):
         ax.set_title(q, fontsize=10)
         ax.set_xlabel("Sobol' index")
         ax.grid(alpha=0.3, axis="x")
+    for ax in axes.flat[n:]:
+        ax.axis("off")
     axes[0][0].legend(fontsize=8, loc="lower right")
     fig.tight_layout()
     return fig
 
 
+def variable_colours(names: Sequence[str]) -> dict[str, str]:
+    """One colour per variable name, in the order given (the same in every panel)."""
+    palette = [f"C{j}" for j in range(10)]
+    if len(names) > len(palette):
+        import matplotlib
+
+        cmap = matplotlib.colormaps["tab20"]
+        palette = [matplotlib.colors.to_hex(cmap(j % 20)) for j in range(len(names))]
+    return {name: palette[j] for j, name in enumerate(names)}
+
+
 def sobol_vs_frequency(result, curves: Sequence[str], top: int = 5):
-    """Total and first-order indices against frequency for whole FRF curves."""
+    """Total (solid) and first-order (dashed) indices against frequency for whole FRF
+    curves: each panel draws its ``top`` variables by largest ST, each variable in
+    the same colour in every panel, with one legend for the figure."""
     plt = _pyplot()
     fig, axes = plt.subplots(1, len(curves), figsize=(6.5 * len(curves), 4.4), squeeze=False)
+    chosen = {}
+    for q in curves:
+        score = result.indices[q].ST.max(axis=1)
+        chosen[q] = [int(j) for j in np.argsort(-score)[:top]]
+    # colours in order of each variable's best rank in any panel, then its panel order
+    order: list[int] = []
+    for rank in range(top):
+        for q in curves:
+            if rank < len(chosen[q]) and chosen[q][rank] not in order:
+                order.append(chosen[q][rank])
+    colours = variable_colours([result.variables[j] for j in order])
     for ax, q in zip(axes[0], curves):
         ix = result.indices[q]
         f = ix.coords
-        score = ix.ST.max(axis=1)
-        for n, j in enumerate(np.argsort(-score)[:top]):
-            ax.plot(f, ix.ST[j], color=f"C{n}", lw=1.5, label=f"{result.variables[j]} ST")
-            ax.plot(f, ix.S1[j], color=f"C{n}", lw=1.0, ls="--", label=f"{result.variables[j]} S1")
+        for j in chosen[q]:
+            v = result.variables[j]
+            ax.plot(f, ix.ST[j], color=colours[v], lw=1.5, label=f"{v} ST")
+            ax.plot(f, ix.S1[j], color=colours[v], lw=1.0, ls="--", label=f"{v} S1")
         ax.set_xscale("log")
         ax.set_ylim(-0.05, 1.05)
         ax.set_xlabel("frequency (Hz)")
         ax.set_ylabel("Sobol' index of |H|")
         ax.set_title(q, fontsize=10)
         ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=7, ncol=2)
-    fig.tight_layout()
+    from matplotlib.lines import Line2D
+
+    handles = [Line2D([], [], color=c, lw=4, label=f"{v} ({parameter_words(v)})" if "_" in v else v)
+               for v, c in colours.items()]
+    handles += [Line2D([], [], color="k", lw=1.5, label="total ST"),
+                Line2D([], [], color="k", lw=1.0, ls="--", label="first order S1")]
+    fig.tight_layout(rect=(0, 0.06 + 0.035 * (-(-len(handles) // 4)), 1, 1))
+    fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=8, frameon=False)
     return fig
 
 
@@ -368,18 +506,30 @@ def mode_shapes(m):
     return fig
 
 
-def frf_curves(r):
+def frf_curves(r, units: Sequence[str] | None = None):
     """|H| of every DOF against frequency (``frf(p, ...)`` of one platform), each in
-    its own unit: translations in m per unit input, rotations in rad."""
+    its own unit: translations (m) and rotations (rad) on their own panels.
+
+    ``units`` gives the unit of each DOF's ``|H|`` (e.g. ``FrequencyAnalysis.units``,
+    which knows whether the input is a force or a road elevation); default: per unit
+    force, from ``UNIT_OF``.
+    """
     plt = _pyplot()
+    if units is None:
+        units = [frf_unit(name, r.output) for name in r.dof_names]
+    if len(units) != len(r.dof_names):
+        raise ValueError(f"units has {len(units)} entries; give one per DOF "
+                         f"({len(r.dof_names)})")
     fig, (ax_t, ax_r) = plt.subplots(1, 2, figsize=(11, 4.2))
     mag = np.abs(r.H)
+    labels: dict = {ax_t: [], ax_r: []}
     for k, name in enumerate(r.dof_names):
         ax = ax_r if DOF_UNITS[name] == "rad" else ax_t
         ax.loglog(r.freqs_hz, mag[:, k], label=DOF_WORDS[name])
-    per = FRF_UNITS[r.output]
-    ax_t.set_ylabel(f"|H| ({per})")
-    ax_r.set_ylabel(f"|H| ({per.replace('m', 'rad', 1)})")
+        if units[k] not in labels[ax]:
+            labels[ax].append(units[k])
+    for ax, found in labels.items():
+        ax.set_ylabel(f"|H| ({', '.join(found)})")
     for ax, title in ((ax_t, "translations"), (ax_r, "rotations")):
         ax.set_xlabel("frequency (Hz)")
         ax.set_title(title, fontsize=9)

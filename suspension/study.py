@@ -409,17 +409,21 @@ def _frf_sections(ctx: _Study) -> list[str]:
     target, n = ctx.target, ctx.n
     r5, high = ctx.results["r5"], ctx.results["high"]
     lines: list[str] = []
+    # one scale for Figs. 5-8, so that 7-8 read against 5-6, whose band they show too
+    ylim = plots.frf_limits([r5, *high.values()])
     _figure(target, plots.frf_band(r5, ["u_dd", "u_di"],
                                    "Fig. 5: front wheels, delta = 0.05, unit forces on the "
-                                   "right front and right rear masses"), "fig5_frf_front")
-    _figure(target, plots.frf_band(r5, ["u_ss"], "Fig. 6: plate heave, delta = 0.05"),
-            "fig6_frf_plate")
+                                   "right front and right rear masses", ylim=ylim),
+            "fig5_frf_front")
+    _figure(target, plots.frf_band(r5, ["u_ss"], "Fig. 6: plate heave, delta = 0.05",
+                                   ylim=ylim), "fig6_frf_plate")
+    same = dict(reference=r5, reference_label="delta = 0.05 (Figs. 5-6)", ylim=ylim)
     for k, (label, r) in enumerate(high.items()):
         tag = "ab"[k]
         _figure(target, plots.frf_band(r, ["u_dd"], f"Fig. 7{tag}: right front wheel, delta = "
-                                       f"1/sqrt(3) on {label}"), f"fig7{tag}_frf_front")
+                                       f"1/sqrt(3) on {label}", **same), f"fig7{tag}_frf_front")
         _figure(target, plots.frf_band(r, ["u_ss"], f"Fig. 8{tag}: plate heave, delta = "
-                                       f"1/sqrt(3) on {label}"), f"fig8{tag}_frf_plate")
+                                       f"1/sqrt(3) on {label}", **same), f"fig8{tag}_frf_plate")
 
     lines += ["## Figs. 5-6: FRFs, delta = 0.05 on all 16 variables", "",
               "Unit forces on the right front and right rear masses (the paper's load case); "
@@ -474,7 +478,7 @@ def _frf_sections(ctx: _Study) -> list[str]:
 
 def _sensitivity_step(ctx: _Study) -> list[str]:
     ctx.log("sensitivity: Sobol' indices (N = 1024) and AD elasticities")
-    return _sensitivity_section(ctx.target, ctx.seed)
+    return _sensitivity_section(ctx.target, ctx.seed, progress=ctx.progress)
 
 
 def _ride_step(ctx: _Study) -> list[str]:
@@ -489,7 +493,7 @@ SENSITIVITY_QUANTITIES = ("peak:u_dd", "rms:u_dd", "peak:u_ss", "rms:u_ss", "fre
 
 
 def _sensitivity_section(target: OutputDirectory, seed: int,
-                         n_base: int = 1024) -> list[str]:
+                         n_base: int = 1024, progress: bool | None = False) -> list[str]:
     """Which parameters are "risky": the paper's open question (its Sec. 5)."""
     from suspension.local_sensitivity import local_sensitivity
     from suspension.quantities import Quantities
@@ -498,10 +502,10 @@ def _sensitivity_section(target: OutputDirectory, seed: int,
     model = ProbabilisticModel.paper(0.05)
     q = Quantities([*SENSITIVITY_QUANTITIES, "frf:u_dd", "frf:u_ss"],
                    freqs_hz=np.geomspace(0.1, 30.0, 400), band_hz=BAND_HZ)
-    r = sobol_indices(model, q, n_base=n_base, seed=seed, bootstrap=200)
+    r = sobol_indices(model, q, n_base=n_base, seed=seed, bootstrap=200, progress=progress)
 
     _netcdf(target, r.to_xarray(), "sobol_indices.nc")
-    _figure(target, plots.sobol_bars(r, SENSITIVITY_QUANTITIES[:4]), "sensitivity_bars")
+    _figure(target, plots.sobol_bars(r, SENSITIVITY_QUANTITIES), "sensitivity_bars")
     _figure(target, plots.sobol_vs_frequency(r, ["frf:u_dd", "frf:u_ss"]),
             "sensitivity_vs_frequency")
     loc = local_sensitivity(Parameters.paper(), ["peak:u_dd", "peak:u_ss", "frequency:1",

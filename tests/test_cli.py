@@ -220,3 +220,133 @@ def test_delta_adds_to_the_dispersions_unless_told_to_replace_them(tmp_path):
     assert cli.main(["sensitivity", "--seed", "3", "--n-base", "32", "--out", str(sobol)]) == 0
     with xr.open_dataset(sobol) as ds:
         assert int(ds.attrs["seed"]) == 3 and int(ds.attrs["n_base"]) == 32
+
+
+def _capture_figures(monkeypatch):
+    """Keep the figures the CLI would write (as Figure objects) instead of writing them."""
+    from suspension import cli
+
+    figures = []
+
+    def keep(fig, out):
+        figures.append(fig)
+        return out
+
+    monkeypatch.setattr(cli, "_write_figure", keep)
+    return figures
+
+
+def test_frf_plot_labels_each_dof_per_unit_of_its_input(tmp_path, monkeypatch):
+    from suspension import cli, plots
+
+    words = {w: d for d, w in plots.DOF_WORDS.items()}
+    units = {"m": "m", "rad": "rad"}
+    for inputs, per in (("[loads]\nF_dd = 1.0\n", "N"), ("[road]\nz0_dd = 1.0\n", "m")):
+        (tmp_path / "f.toml").write_text(inputs + "[frequency]\nn = 20\n")
+        figures = _capture_figures(monkeypatch)
+        assert cli.main(["frf", "--config", str(tmp_path / "f.toml"), "--plot", "--overwrite",
+                         "--out", str(tmp_path / "f.nc")]) == 0
+        (fig,) = figures
+        seen = set()
+        for ax in fig.axes:
+            kinds = {suspension.analyses.UNIT_OF[words[line.get_label()]]
+                     for line in ax.get_lines()}
+            (kind,) = kinds
+            assert ax.get_ylabel() == f"|H| ({units[kind]}/{per})"
+            seen.add(kind)
+        assert seen == {"m", "rad"}  # roll and pitch are there, in rad per unit input
+        plots._pyplot().close(fig)
+
+
+def test_every_command_and_option_has_help_with_units_and_defaults():
+    import argparse
+    import re
+
+    from suspension import cli
+
+    parser = cli.build_parser()
+    assert parser.description
+    subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    assert len(subs) == 1
+    commands = subs[0].choices
+    for name in ("model", "modes", "transient", "frf", "mc", "sensitivity", "comfort",
+                 "design", "paper", "derive"):
+        assert name in commands
+    units = {"SECONDS": r"\bs\b", "HZ": r"\bHz\b", "M_PER_S": r"\bm/s\b"}
+    checked = 0
+    for name, sub in commands.items():
+        assert sub.description and sub.description.strip(), f"{name} has no description"
+        for action in sub._actions:
+            if isinstance(action, argparse._HelpAction):
+                continue
+            where = f"suspension {name} {'/'.join(action.option_strings)}"
+            assert action.help and action.help.strip(), f"{where} has no help"
+            text = action.help % dict(vars(action), prog=sub.prog)
+            if action.default not in (None, False, argparse.SUPPRESS):
+                assert str(action.default) in text, f"{where}: default {action.default!r} " \
+                                                    f"not in {text!r}"
+            elif action.option_strings and not isinstance(action, argparse._StoreTrueAction):
+                assert "default" in text, f"{where} does not say its default: {text!r}"
+            if action.metavar in units:
+                assert re.search(units[action.metavar], text), f"{where}: no unit in {text!r}"
+            checked += 1
+        # and what --help prints is what was checked
+        assert sub.format_help()
+    assert checked > 80
+
+
+def test_sensitivity_seed_defaults_to_the_paper_studys_seed():
+    import inspect
+
+    from suspension import cli
+    from suspension import config as cfg
+    from suspension.study import run_paper_study
+
+    study_seed = inspect.signature(run_paper_study).parameters["seed"].default
+    assert cfg.parse({}).sens_seed == study_seed
+    paper = cli.build_parser().parse_args(["paper"])
+    assert paper.seed == study_seed
+    # --seed and --n-base exist and reach the scenario
+    args = cli.build_parser().parse_args(["sensitivity", "--seed", "5", "--n-base", "64"])
+    sc = cli._scenario(args)
+    assert sc.sens_seed == 5 and sc.n_base == 64
+
+
+def _tiny_sobol(tmp_path, *extra):
+    (tmp_path / "s.toml").write_text(
+        "[sensitivity]\nn_base = 32\nbootstrap = 10\nlocal = false\n"
+        "quantities = ['peak:u_dd', 'rms:u_dd', 'peak:u_ss', 'rms:u_ss', 'frequency:1', "
+        "'peak_frequency:u_ss', 'frf:u_dd']\n[frequency]\nn = 20\n")
+    return ["sensitivity", "--config", str(tmp_path / "s.toml"), "--out",
+            str(tmp_path / "s.nc"), "--overwrite", *extra]
+
+
+def test_sensitivity_shows_progress_on_stderr_unless_no_progress(tmp_path, capsys, monkeypatch):
+    import sys
+
+    from suspension import cli
+
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)  # as on a terminal
+    assert cli.main(_tiny_sobol(tmp_path)) == 0
+    err = capsys.readouterr().err
+    runs = 32 * (16 + 2)  # N (D + 2) for the paper's 16 variables
+    assert "Sobol'" in err and f"{runs}/{runs}" in err
+    assert cli.main(_tiny_sobol(tmp_path, "--no-progress")) == 0
+    assert capsys.readouterr().err == ""
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: False)  # a log file: quiet by default
+    assert cli.main(_tiny_sobol(tmp_path)) == 0
+    assert capsys.readouterr().err == ""
+
+
+def test_sensitivity_bar_chart_shows_every_scalar_quantity(tmp_path, monkeypatch):
+    from suspension import cli, plots
+
+    figures = _capture_figures(monkeypatch)
+    assert cli.main(_tiny_sobol(tmp_path, "--plot", "--no-progress")) == 0
+    bars, curves = figures
+    scalars = {"peak:u_dd", "rms:u_dd", "peak:u_ss", "rms:u_ss", "frequency:1",
+               "peak_frequency:u_ss"}  # those of the scenario (_tiny_sobol)
+    assert {ax.get_title() for ax in bars.axes if ax.get_title()} == scalars
+    assert [ax.get_title() for ax in curves.axes] == ["frf:u_dd"]
+    for fig in figures:
+        plots._pyplot().close(fig)
