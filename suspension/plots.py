@@ -338,11 +338,19 @@ def transient_band(result, dofs: Sequence[str], title: str):
 def modal_histograms(result):
     """Distribution of each natural frequency of a modal Monte Carlo study."""
     plt = _pyplot()
-    fig, axes = plt.subplots(1, 7, figsize=(20, 3.2))
+    d = result.nominal.shape[-1]  # 7 modes, 8 with a seat
+    fig, axes = plt.subplots(1, d, figsize=(20 * d / 7, 3.2), squeeze=False)
     values = result.responses[:, 0, :] if result.responses is not None else None
-    for j, ax in enumerate(axes):
+    for j, ax in enumerate(axes[0]):
         if values is not None:
-            ax.hist(values[:, j], bins=30, alpha=0.7)
+            v = values[:, j]
+            if np.ptp(v) > 1e-12 * max(abs(float(v[0])), 1e-300):
+                ax.hist(v, bins=30, alpha=0.7)
+            else:  # a mode that does not scatter: one bar, not 30 empty bins
+                ax.bar([float(v[0])], [v.size], width=max(abs(float(v[0])), 1.0) * 1e-3,
+                       alpha=0.7)
+                ax.text(0.5, 0.9, "no scatter", transform=ax.transAxes, ha="center",
+                        fontsize=8)
         ax.axvline(result.nominal[0, j], color="k", ls="--", lw=1)
         ax.set_xlabel(f"mode {j + 1} (Hz)")
     fig.tight_layout()

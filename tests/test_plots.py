@@ -196,3 +196,18 @@ def test_a_dof_that_does_not_move_is_a_flat_line_with_a_note():
     np.testing.assert_array_equal(roll.get_lines()[0].get_ydata(), rolled[:, k_roll])
     assert "identically zero" not in _texts(roll)
     plots._pyplot().close(fig)
+
+
+def test_modal_histograms_draw_every_mode_even_one_that_does_not_scatter():
+    """Found by the docs gallery: a seated platform has 8 modes, and a study with only
+    the seat uncertain has modes that do not scatter (hist raised 'Too many bins')."""
+    from suspension import ModalAnalysis, ProbabilisticModel, monte_carlo
+    from suspension.parameters import Parameters
+
+    p = Parameters.paper().with_seat()
+    r = monte_carlo(ProbabilisticModel(p, {"K_seat": 0.1}), ModalAnalysis(variant=p.variant),
+                    50, seed=1, keep_responses=True, progress=False)
+    fig = plots.modal_histograms(r)
+    assert len(fig.axes) == 8
+    assert sum(bool(ax.patches) for ax in fig.axes) == 8  # each mode drawn
+    plots._pyplot().close(fig)
