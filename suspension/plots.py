@@ -59,7 +59,7 @@ def save(fig, stem: Path, formats: Sequence[str] = ("png", "pdf")) -> list[Path]
     return paths
 
 
-#: A DOF whose largest |x| is below this share of the largest translation's is
+#: A DOF whose largest ``|x|`` is below this share of the largest translation's is
 #: round-off, not motion (see :func:`round_off_dofs`).
 ROUND_OFF_SHARE = 1e-9
 
