@@ -95,3 +95,16 @@ def test_included_pages(site):
     assert "Newton-Euler" in (site / "derivation.html").read_text(encoding="utf-8")
     assert "Unreleased" in (site / "changelog.html").read_text(encoding="utf-8")
     assert "Samples first" in (site / "conventions.html").read_text(encoding="utf-8")
+
+
+def test_every_public_module_has_an_api_page():
+    """A new module cannot be left out of the reference (docs/_ext/api_pages.py)."""
+    sys.path.insert(0, str(ROOT / "docs" / "_ext"))
+    try:
+        import api_pages
+    finally:
+        sys.path.pop(0)
+    listed = {m for _, mods in api_pages.SECTIONS for m in mods}
+    modules = {p.stem for p in (ROOT / "suspension").glob("*.py")
+               if not p.stem.startswith("_")}
+    assert modules - listed == set()

@@ -29,9 +29,11 @@ SECTIONS = [
      ["stochastic", "nonparametric", "analyses", "montecarlo", "mcresult", "statistics",
       "distributed", "blocks", "checkpoint"]),
     ("Quantities and sensitivity", ["quantities", "sensitivity", "local_sensitivity"]),
-    ("Ride, roads and robust design", ["road", "comfort", "ride", "design"]),
-    ("Study, figures, scenarios, command line", ["study", "plots", "config", "cli"]),
-    ("Files, provenance and errors", ["outputs", "netcdf", "provenance", "signals", "errors"]),
+    ("Ride, roads and robust design", ["road", "comfort", "ride", "ride_kernel", "design"]),
+    ("Study, figures, scenarios, command line",
+     ["study", "plots", "figure_process", "config", "cli"]),
+    ("Files, provenance and errors",
+     ["outputs", "netcdf", "cf", "provenance", "signals", "validate", "errors"]),
 ]
 
 #: Words whose period does not end a sentence.
