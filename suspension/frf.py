@@ -278,26 +278,42 @@ def modal_basis(M, R, K):
     return lam, V, Vinv, B, np.isfinite(cond) & (cond < _COND_LIMIT)
 
 
-def _modal(M, R, K, f0, f1, w, outputs=None):
+def _modal(M, R, K, f0, f1, w, outputs=None, kernel=None, out=None):
     """Modal sum for one chunk of samples, in real arithmetic.
 
     With ``b = V^-1 B f0``, ``b' = V^-1 B f1`` the displacement response is
     ``H_k = sum_j V_kj (b_j + lambda_j b'_j) / (i w - lambda_j)`` (the ``f1``
-    part's constant term vanishes because B has no displacement rows). Real
-    and imaginary parts of ``1 / (i w - lambda)`` go side by side into one real
-    matrix product whose columns interleave Re and Im of each DOF, so the
+    part's constant term vanishes because B has no displacement rows). The sum is
+    the compiled kernel of :mod:`suspension.frf_kernel` when Numba is installed
+    (``kernel=None``; ``False`` forces the NumPy route, ``True`` needs the kernel),
+    which sums conjugate pairs together and writes the result in place; the NumPy
+    route puts real and imaginary parts of ``1 / (i w - lambda)`` side by side into
+    one real matrix product whose columns interleave Re and Im of each DOF, so the
     product's memory *is* the complex result. ``f0``, ``f1`` of shape
     ``(n, d, m)`` give ``m`` inputs at the cost of one elementwise pass (the
     product grows by m): ``(n, nf, m, d)``. ``outputs`` ``(n, r, d)`` maps the DOFs
     to r linear outputs inside the modal sum (rows of ``outputs @ V``): ``(n, nf, m, r)``.
+    ``out``, a C-contiguous complex array of the result's shape, receives the result
+    (the kernel writes it there directly) and is returned.
     """
+    from suspension import frf_kernel  # lazily: Numba loads on the first FRF, not on import
+
+    use_kernel = frf_kernel.available() if kernel is None else bool(kernel)
+    if use_kernel and not frf_kernel.available():
+        raise InputError("kernel=True needs Numba: pip install 'suspension[fast]'")
     multi = f0.ndim == 3 or outputs is not None
     F0, F1 = (f0, f1) if f0.ndim == 3 else (f0[..., None], f1[..., None])
     m = F0.shape[-1]
     nd = M.shape[-1]
     r = nd if outputs is None else outputs.shape[1]
     lam, V, Vinv, B, good = modal_basis(M, R, K)
-    H = (np.empty((M.shape[0], w.size, m, r), dtype=complex) if not good.all() else None)
+    shape = (M.shape[0], w.size, m, r)
+    if out is not None:
+        H = out.reshape(shape)
+        if not np.shares_memory(H, out):  # pragma: no cover - a caller's mistake
+            raise ValueError("out must be a C-contiguous array of the result's shape")
+    else:
+        H = np.empty(shape, dtype=complex) if use_kernel or not good.all() else None
     if np.any(good):
         Vg, lg = V[good], lam[good]
         VinvB = Vinv[good] @ B[good]
@@ -305,33 +321,45 @@ def _modal(M, R, K, f0, f1, w, outputs=None):
         Vout = Vg[:, :nd, :] if outputs is None else outputs[good] @ Vg[:, :nd, :]
         C = (c[:, :, :, None] * np.swapaxes(Vout, 1, 2)[:, :, None, :]).reshape(
             c.shape[0], c.shape[1], m * r)  # (n, 2d, m r)
-        ns = C.shape[1]
-        big = np.empty((C.shape[0], 2 * ns, 2 * m * r))
-        big[:, :ns, 0::2], big[:, :ns, 1::2] = C.real, C.imag
-        big[:, ns:, 0::2], big[:, ns:, 1::2] = -C.imag, C.real
-        Hg = np.empty((C.shape[0], w.size, m, r), dtype=complex)
-        flat = Hg.reshape(C.shape[0], w.size, m * r)
-        # Cache-sized chunks of samples keep the elementwise work in cache.
-        step = max(1, _CACHE_ENTRIES // (w.size * ns))
-        for s0 in range(0, C.shape[0], step):
-            sl = slice(s0, s0 + step)
-            b = w[None, :, None] - lg[sl].imag[:, None, :]  # 1/(i w - lam) = (a - i b)/(a^2 + b^2)
-            a = -lg[sl].real[:, None, :]
-            den = b * b
-            den += a * a
-            U = np.empty(b.shape[:2] + (2 * ns,))
-            np.divide(a, den, out=U[..., :ns])
-            np.divide(b, den, out=U[..., ns:])
-            np.negative(U[..., ns:], out=U[..., ns:])
-            np.matmul(U, big[sl], out=flat[sl].view(float))
-        if good.all():
-            return Hg if multi else Hg[..., 0, :]
-        H[good] = Hg
+        done = use_kernel and frf_kernel.modal_sum(
+            lg, C, w, H.reshape(M.shape[0], w.size, m * r), np.flatnonzero(good))
+        if not done:
+            Hg = _modal_sum_numpy(lg, C, w, m, r)
+            if H is None:
+                return Hg if multi else Hg[..., 0, :]
+            H[good] = Hg
     if not np.all(good):
         bad = ~good
         Hd = _direct(M[bad], R[bad], K[bad], F0[bad], F1[bad], w)
         H[bad] = Hd if outputs is None else np.einsum("nfmk,nrk->nfmr", Hd, outputs[bad])
+    if out is not None:
+        return out
     return H if multi else H[..., 0, :]
+
+
+def _modal_sum_numpy(lg, C, w, m, r):
+    """The NumPy route of the modal sum: ``(n, nf, m, r)`` from the eigenvalues ``lg``
+    ``(n, 2d)`` and coefficients ``C`` ``(n, 2d, m r)``."""
+    ns = C.shape[1]
+    big = np.empty((C.shape[0], 2 * ns, 2 * m * r))
+    big[:, :ns, 0::2], big[:, :ns, 1::2] = C.real, C.imag
+    big[:, ns:, 0::2], big[:, ns:, 1::2] = -C.imag, C.real
+    Hg = np.empty((C.shape[0], w.size, m, r), dtype=complex)
+    flat = Hg.reshape(C.shape[0], w.size, m * r)
+    # Cache-sized chunks of samples keep the elementwise work in cache.
+    step = max(1, _CACHE_ENTRIES // (w.size * ns))
+    for s0 in range(0, C.shape[0], step):
+        sl = slice(s0, s0 + step)
+        b = w[None, :, None] - lg[sl].imag[:, None, :]  # 1/(i w - lam) = (a - i b)/(a^2 + b^2)
+        a = -lg[sl].real[:, None, :]
+        den = b * b
+        den += a * a
+        U = np.empty(b.shape[:2] + (2 * ns,))
+        np.divide(a, den, out=U[..., :ns])
+        np.divide(b, den, out=U[..., ns:])
+        np.negative(U[..., ns:], out=U[..., ns:])
+        np.matmul(U, big[sl], out=flat[sl].view(float))
+    return Hg
 
 
 def road_frf(params: Parameters, freqs_hz: Any, backend: str = "numpy",

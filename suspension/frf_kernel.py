@@ -1,0 +1,155 @@
+"""A fused kernel for the modal sum of :func:`suspension.frf.frf`: the response is
+written straight into the output, with nothing of size ``n x n_freqs x 2d`` ever stored.
+
+The eigenvalues of a real state matrix come in exact conjugate pairs (LAPACK returns
+them adjacent, the one with ``Im > 0`` first, and NumPy builds the second member and
+its eigenvector as the exact conjugates of the first), and so do the coefficients of
+a real input. One pair ``lambda = a + i b`` with coefficient ``C = p + i q`` gives
+
+    C / (i w - lambda) + conj(C) / (i w - conj(lambda))
+        = (A + i w P) / D(w),   A = -2 (p a + q b),  P = 2 p,
+          D(w) = (a^2 + b^2 - w^2) - 2 i a w,
+
+and a real eigenvalue ``a`` with its real coefficient ``p`` the same expression with
+``A = -p a``, ``P = p`` (then ``D = (i w - a)^2``). Each output at each frequency is
+then a sum over the d pairs of four real multiply-adds, half the work of the sum over
+the 2d modes, in real arithmetic and without cancellation between the members of a
+pair. The coefficients come from the same modal basis as the NumPy route
+(:func:`suspension.frf.modal_basis`); the two routes agree to round-off (checked in
+``tests/test_frf.py``, both against direct solves).
+
+The kernel uses Numba when it is installed (``pip install "suspension[fast]"``),
+compiled on first use and cached on disk; without it ``frf`` takes the NumPy route.
+The kernel runs one thread without the GIL: ``frf`` already spreads its chunks of
+samples over ``SUSPENSION_THREADS`` threads (:mod:`suspension._parallel`), so a
+parallel kernel would only nest thread pools.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+try:  # an optional accelerator: the NumPy route gives the same numbers
+    import numba
+except ImportError:  # pragma: no cover - exercised where numba is absent
+    numba = None
+
+#: Frequencies per block of the kernel. A compile-time constant: with it LLVM
+#: vectorises the inner loops about 1.8x better than with a runtime block size.
+_BLOCK = 128
+
+
+def available() -> bool:
+    """Whether the compiled kernel can run here (Numba installed)."""
+    return numba is not None
+
+
+def pair_terms(lam: np.ndarray, C: np.ndarray):
+    """The sum's terms, one per conjugate pair or real eigenvalue, compacted to the
+    front: ``(alpha, mag2, A, P, n_terms)`` with ``alpha = Re(lambda)``, ``mag2 =
+    |lambda|^2`` ``(k, t)``, ``A``, ``P`` ``(k, t, q)`` and the number of terms per
+    sample ``(k,)``; ``None`` when the eigenvalues are not in LAPACK's exact pair
+    layout (then the caller sums the modes one by one).
+
+    ``lam`` ``(k, 2d)`` eigenvalues, ``C`` ``(k, 2d, q)`` modal coefficients
+    (coefficient of mode j in output q).
+    """
+    im = lam.imag
+    first, second, real = im > 0, im < 0, im == 0
+    # Every first member is followed by its exact conjugate, every second member
+    # preceded by it (np.linalg.eig of a real matrix always gives this layout).
+    nxt = np.roll(lam, -1, axis=1)
+    prv = np.roll(lam, 1, axis=1)
+    last = np.zeros(lam.shape, dtype=bool)
+    last[:, -1] = True
+    if (np.any(first & (last | (nxt != lam.conj())))
+            or np.any(second & (last[:, ::-1] | (prv != lam.conj())))):
+        return None
+    keep = first | real
+    n_terms = keep.sum(axis=1)
+    t = int(n_terms.max(initial=0))
+    order = np.argsort(~keep, axis=1, kind="stable")[:, :t]  # kept modes first, in order
+    lk = np.take_along_axis(lam, order, axis=1)
+    Ck = np.take_along_axis(C, order[:, :, None], axis=1)
+    if np.any(second):  # average each pair's coefficient with its partner's conjugate
+        partner = np.take_along_axis(C, np.minimum(order + 1, lam.shape[1] - 1)[:, :, None],
+                                     axis=1)
+        pair = np.take_along_axis(first, order, axis=1)[:, :, None]
+        Ck = np.where(pair, 0.5 * (Ck + partner.conj()), Ck)
+    a, b = lk.real, lk.imag
+    p, q = Ck.real, Ck.imag
+    weight = np.where(b > 0, 2.0, 1.0)[:, :, None]
+    A = -weight * (p * a[:, :, None] + q * b[:, :, None])
+    P = weight * p
+    return (np.ascontiguousarray(a), np.ascontiguousarray(a * a + b * b),
+            np.ascontiguousarray(A), np.ascontiguousarray(P), n_terms.astype(np.int64))
+
+
+def _modal_sum_py(alpha, mag2, A, P, n_terms, w, rows, out):
+    """``out[rows[i], f, 2 s], out[rows[i], f, 2 s + 1]`` = Re, Im of
+    ``sum_t (A[i, t, s] + i w_f P[i, t, s]) / D_t(w_f)`` (``out`` the real view of the
+    complex result, ``(N, n_freqs, 2 q)``). Frequencies go in blocks: for each term
+    ``1 / D`` once per frequency, then the multiply-adds of every output, vectorised
+    over the block's frequencies into an accumulator that stays in cache; the block is
+    written out once, in the output's order."""
+    nf = w.size
+    nq = A.shape[2]
+    block = _BLOCK
+    g = np.empty((4, _BLOCK))
+    acc = np.empty((2 * nq, _BLOCK))
+    for i in range(rows.size):
+        o = out[rows[i]]
+        nt = n_terms[i]
+        for f0 in range(0, nf, block):
+            nb = min(block, nf - f0)
+            acc[:, :nb] = 0.0
+            for t in range(nt):
+                m2 = mag2[i, t]
+                a2 = 2.0 * alpha[i, t]
+                gr, gi, wgr, wgi = g[0], g[1], g[2], g[3]
+                for k in range(nb):
+                    wf = w[f0 + k]
+                    dr = m2 - wf * wf
+                    di = a2 * wf          # 1 / D = (dr + i di) / (dr^2 + di^2)
+                    inv = 1.0 / (dr * dr + di * di)
+                    g1 = dr * inv
+                    g2 = di * inv
+                    gr[k] = g1
+                    gi[k] = g2
+                    wgr[k] = wf * g1
+                    wgi[k] = wf * g2
+                for s in range(nq):
+                    a = A[i, t, s]
+                    p = P[i, t, s]
+                    re, im = acc[2 * s], acc[2 * s + 1]
+                    for k in range(nb):
+                        re[k] += a * gr[k] - p * wgi[k]
+                        im[k] += a * gi[k] + p * wgr[k]
+            for k in range(nb):
+                for j in range(2 * nq):
+                    o[f0 + k, j] = acc[j, k]
+
+
+# Compiled on first call (njit is lazy), cached on disk for later processes.
+# error_model="numpy": a zero denominator (an undamped mode hit exactly) gives inf
+# like the NumPy route instead of raising, and keeps the loops vectorisable.
+_kernel = (numba.njit(nogil=True, cache=True, error_model="numpy")(_modal_sum_py)
+           if numba is not None else None)
+
+
+def modal_sum(lam: np.ndarray, C: np.ndarray, w: np.ndarray, out: np.ndarray,
+              rows: np.ndarray) -> bool:
+    """Write the modal sum ``sum_j C[i, j, :] / (i w - lam[i, j])`` into
+    ``out[rows[i]]`` (``out`` complex, C-contiguous ``(N, n_freqs, q)``; ``lam`` ``(k, 2d)``,
+    ``C`` ``(k, 2d, q)``, ``rows`` ``(k,)``). Returns False, writing nothing, when the
+    kernel cannot run (no Numba, or eigenvalues not in exact conjugate pairs)."""
+    if _kernel is None or numba is None:
+        return False
+    terms = pair_terms(lam, C)
+    if terms is None:
+        return False
+    if not (out.dtype == np.complex128 and out.flags.c_contiguous and out.ndim == 3):
+        raise ValueError("out must be a C-contiguous complex128 array (N, n_freqs, q)")
+    _kernel(*terms, np.ascontiguousarray(w, dtype=float),
+            np.ascontiguousarray(rows, dtype=np.int64), out.view(np.float64))
+    return True
