@@ -158,12 +158,14 @@ def frf(
     w = 2 * np.pi * f_hz
     H = np.empty((batch, w.size, nd), dtype=complex)
     chunk = max(1, _CHUNK_ENTRIES // (w.size * 2 * nd))
-    solve = _modal if method == "modal" else _direct
 
     def part(rng: slice) -> None:  # one thread's samples, in memory-bounded chunks
         for s0 in range(rng.start, rng.stop, chunk):
             sl = slice(s0, min(rng.stop, s0 + chunk))
-            H[sl] = solve(M[sl], R[sl], K[sl], f0[sl], f1[sl], w)
+            if method == "modal":  # written in place: no copy of the chunk
+                _modal(M[sl], R[sl], K[sl], f0[sl], f1[sl], w, out=H[sl])
+            else:
+                H[sl] = _direct(M[sl], R[sl], K[sl], f0[sl], f1[sl], w)
 
     for_chunks(part, batch, min_chunk=8)
     if output == "velocity":
