@@ -45,65 +45,56 @@ def available() -> bool:
 
 
 def pair_terms(lam: np.ndarray, C: np.ndarray):
-    """The sum's terms, one per conjugate pair or real eigenvalue, compacted to the
-    front: ``(alpha, mag2, A, P, n_terms)`` with ``alpha = Re(lambda)``, ``mag2 =
-    |lambda|^2`` ``(k, t)``, ``A``, ``P`` ``(k, t, q)`` and the number of terms per
-    sample ``(k,)``; ``None`` when the eigenvalues are not in LAPACK's exact pair
-    layout (then the caller sums the modes one by one).
+    """The sum's terms, one per conjugate pair (at its first member) or real
+    eigenvalue: ``(alpha, mag2, A, P, keep)`` with ``alpha = Re(lambda)``, ``mag2 =
+    |lambda|^2``, ``keep`` (False at second members, which have no term of their own)
+    ``(k, 2d)`` and ``A``, ``P`` ``(k, 2d, q)``; ``None`` when the eigenvalues are not
+    in LAPACK's exact pair layout (then the caller sums the modes one by one).
 
     ``lam`` ``(k, 2d)`` eigenvalues, ``C`` ``(k, 2d, q)`` modal coefficients
     (coefficient of mode j in output q).
     """
     im = lam.imag
-    first, second, real = im > 0, im < 0, im == 0
-    # Every first member is followed by its exact conjugate, every second member
+    first, second = im > 0, im < 0
+    # Each first member is followed by its exact conjugate, and each second member
     # preceded by it (np.linalg.eig of a real matrix always gives this layout).
-    nxt = np.roll(lam, -1, axis=1)
-    prv = np.roll(lam, 1, axis=1)
-    last = np.zeros(lam.shape, dtype=bool)
-    last[:, -1] = True
-    if (np.any(first & (last | (nxt != lam.conj())))
-            or np.any(second & (last[:, ::-1] | (prv != lam.conj())))):
+    pair = first[:, :-1]
+    if (first[:, -1].any() or second[:, 0].any()
+            or not np.array_equal(second[:, 1:], pair)
+            or np.any(lam[:, 1:][pair] != lam[:, :-1][pair].conj())):
         return None
-    keep = first | real
-    n_terms = keep.sum(axis=1)
-    t = int(n_terms.max(initial=0))
-    order = np.argsort(~keep, axis=1, kind="stable")[:, :t]  # kept modes first, in order
-    lk = np.take_along_axis(lam, order, axis=1)
-    Ck = np.take_along_axis(C, order[:, :, None], axis=1)
-    if np.any(second):  # average each pair's coefficient with its partner's conjugate
-        partner = np.take_along_axis(C, np.minimum(order + 1, lam.shape[1] - 1)[:, :, None],
-                                     axis=1)
-        pair = np.take_along_axis(first, order, axis=1)[:, :, None]
-        Ck = np.where(pair, 0.5 * (Ck + partner.conj()), Ck)
-    a, b = lk.real, lk.imag
-    p, q = Ck.real, Ck.imag
-    weight = np.where(b > 0, 2.0, 1.0)[:, :, None]
-    A = -weight * (p * a[:, :, None] + q * b[:, :, None])
-    P = weight * p
-    return (np.ascontiguousarray(a), np.ascontiguousarray(a * a + b * b),
-            np.ascontiguousarray(A), np.ascontiguousarray(P), n_terms.astype(np.int64))
+    # A pair's coefficient: the mean of its own and its partner's conjugate (equal
+    # but for round-off in V^-1).
+    Cp = C.copy()
+    Cp[:, :-1] = np.where(pair[:, :, None], 0.5 * (C[:, :-1] + C[:, 1:].conj()), C[:, :-1])
+    a = lam.real
+    weight = np.where(first, 2.0, np.where(second, 0.0, 1.0))[:, :, None]
+    A = -weight * (Cp.real * a[:, :, None] + Cp.imag * im[:, :, None])
+    P = weight * Cp.real
+    return (np.ascontiguousarray(a), np.ascontiguousarray(a * a + im * im),
+            np.ascontiguousarray(A), np.ascontiguousarray(P), np.ascontiguousarray(~second))
 
 
-def _modal_sum_py(alpha, mag2, A, P, n_terms, w, rows, out):
+def _modal_sum_py(alpha, mag2, A, P, keep, w, rows, out):
     """``out[rows[i], f, 2 s], out[rows[i], f, 2 s + 1]`` = Re, Im of
-    ``sum_t (A[i, t, s] + i w_f P[i, t, s]) / D_t(w_f)`` (``out`` the real view of the
-    complex result, ``(N, n_freqs, 2 q)``). Frequencies go in blocks: for each term
-    ``1 / D`` once per frequency, then the multiply-adds of every output, vectorised
-    over the block's frequencies into an accumulator that stays in cache; the block is
-    written out once, in the output's order."""
+    ``sum_t (A[i, t, s] + i w_f P[i, t, s]) / D_t(w_f)`` over the terms ``keep[i, t]``
+    (``out`` is the real view of the complex result, ``(N, n_freqs, 2 q)``).
+    Frequencies go in blocks: for each term ``1 / D`` once per frequency, then the
+    multiply-adds of every output, vectorised over the block's frequencies into an
+    accumulator that stays in cache; the block is written out once, in the output's
+    order."""
     nf = w.size
     nq = A.shape[2]
-    block = _BLOCK
     g = np.empty((4, _BLOCK))
     acc = np.empty((2 * nq, _BLOCK))
     for i in range(rows.size):
         o = out[rows[i]]
-        nt = n_terms[i]
-        for f0 in range(0, nf, block):
-            nb = min(block, nf - f0)
+        for f0 in range(0, nf, _BLOCK):
+            nb = min(_BLOCK, nf - f0)
             acc[:, :nb] = 0.0
-            for t in range(nt):
+            for t in range(alpha.shape[1]):
+                if not keep[i, t]:
+                    continue
                 m2 = mag2[i, t]
                 a2 = 2.0 * alpha[i, t]
                 gr, gi, wgr, wgi = g[0], g[1], g[2], g[3]
