@@ -81,23 +81,28 @@ def _modal_sum_py(alpha, mag2, A, P, keep, w, rows, out):
     (``out`` is the real view of the complex result, ``(N, n_freqs, 2 q)``).
     Frequencies go in blocks: for each term ``1 / D`` once per frequency, then the
     multiply-adds of every output, vectorised over the block's frequencies into an
-    accumulator that stays in cache; the block is written out once, in the output's
+    accumulator that stays in cache (two terms per pass, which halves the
+    accumulator's loads and stores); the block is written out once, in the output's
     order."""
     nf = w.size
     nq = A.shape[2]
-    g = np.empty((4, _BLOCK))
+    n_modes = alpha.shape[1]
+    G = np.empty((n_modes, 4, _BLOCK))  # Re, Im of 1 / D and w times them, per term
     acc = np.empty((2 * nq, _BLOCK))
+    terms = np.empty(n_modes, dtype=np.int64)
     for i in range(rows.size):
         o = out[rows[i]]
+        nt = 0
+        for t in range(n_modes):
+            if keep[i, t]:
+                terms[nt] = t
+                nt += 1
         for f0 in range(0, nf, _BLOCK):
             nb = min(_BLOCK, nf - f0)
-            acc[:, :nb] = 0.0
-            for t in range(alpha.shape[1]):
-                if not keep[i, t]:
-                    continue
-                m2 = mag2[i, t]
-                a2 = 2.0 * alpha[i, t]
-                gr, gi, wgr, wgi = g[0], g[1], g[2], g[3]
+            for u in range(nt):
+                m2 = mag2[i, terms[u]]
+                a2 = 2.0 * alpha[i, terms[u]]
+                gr, gi, wgr, wgi = G[u, 0], G[u, 1], G[u, 2], G[u, 3]
                 for k in range(nb):
                     wf = w[f0 + k]
                     dr = m2 - wf * wf
@@ -109,13 +114,26 @@ def _modal_sum_py(alpha, mag2, A, P, keep, w, rows, out):
                     gi[k] = g2
                     wgr[k] = wf * g1
                     wgi[k] = wf * g2
-                for s in range(nq):
-                    a = A[i, t, s]
-                    p = P[i, t, s]
-                    re, im = acc[2 * s], acc[2 * s + 1]
+            for s in range(nq):
+                re, im = acc[2 * s], acc[2 * s + 1]
+                re[:nb] = 0.0
+                im[:nb] = 0.0
+                u = 0
+                while u + 1 < nt:
+                    t1, t2 = terms[u], terms[u + 1]
+                    a1, p1, a2, p2 = A[i, t1, s], P[i, t1, s], A[i, t2, s], P[i, t2, s]
+                    g1r, g1i, w1r, w1i = G[u, 0], G[u, 1], G[u, 2], G[u, 3]
+                    g2r, g2i, w2r, w2i = G[u + 1, 0], G[u + 1, 1], G[u + 1, 2], G[u + 1, 3]
                     for k in range(nb):
-                        re[k] += a * gr[k] - p * wgi[k]
-                        im[k] += a * gi[k] + p * wgr[k]
+                        re[k] += (a1 * g1r[k] - p1 * w1i[k]) + (a2 * g2r[k] - p2 * w2i[k])
+                        im[k] += (a1 * g1i[k] + p1 * w1r[k]) + (a2 * g2i[k] + p2 * w2r[k])
+                    u += 2
+                if u < nt:
+                    a1, p1 = A[i, terms[u], s], P[i, terms[u], s]
+                    g1r, g1i, w1r, w1i = G[u, 0], G[u, 1], G[u, 2], G[u, 3]
+                    for k in range(nb):
+                        re[k] += a1 * g1r[k] - p1 * w1i[k]
+                        im[k] += a1 * g1i[k] + p1 * w1r[k]
             for k in range(nb):
                 for j in range(2 * nq):
                     o[f0 + k, j] = acc[j, k]
@@ -124,7 +142,9 @@ def _modal_sum_py(alpha, mag2, A, P, keep, w, rows, out):
 # Compiled on first call (njit is lazy), cached on disk for later processes.
 # error_model="numpy": a zero denominator (an undamped mode hit exactly) gives inf
 # like the NumPy route instead of raising, and keeps the loops vectorisable.
-_kernel = (numba.njit(nogil=True, cache=True, error_model="numpy")(_modal_sum_py)
+# fastmath "contract" only: multiply-adds may fuse (FMA), nothing is reordered.
+_kernel = (numba.njit(nogil=True, cache=True, error_model="numpy",
+                      fastmath={"contract"})(_modal_sum_py)
            if numba is not None else None)
 
 
