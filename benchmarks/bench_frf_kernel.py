@@ -105,24 +105,28 @@ def main_rows(n: int, nf: int, n_loop: int, repeat: int) -> None:
     med = {name: statistics.median(v) for name, v in times.items()}
     loop_s, loop_H = solve_loop(p, f_hz, n_loop)
     loop_s *= n / n_loop
-    fl, kern, nump = (med[k] for k in cases)
+    names = list(cases)
+    fl, kern, nump = (med[k] for k in names)
     Hk = results["frf(), compiled kernel"].H
     Hn = results["frf(), NumPy route"].H
     scaled = "" if n_loop == n else f" (scaled from {n_loop})"
+    best = {name: min(v) for name, v in times.items()}
     rows = [
-        (f"memory floor ({n} x {nf} x 7 complex128, {n * nf * 7 * 16 / 1e6:.0f} MB)", fl, ""),
-        ("frf(), compiled kernel", kern, f"{kern / fl:.2f}x the floor"),
-        ("frf(), NumPy route", nump, f"{nump / fl:.2f}x the floor; {nump / kern:.2f}x the kernel"),
-        ("numpy.linalg.solve loop" + scaled, loop_s,
+        (f"memory floor ({n} x {nf} x 7 complex128, {n * nf * 7 * 16 / 1e6:.0f} MB)", fl,
+         best[names[0]], ""),
+        ("frf(), compiled kernel", kern, best[names[1]], f"{kern / fl:.2f}x the floor"),
+        ("frf(), NumPy route", nump, best[names[2]],
+         f"{nump / fl:.2f}x the floor; {nump / kern:.2f}x the kernel"),
+        ("numpy.linalg.solve loop" + scaled, loop_s, loop_s,
          f"{loop_s / kern:.0f}x the kernel, {loop_s / nump:.0f}x the NumPy route"),
     ]
     width = max(len(r[0]) for r in rows)
     kernel_on = "on" if frf_kernel.available() else "OFF (Numba missing: both rows are NumPy)"
-    print(f"medians of {repeat} interleaved runs, {os.environ.get('SUSPENSION_THREADS', 'all')} "
-          f"threads, kernel {kernel_on}")
-    print(f"{'case':<{width}}  {'seconds':>9}  notes")
-    for name, sec, note in rows:
-        print(f"{name:<{width}}  {sec:9.4f}  {note}")
+    print(f"medians of {repeat} interleaved runs (best in the next column), "
+          f"{os.environ.get('SUSPENSION_THREADS', 'all')} threads, kernel {kernel_on}")
+    print(f"{'case':<{width}}  {'median s':>9}  {'best s':>9}  notes")
+    for name, sec, low, note in rows:
+        print(f"{name:<{width}}  {sec:9.4f}  {low:9.4f}  {note}")
     print(f"max rel diff to the solve loop ({n_loop} samples): kernel {rel(Hk[:n_loop], loop_H):.1e}, "
           f"NumPy route {rel(Hn[:n_loop], loop_H):.1e}; kernel to NumPy route ({n} samples) "
           f"{rel(Hk, Hn):.1e}")
