@@ -13,16 +13,17 @@ a real input. One pair ``lambda = a + i b`` with coefficient ``C = p + i q`` giv
 and a real eigenvalue ``a`` with its real coefficient ``p`` the same expression with
 ``A = -p a``, ``P = p`` (then ``D = (i w - a)^2``). Each output at each frequency is
 then a sum over the d pairs of four real multiply-adds, half the work of the sum over
-the 2d modes, in real arithmetic and without cancellation between the members of a
-pair. The coefficients come from the same modal basis as the NumPy route
-(:func:`suspension.frf.modal_basis`); the two routes agree to round-off (checked in
-``tests/test_frf.py``, both against direct solves).
+the 2d modes, in real arithmetic. The coefficients come from the same modal basis as
+the NumPy route (:func:`suspension.frf.modal_basis`); the two routes agree to
+round-off, about 1e-13 of each sample's largest response (``tests/test_frf_kernel.py``
+checks both against direct solves and against each other).
 
 The kernel uses Numba when it is installed (``pip install "suspension[fast]"``),
 compiled on first use and cached on disk; without it ``frf`` takes the NumPy route.
-The kernel runs one thread without the GIL: ``frf`` already spreads its chunks of
-samples over ``SUSPENSION_THREADS`` threads (:mod:`suspension._parallel`), so a
-parallel kernel would only nest thread pools.
+The kernel runs in its caller's thread and releases the GIL: ``frf`` and
+``road_frf`` already spread their chunks of samples over ``SUSPENSION_THREADS``
+threads (:mod:`suspension._parallel`), so the thread setting holds as it is, and a
+parallel (``prange``) kernel would only nest a second pool inside those threads.
 """
 
 from __future__ import annotations
