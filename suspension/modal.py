@@ -164,8 +164,11 @@ def _pair(lam: np.ndarray, disp: np.ndarray, shapes: np.ndarray, mdiag: np.ndarr
                 c2 = max(others, key=lambda q: mac[j, q])
                 used.add(cand[c2])
                 l1, l2 = li[k].real, li[cand[c2]].real
+                # the platform is stable: a real eigenvalue above 0 is the round-off of
+                # one near 0 (tiny against the others, as with a damper of 1e9 N s/m)
+                l1, l2 = min(l1, 0.0), min(l2, 0.0)
                 w = np.sqrt(l1 * l2)
-                zeta = -(l1 + l2) / (2 * w)
+                zeta = -(l1 + l2) / (2 * w) if w > 0 else 1.0
             else:  # pragma: no cover - a lone real eigenvalue (critically damped limit)
                 w, zeta = abs(li[k].real), 1.0
             out["mode_natural_freqs_hz"][i, j] = w / (2 * np.pi)

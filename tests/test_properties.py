@@ -14,7 +14,7 @@ import tempfile
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 
 from suspension import (
@@ -142,6 +142,9 @@ def test_parameters_refuse_exactly_the_bad_values(case):
 @given(st.dictionaries(st.sampled_from(PARAMETER_NAMES),
                        st.floats(min_value=-300, max_value=300), min_size=1, max_size=4),
        st.booleans())
+# found by Hypothesis: dampers of 1e9 N s/m give a real eigenvalue of +3e-9 (round-off of
+# one near 0), whose product with its partner was negative (sqrt of it in the modes)
+@example({"M_dd": 0.0, "R_dd": 9.0, "R_di": 9.0}, False)
 def test_absurd_but_valid_platforms_are_refused_or_finite(exponents, zero_damping):
     """Scale some parameters by 10**e (|e| <= 300): every solver either refuses the
     platform with its own error or answers with finite numbers, never NaN."""
