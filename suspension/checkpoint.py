@@ -13,6 +13,7 @@ from __future__ import annotations
 import contextlib
 import errno
 import hashlib
+import importlib.util
 import json
 import os
 from collections.abc import Sequence
@@ -58,6 +59,9 @@ def fingerprint(spec: RunSpec, stop_rtol: float | None = None) -> str:
         # the matrices' dispersions of a nonparametric model (absent otherwise, so the
         # parametric checkpoints keep their fingerprints)
         **({"nonparametric": spec.model.settings()} if hasattr(spec.model, "settings") else {}),
+        # the compiled kernels (FRF modal sums, ride measures) agree with the NumPy
+        # routes to round-off, not to the bit: a run is resumed only by the same route
+        "kernels": "numba" if importlib.util.find_spec("numba") is not None else "numpy",
     }, sort_keys=True)
 
 

@@ -684,3 +684,23 @@ def test_free_space_messages_name_the_output_not_its_temporary(tmp_path, monkeyp
     with pytest.raises(ResourceError, match=r"output .*/r\.nc needs about .* 1 kB free"):
         write_netcdf(xr.Dataset({"x": (("i",), np.zeros(1000))}), tmp_path / "r.nc")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_run_resumes_only_by_the_same_compiled_route(monkeypatch):
+    """The Numba kernels and the NumPy routes agree to round-off, not to the bit: a
+    checkpoint records which one computed it, and the other one does not resume it."""
+    import importlib.util
+
+    from suspension.blocks import RunSpec
+    from suspension.checkpoint import fingerprint
+
+    spec = RunSpec(ProbabilisticModel.paper(0.05), FrequencyAnalysis(FREQS), 1, "mc", 10,
+                   "numpy", 256, False)
+    here = fingerprint(spec)
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a: None if name == "numba" else real(name, *a))
+    without = fingerprint(spec)
+    assert '"kernels": "numpy"' in without
+    if real("numba") is not None:  # the test extra installs it
+        assert '"kernels": "numba"' in here and here != without
