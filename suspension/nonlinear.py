@@ -152,6 +152,15 @@ def _column(v, n: int) -> np.ndarray:
     return np.broadcast_to(np.asarray(v, dtype=float), (n,))
 
 
+def _columns(values: list, n: int) -> np.ndarray:
+    """``(n, len(values))`` from scalars and ``(n,)`` arrays (the generated code's
+    outputs), assigned column by column: no broadcast views to build per call."""
+    out = np.empty((n, len(values)))
+    for k, v in enumerate(values):
+        out[:, k] = v
+    return out
+
+
 class _Model:
     """The nonlinear right-hand side of one batch of ``n`` samples."""
 
@@ -179,8 +188,7 @@ class _Model:
         forces ``(n, 4)``."""
         el = self.elements
         n = self.n
-        D = np.stack([np.broadcast_to(v, (n,)) for v in defl], 1)
-        V = np.stack([np.broadcast_to(v, (n,)) for v in rate], 1)
+        D, V = _columns(defl, n), _columns(rate, n)
         f = np.empty((n, self.n_e))
         s_d, s_v = D[:, :4], V[:, :4]
         if el.compression_damping == el.rebound_damping == 1.0:
@@ -216,13 +224,14 @@ class _Model:
                               if not (type(G[i * e + j]) is int and G[i * e + j] == 0)]
                              for i in range(self.d)]
         acc = np.empty((self.n, self.d))
+        total = np.empty(self.n)
         for i, columns in enumerate(self._entries):
-            total = np.broadcast_to(bias[i], (self.n,)).astype(float, copy=True)
+            total[:] = bias[i]
             for j in columns:
                 total += G[i * e + j] * f[:, j]
-            acc[:, i] = total / mass[i]
+            np.divide(total, mass[i], out=acc[:, i])
         if with_details:
-            return acc, np.stack([np.broadcast_to(v, (self.n,)) for v in defl], 1), stop
+            return acc, _columns(defl, self.n), stop
         return acc
 
 
