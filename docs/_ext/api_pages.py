@@ -23,8 +23,8 @@ from pathlib import Path
 #: The public modules, grouped as in the README's architecture table.
 SECTIONS = [
     ("The model and its solvers",
-     ["parameters", "model", "statics", "modal", "frf", "lti", "statespace", "transient",
-      "inputs", "nonlinear", "multibody"]),
+     ["parameters", "model", "statics", "modal", "frf", "frf_kernel", "lti", "statespace",
+      "transient", "inputs", "nonlinear", "multibody"]),
     ("Uncertainty and the Monte Carlo engine",
      ["stochastic", "nonparametric", "analyses", "montecarlo", "mcresult", "statistics",
       "distributed", "blocks", "checkpoint"]),
