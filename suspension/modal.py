@@ -177,6 +177,41 @@ def _pair(lam: np.ndarray, disp: np.ndarray, shapes: np.ndarray, mdiag: np.ndarr
     return out
 
 
+def _undamped(M: np.ndarray, K: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+    """``K phi = w^2 M phi`` for ``(n, d, d)`` matrices: ``w^2`` ascending, the
+    mass-normalised shapes, and whether every M is diagonal."""
+    diagonal = bool(np.all(M == np.diagonal(M, axis1=1, axis2=2)[:, :, None]
+                           * np.eye(M.shape[-1])))
+    if diagonal:  # M is diagonal (Eq. 2): scale to a symmetric standard eigenproblem
+        m_isqrt = 1.0 / np.sqrt(np.diagonal(M, axis1=1, axis2=2))
+        S = K * m_isqrt[:, :, None] * m_isqrt[:, None, :]
+        w2, V = np.linalg.eigh(S)
+        shapes = V * m_isqrt[:, :, None]
+    else:  # a full M (sampled matrices): through its Cholesky factor M = C C^T
+        C = np.linalg.cholesky(M)
+        Ci = np.linalg.inv(C)
+        w2, V = np.linalg.eigh(Ci @ K @ np.swapaxes(Ci, 1, 2))
+        shapes = np.swapaxes(Ci, 1, 2) @ V
+    return w2, shapes, diagonal
+
+
+def natural_frequencies(params: Parameters, backend: str = "numpy") -> np.ndarray:
+    """The undamped natural frequencies (Hz, ascending) alone: ``modes(params).freqs_hz``
+    to the bit, without the labels, the damped modes and their pairing (for quantities
+    such as ``frequency:1``).
+
+    >>> f = natural_frequencies(Parameters.paper())
+    >>> bool(np.array_equal(f, modes(Parameters.paper()).freqs_hz))
+    True
+    """
+    params = _check_params(params)
+    M, R, K = matrices(params, backend=backend)
+    check_conditioning(params, M, K, R)
+    w2, _, _ = _undamped(*(a if a.ndim == 3 else a[None] for a in (M, K)))
+    freqs = np.sqrt(np.clip(w2, 0.0, None)) / (2 * np.pi)
+    return freqs if params.n_samples is not None else freqs[0]
+
+
 def modes(params: Parameters, backend: str = "numpy") -> ModalResult:
     """Undamped and damped modes of the platform.
 
@@ -201,17 +236,7 @@ def modes(params: Parameters, backend: str = "numpy") -> ModalResult:
     check_conditioning(params, M, K, R)
     scalar = params.n_samples is None
     M, R, K = (a if a.ndim == 3 else a[None] for a in (M, R, K))
-    diagonal = np.all(M == np.diagonal(M, axis1=1, axis2=2)[:, :, None] * np.eye(M.shape[-1]))
-    if diagonal:  # M is diagonal (Eq. 2): scale to a symmetric standard eigenproblem
-        m_isqrt = 1.0 / np.sqrt(np.diagonal(M, axis1=1, axis2=2))
-        S = K * m_isqrt[:, :, None] * m_isqrt[:, None, :]
-        w2, V = np.linalg.eigh(S)
-        shapes = V * m_isqrt[:, :, None]
-    else:  # a full M (sampled matrices): through its Cholesky factor M = C C^T
-        C = np.linalg.cholesky(M)
-        Ci = np.linalg.inv(C)
-        w2, V = np.linalg.eigh(Ci @ K @ np.swapaxes(Ci, 1, 2))
-        shapes = np.swapaxes(Ci, 1, 2) @ V
+    w2, shapes, diagonal = _undamped(M, K)
     idx = np.argmax(np.abs(shapes), axis=1)
     sign = np.sign(np.take_along_axis(shapes, idx[:, None, :], axis=1))
     shapes = shapes * sign

@@ -32,7 +32,7 @@ import numpy as np
 from suspension._generated import DOF_NAMES, VARIANTS
 from suspension.errors import InputError
 from suspension.frf import OUTPUTS, PAPER_LOAD, check_frequencies, frf
-from suspension.modal import modes
+from suspension.modal import natural_frequencies
 from suspension.parameters import Parameters
 from suspension.transient import check_time_grid, transient
 
@@ -238,7 +238,7 @@ class Quantities:
                     backend=backend).H
             mag = np.abs(H if H.ndim == 3 else H[None])  # (n, nf, d)
         if "frequency" in kinds:
-            fn = modes(params, backend=backend).freqs_hz
+            fn = natural_frequencies(params, backend=backend)  # = modes(...).freqs_hz
             fn = fn if fn.ndim == 2 else fn[None]
         if kinds & {"transient_peak", *NONLINEAR_KINDS}:
             tr = transient(params, self.t, backend=backend, **self.transient_kwargs)

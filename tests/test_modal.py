@@ -122,3 +122,18 @@ def test_pairing_on_asymmetric_platforms_is_by_shape():
                 lam = 2 * np.pi * m.mode_natural_freqs_hz[i, j] * (
                     -m.mode_damping_ratios[i, j] + 1j * np.sqrt(1 - m.mode_damping_ratios[i, j] ** 2))
                 assert np.min(np.abs(m.eigenvalues[i] - lam)) < 1e-8 * abs(lam)
+
+
+def test_natural_frequencies_alone_are_the_modes_frequencies_to_the_bit():
+    from suspension import ProbabilisticModel
+    from suspension.modal import modes, natural_frequencies
+    from suspension.nonparametric import NonparametricModel
+
+    p = ProbabilisticModel.paper(0.2).sample(64, seed=4)
+    np.testing.assert_array_equal(natural_frequencies(p), modes(p).freqs_hz)
+    # sampled matrices (a full M): the Cholesky route
+    from suspension.nonparametric import realise
+
+    model = NonparametricModel(ProbabilisticModel.paper(0.0).mean, delta_M=0.1, delta_K=0.1)
+    samples = realise(model, np.empty((16, 0)), 0, 16, 3)
+    np.testing.assert_array_equal(natural_frequencies(samples), modes(samples).freqs_hz)
