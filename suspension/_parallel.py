@@ -53,7 +53,10 @@ def apply_thread_setting() -> None:
     get at most that many threads for every call, not only inside :func:`for_chunks`
     (called once, when the package is imported; without the setting nothing changes)."""
     global _GLOBAL_LIMIT
-    k = configured_threads()
+    try:
+        k = configured_threads()
+    except Exception:  # refused where the threads are used, and by the CLI up front
+        return         # (one line, exit 2): importing the package must not fail on it
     if k is None or _GLOBAL_LIMIT is not None:
         return
     import scipy.linalg  # noqa: F401  - load SciPy's own BLAS too, so that it is capped

@@ -74,8 +74,9 @@ def finish(ds, filename: str, title: str | None = None):
     out = ds.copy(deep=False)
     attrs = dict(ds.attrs)
     history = f"{now}: {command_line()}"
-    if attrs.get("history"):
-        history += "\n" + str(attrs["history"])
+    earlier = _text(attrs.get("history"))
+    if earlier:
+        history += "\n" + earlier
     prov = provenance_attrs()
     out.attrs = {
         "Conventions": CONVENTIONS,
@@ -92,10 +93,12 @@ def finish(ds, filename: str, title: str | None = None):
         long_name, units = VOCABULARY.get(name, (None, None))
         if long_name and "long_name" not in new:
             new["long_name"] = long_name
-        if units and "units" not in new and np.issubdtype(var.dtype, np.number):
+        # numbers only (a timedelta or datetime coordinate gets its units from xarray)
+        numeric = var.dtype.kind in "iuf" and "units" not in var.encoding
+        if units and "units" not in new and numeric:
             new["units"] = units
         if ("units" not in new and units_of and units_of[0] in var.dims
-                and np.issubdtype(var.dtype, np.number) and name not in ds.coords):
+                and numeric and name not in ds.coords):
             if len(set(units_of[1])) == 1:
                 new["units"] = units_of[1][0]
             else:
@@ -110,7 +113,20 @@ def _component_units(ds) -> tuple[str, list[str]] | None:
     if "component_units" not in ds.coords:
         return None
     cu = ds.coords["component_units"]
+    if cu.ndim != 1:  # not one unit per component: nothing to go by
+        return None
     return cu.dims[0], [str(u) for u in cu.values]
+
+
+def _text(value) -> str:
+    """An attribute as text (a history of several lines may come as an array)."""
+    if value is None:
+        return ""
+    if isinstance(value, bytes):
+        return value.decode("utf-8", "backslashreplace")
+    if isinstance(value, np.ndarray):
+        return "\n".join(_text(v) for v in value.ravel())
+    return str(value)
 
 
 def _title_of(filename: str) -> str:

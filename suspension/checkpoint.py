@@ -13,7 +13,6 @@ from __future__ import annotations
 import contextlib
 import errno
 import hashlib
-import importlib.util
 import json
 import os
 from collections.abc import Sequence
@@ -61,8 +60,22 @@ def fingerprint(spec: RunSpec, stop_rtol: float | None = None) -> str:
         **({"nonparametric": spec.model.settings()} if hasattr(spec.model, "settings") else {}),
         # the compiled kernels (FRF modal sums, ride measures) agree with the NumPy
         # routes to round-off, not to the bit: a run is resumed only by the same route
-        "kernels": "numba" if importlib.util.find_spec("numba") is not None else "numpy",
+        **({"kernels": compiled_route()} if spec.analysis.kind in KERNEL_KINDS else {}),
     }, sort_keys=True)
+
+
+#: Analyses whose evaluation runs a compiled kernel when Numba imports.
+KERNEL_KINDS = ("frf", "ride", "quantities")
+
+
+def compiled_route() -> str:
+    """``"numba"`` when the compiled kernels will run here (Numba imports: what the
+    kernels themselves try), else ``"numpy"``."""
+    try:
+        import numba  # noqa: F401  - the FRF and ride kernels import it in the same way
+    except ImportError:
+        return "numpy"
+    return "numba"
 
 
 def digest(fingerprint: str, meta: dict, arrays: dict[str, np.ndarray]) -> str:
@@ -247,10 +260,16 @@ class RunState:
         if fingerprint is not None and found != fingerprint:
             old, new = json.loads(found), json.loads(fingerprint)
             differ = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
+            route = ""
+            if "kernels" in differ:
+                route = (f"; it was computed by the {old.get('kernels', 'numpy')} route and "
+                         f"this run would use the {new.get('kernels', 'numpy')} route (Numba "
+                         f"{'installed' if new.get('kernels') == 'numba' else 'not importable'} "
+                         "here): resume where Numba is as it was")
             raise CheckpointError(
                 f"checkpoint {path} was written by a run with other settings "
-                f"({', '.join(differ)} differ); run with the same settings to resume, or "
-                "pass overwrite=True (--overwrite) to discard it and start over")
+                f"({', '.join(differ)} differ){route}; run with the same settings to resume, "
+                "or pass overwrite=True (--overwrite) to discard it and start over")
         return state
 
     @classmethod

@@ -773,6 +773,9 @@ def main(argv: list[str] | None = None) -> int:
     provenance.set_command(argv)  # the files' history records the command
     with signals.handling():
         try:
+            from suspension._parallel import configured_threads
+
+            configured_threads()  # a bad SUSPENSION_THREADS: one line, exit 2
             return args.func(args)
         except KeyboardInterrupt as exc:
             print(f"suspension {args.command}: {_interrupted(args, argv, exc)}", file=sys.stderr)

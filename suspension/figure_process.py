@@ -31,6 +31,9 @@ import threading
 from typing import Any
 
 FORMATS = ("png", "pdf")
+#: Longest wait for the worker's next figure before it is taken for stuck (killed,
+#: and the figures left are drawn by the caller).
+REPLY_TIMEOUT_S = 120.0
 
 
 class FigureProcess:
@@ -40,12 +43,33 @@ class FigureProcess:
         self.proc = subprocess.Popen([sys.executable, "-m", "suspension.figure_process"],
                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE)
         self.replies: queue.Queue = queue.Queue()
+        self.requests: queue.Queue = queue.Queue()
         self.outstanding = 0
         self.alive = True
         self.sent: dict[str, tuple[bytes, dict]] = {}  # kept until drawn
         self.reader = threading.Thread(target=self._read, daemon=True,
                                        name="suspension-figure-replies")
         self.reader.start()
+        # requests go through a thread too: a worker that stops reading (stopped,
+        # swapped out) fills the pipe, and must not stop the computation with it
+        self.writer = threading.Thread(target=self._write, daemon=True,
+                                       name="suspension-figure-requests")
+        self.writer.start()
+
+    def _write(self) -> None:
+        while True:
+            request = self.requests.get()
+            if request is None:
+                break
+            try:
+                pickle.dump(request, self.proc.stdin)
+                self.proc.stdin.flush()
+            except (OSError, ValueError):  # the worker is gone: its reader says so
+                break
+        try:
+            self.proc.stdin.close()
+        except (OSError, ValueError):
+            pass
 
     def _read(self) -> None:
         try:
@@ -60,11 +84,7 @@ class FigureProcess:
         self.sent[stem] = (data, options)
         self.outstanding += 1
         if self.alive:
-            try:
-                pickle.dump((stem, data, options), self.proc.stdin)
-                self.proc.stdin.flush()
-            except OSError:
-                self.alive = False
+            self.requests.put((stem, data, options))
 
     def results(self, wait: bool) -> list[tuple[str, dict[str, bytes]]]:
         """The figures drawn so far (all the submitted ones with ``wait``), as
@@ -73,8 +93,12 @@ class FigureProcess:
         out = []
         while self.outstanding and self.alive:
             try:
-                stem, files, error = self.replies.get(block=wait)
+                stem, files, error = self.replies.get(block=wait, timeout=REPLY_TIMEOUT_S
+                                                      if wait else None)
             except queue.Empty:
+                if wait:  # no figure drawn for that long: the worker is stuck
+                    self._stop_worker()
+                    self.alive = False
                 break
             if stem is None:  # the worker is gone: the rest is drawn here
                 self.alive = False
@@ -90,17 +114,17 @@ class FigureProcess:
             self.outstanding = 0
         return out
 
+    def _stop_worker(self) -> None:
+        self.proc.kill()
+        self.proc.wait()
+
     def close(self) -> None:
         """Stop the worker (figures not collected yet are dropped)."""
-        try:
-            self.proc.stdin.close()
-        except OSError:
-            pass
+        self.requests.put(None)  # the writer closes the pipe: the worker's EOF
         try:
             self.proc.wait(timeout=10)
         except subprocess.TimeoutExpired:
-            self.proc.kill()
-            self.proc.wait()
+            self._stop_worker()
 
     def __enter__(self) -> FigureProcess:
         return self
@@ -140,15 +164,21 @@ def _serve() -> None:
     while True:
         try:
             stem, data, options = pickle.load(stdin)
-        except EOFError:
+        except (EOFError, pickle.UnpicklingError, OSError):  # the caller ended, however
             return
         try:
             reply = (stem, draw(data, options), None)
         except Exception as exc:  # reported to the caller, who draws it itself
             reply = (stem, None, f"{type(exc).__name__}: {exc}")
-        pickle.dump(reply, stdout)
-        stdout.flush()
+        try:
+            pickle.dump(reply, stdout)
+            stdout.flush()
+        except OSError:  # the caller is gone (killed): nothing to tell
+            return
 
 
 if __name__ == "__main__":
+    import os
+
     _serve()
+    os._exit(0)  # no flush at exit into a pipe whose reader may be gone

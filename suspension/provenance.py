@@ -69,7 +69,10 @@ def command_line() -> str:
     """The command that is running, as a shell would read it."""
     argv = _COMMAND if _COMMAND is not None else [Path(sys.argv[0]).name or "python",
                                                       *sys.argv[1:]]
-    return shlex.join(argv)
+    # arguments that are not UTF-8 (legal file names on Linux) come back as surrogates:
+    # written as backslash escapes, so that the line can always be stored
+    return shlex.join(argv).encode("utf-8", "surrogateescape").decode("utf-8",
+                                                                      "backslashreplace")
 
 
 @functools.cache

@@ -24,7 +24,7 @@ import pytest
 
 import suspension
 from suspension import InputError
-from suspension.analyses import FrequencyAnalysis
+from suspension.analyses import FrequencyAnalysis, TransientAnalysis
 from suspension.errors import CheckpointError, OutputError, ResourceError
 from suspension.checkpoint import RunState
 from suspension.montecarlo import MonteCarloResult, RunInterrupted, monte_carlo
@@ -688,8 +688,9 @@ def test_free_space_messages_name_the_output_not_its_temporary(tmp_path, monkeyp
 
 def test_a_run_resumes_only_by_the_same_compiled_route(monkeypatch):
     """The Numba kernels and the NumPy routes agree to round-off, not to the bit: a
-    checkpoint records which one computed it, and the other one does not resume it."""
-    import importlib.util
+    checkpoint records which one computed it (the one that imports, not merely one that
+    is installed), and the other one does not resume it."""
+    import builtins
 
     from suspension.blocks import RunSpec
     from suspension.checkpoint import fingerprint
@@ -697,10 +698,20 @@ def test_a_run_resumes_only_by_the_same_compiled_route(monkeypatch):
     spec = RunSpec(ProbabilisticModel.paper(0.05), FrequencyAnalysis(FREQS), 1, "mc", 10,
                    "numpy", 256, False)
     here = fingerprint(spec)
-    real = importlib.util.find_spec
-    monkeypatch.setattr(importlib.util, "find_spec",
-                        lambda name, *a: None if name == "numba" else real(name, *a))
+    real_import = builtins.__import__
+
+    def broken(name, *a, **k):  # installed, but failing to import
+        if name == "numba" or name.startswith("numba."):
+            raise ImportError("numba is broken here")
+        return real_import(name, *a, **k)
+
+    monkeypatch.setattr(builtins, "__import__", broken)
+    monkeypatch.delitem(sys.modules, "numba", raising=False)
     without = fingerprint(spec)
     assert '"kernels": "numpy"' in without
-    if real("numba") is not None:  # the test extra installs it
-        assert '"kernels": "numba"' in here and here != without
+    if '"kernels": "numba"' in here:  # the test extra installs Numba
+        assert here != without
+    # a transient run has no compiled kernel: its fingerprint does not depend on Numba
+    tspec = RunSpec(ProbabilisticModel.paper(0.05), TransientAnalysis(np.linspace(0, 1, 11)),
+                    1, "mc", 10, "numpy", 256, False)
+    assert "kernels" not in fingerprint(tspec)

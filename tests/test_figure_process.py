@@ -62,3 +62,41 @@ def test_a_figure_the_worker_cannot_draw_is_drawn_here(monkeypatch):
         else:
             raise AssertionError("an undrawable figure was reported as drawn")
     plt.close(fig)
+
+
+# Found by the attack review: a worker that stops, or a caller that ends mid-request.
+def test_a_truncated_request_ends_the_worker_quietly():
+    import pickle
+    import subprocess
+    import sys
+
+    w = subprocess.Popen([sys.executable, "-m", "suspension.figure_process"],
+                         stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    data = pickle.dumps(("x", b"0" * 100_000, {}))
+    w.stdin.write(data[: len(data) // 2])  # the caller was interrupted mid-write
+    w.stdin.close()
+    err = w.stderr.read().decode()
+    assert w.wait(timeout=60) == 0 and "Traceback" not in err, err
+
+
+def test_a_stopped_worker_neither_blocks_the_caller_nor_loses_a_figure(monkeypatch):
+    import os
+    import signal
+
+    import suspension.figure_process as fpm
+
+    monkeypatch.setattr(fpm, "REPLY_TIMEOUT_S", 2.0)
+    fp = FigureProcess()
+    os.kill(fp.proc.pid, signal.SIGSTOP)
+    try:
+        fig, ax = plt.subplots()
+        ax.plot(np.random.default_rng(0).normal(size=200_000))  # more than a pipe holds
+        fp.submit("big", fig, {"dpi": 30})
+        fp.submit("big2", fig, {"dpi": 30})  # returns: the writer thread waits, not us
+        assert fp.results(wait=False) == []
+        got = dict(fp.results(wait=True))  # the worker is taken for stuck: drawn here
+        assert set(got) == {"big", "big2"} and got["big"]["png"].startswith(b"\x89PNG")
+    finally:
+        fp.close()
+        plt.close("all")
+    assert fp.proc.poll() is not None  # no worker left behind

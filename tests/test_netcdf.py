@@ -86,3 +86,43 @@ def test_mixed_units_are_never_given_one_units_attribute(tmp_path):
     path = nc.write_netcdf(same, tmp_path / "m.nc")
     with xr.open_dataset(path, engine="h5netcdf") as back:
         assert back["U"].attrs["units"] == "m"
+
+
+# Found by the attack review of the CF metadata: none of these may stop a write.
+def _small():
+    return xr.Dataset({"x": ("time", np.arange(3.0))}, coords={"time": [0.0, 1.0, 2.0]})
+
+
+def test_a_history_of_several_lines_as_an_array_is_kept(tmp_path):
+    path = nc.write_netcdf(_small().assign_attrs(history=np.array(["a", "b"])),
+                           tmp_path / "h.nc")
+    with xr.open_dataset(path, engine="h5netcdf") as ds:
+        assert ds.attrs["history"].splitlines()[1:] == ["a", "b"]
+
+
+def test_a_timedelta_time_coordinate_keeps_xarrays_own_units(tmp_path):
+    ds = xr.Dataset({"x": ("time", np.arange(3.0))},
+                    coords={"time": np.array([1, 2, 3], dtype="timedelta64[s]")})
+    path = nc.write_netcdf(ds, tmp_path / "td.nc")
+    with xr.open_dataset(path, engine="h5netcdf") as back:
+        assert back["time"].dtype.kind == "m"
+
+
+def test_a_scalar_component_units_is_no_unit_table(tmp_path):
+    ds = xr.Dataset({"x": ("dof", [1.0, 2.0])},
+                    coords={"dof": ["a", "b"], "component_units": "m"})
+    nc.write_netcdf(ds, tmp_path / "cu.nc")
+
+
+def test_a_command_line_that_is_not_utf8_is_recorded_escaped(tmp_path, monkeypatch):
+    """A file name with Latin-1 bytes (legal on Linux) reaches sys.argv as surrogates;
+    h5py cannot store those: the history gets backslash escapes instead."""
+    import sys
+
+    from suspension import provenance
+
+    monkeypatch.setattr(sys, "argv", ["suspension", "mc", "--out", "d\udce9/r.nc"])
+    path = nc.write_netcdf(_small(), tmp_path / "u.nc")
+    with xr.open_dataset(path, engine="h5netcdf") as ds:
+        assert "d\\xe9/r.nc" in ds.attrs["history"]  # the byte, escaped
+    assert provenance.command_line().isprintable()

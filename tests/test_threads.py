@@ -60,7 +60,18 @@ def test_threads_of_the_package_pin_blas_inside_the_chunks():
 
 @pytest.mark.parametrize("bad", ["0", "two", "-3"])
 def test_a_bad_setting_is_refused_by_name(bad):
-    out = subprocess.run([sys.executable, "-c", "import suspension"],
-                         env={**os.environ, "SUSPENSION_THREADS": bad},
+    env = {**os.environ, "SUSPENSION_THREADS": bad}
+    # the library: an error where the threads are used (importing it does not fail)
+    lib = subprocess.run([sys.executable, "-c", "import numpy as np, suspension; "
+                          "suspension.frf(suspension.Parameters.paper(), [1.0], "
+                          "load=suspension.PAPER_LOAD)"],
+                         env=env, capture_output=True, text=True, timeout=60)
+    assert lib.returncode != 0
+    assert "InputError: SUSPENSION_THREADS is " + repr(bad) in lib.stderr
+    # the command line: one line, exit 2 (found by the attack review: a traceback)
+    cli = subprocess.run([sys.executable, "-m", "suspension", "modes"], env=env,
                          capture_output=True, text=True, timeout=60)
-    assert out.returncode != 0 and "SUSPENSION_THREADS" in out.stderr and repr(bad) in out.stderr
+    lines = [ln for ln in cli.stderr.splitlines()
+             if ln.strip() and "warn" not in ln.lower() and not ln.startswith("  ")]
+    assert cli.returncode == 2 and len(lines) == 1 and "SUSPENSION_THREADS" in lines[0], \
+        cli.stderr
