@@ -18,7 +18,7 @@ import numpy as np
 
 from suspension.analyses import Analysis, response_of
 from suspension.nonparametric import realise
-from suspension.statistics import StreamingStats, _histogram
+from suspension.statistics import StreamingStats
 from suspension.stochastic import BLOCK, ProbabilisticModel
 
 
@@ -55,6 +55,8 @@ def evaluate(spec: RunSpec, first: int, last: int):
     values = spec.model.sample_values(start, stop, spec.seed, spec.sampler, spec.n_total)
     samples = realise(spec.model, values, start, stop, spec.seed)
     response, raw = response_of(spec.analysis, samples, spec.backend)
+    if not spec.keep:
+        raw = None  # the complex FRFs (twice the responses) are not needed: free them now
     return start, values, response, raw, spec.analysis.energy(response)
 
 
@@ -68,8 +70,7 @@ def split(spec: RunSpec, first: int, last: int, evaluated) -> list[BlockResult]:
     for b in range(first, last):
         lo_i, hi_i = b * BLOCK - start, min((b + 1) * BLOCK, spec.n_total) - start
         x = response[lo_i:hi_i]
-        stats = StreamingStats.from_block(x)
-        stats.hist = _histogram(x, spec.lo, spec.hi, spec.bins) if counting else None
+        stats = StreamingStats.from_block(x, spec.lo, spec.hi, spec.bins if counting else 0)
         stats.lo, stats.hi = spec.lo, spec.hi
         out.append(BlockResult(
             index=b, stats=stats, energies=energies[lo_i:hi_i].copy(),

@@ -69,7 +69,8 @@ def digest(fingerprint: str, meta: dict, arrays: dict[str, np.ndarray]) -> str:
     for name in sorted(arrays):
         a = np.ascontiguousarray(arrays[name])
         h.update(f"{name}|{a.dtype.str}|{a.shape}".encode())
-        h.update(a.tobytes())
+        # the array's own buffer: tobytes() would copy the samples at every checkpoint
+        h.update(a.reshape(-1).view(np.uint8) if a.size else b"")
     return h.hexdigest()
 
 
@@ -136,7 +137,9 @@ class RunState:
         self.energies[self.n_done:self.n_done + b] = block.energies
         self.energy_sum += float(block.energies.sum())
         self.values[self.n_done:self.n_done + b] = block.values
-        self.stats = block.stats if self.stats is None else self.stats.merge(block.stats)
+        # the running histogram is the state's own: counts are added into it in place
+        self.stats = (block.stats if self.stats is None
+                      else self.stats.merge(block.stats, in_place=True))
         if self.spool is not None and block.responses is not None:
             self.digests.append(self.spool.write(self.n_done, block.responses, block.raw))
         else:
@@ -182,11 +185,13 @@ class RunState:
             kind=a.kind, point_dim=a.point_dim, points=np.asarray(a.points),
             component_dim=a.component_dim, components=tuple(a.components),
             units=tuple(a.units),
-            variables=spec.model.variables, samples=self.values[:n].copy(),
+            # the state's arrays themselves, not copies: at 10^6 samples a copy of
+            # the values alone is 128 MB (the state is not used after its result)
+            variables=spec.model.variables, samples=self.values[:n],
             mean=s.mean, std=s.std, min=s.min, max=s.max,
             percentile_levels=levels, percentiles=pct, percentile_method=method,
             confidence=confidence, band_low=low, band_high=high,
-            conv=conv_curve(self.energies[:n]), energies=self.energies[:n].copy(),
+            conv=conv_curve(self.energies[:n]), energies=self.energies[:n],
             nominal=nominal, responses=responses, raw=raw,
             attrs={**attrs, "n_used": n},
         )

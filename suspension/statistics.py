@@ -9,10 +9,17 @@ block, widened by half its spread on each side) plus two open end bins
 bounded by the running minimum and maximum. The estimate interpolates
 linearly inside a bin, so its error is at most one bin width,
 ``(hi - lo) / bins``, for quantiles that fall inside the edges.
+
+A block's statistics are computed in scratch arrays that each thread keeps
+from block to block (:class:`_Scratch`): fresh temporaries the size of a block
+would be paged in anew for every operation, which cost more than the
+arithmetic. The operations are NumPy's, in the same order as the plain
+expressions they replace (:func:`reference_block`), so the bits are the same.
 """
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,6 +31,47 @@ def histogram_edges(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     span = hi - lo
     span = np.where(span > 0, span, np.maximum(np.abs(hi), 1e-300) * 1e-3 + 1e-300)
     return lo - 0.5 * span, hi + 0.5 * span
+
+
+class _Scratch(threading.local):
+    """Per-thread work arrays, reused while the block shape stays the same; one
+    larger than :attr:`KEEP_BYTES` is allocated for the call and not kept."""
+
+    KEEP_BYTES = 16_000_000
+
+    def get(self, name: str, shape: tuple[int, ...], dtype) -> np.ndarray:
+        a = self.__dict__.get(name)
+        if a is None or a.shape != shape or a.dtype != dtype:
+            a = np.empty(shape, dtype)
+            if a.nbytes <= self.KEEP_BYTES:
+                self.__dict__[name] = a
+            else:
+                self.__dict__.pop(name, None)
+        return a
+
+
+_SCRATCH = _Scratch()
+
+
+def _moments(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``mean, m2`` of a float64 block, bit for bit those of :func:`reference_block`."""
+    # Shifted by the first sample: better conditioned, and exact when all
+    # samples are equal (a deterministic response has zero spread, exactly).
+    d = np.subtract(x, x[0], out=_SCRATCH.get("moments", x.shape, np.float64))
+    # x.mean(axis=0) is add.reduce over axis 0, then a division by the count
+    shift = np.add.reduce(d, axis=0) / x.shape[0]
+    mean = x[0] + shift
+    np.subtract(d, shift, out=d)
+    np.multiply(d, d, out=d)  # what ** 2 computes
+    return mean, np.add.reduce(d, axis=0)
+
+
+def reference_block(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``mean, m2`` of a block as plain NumPy expressions (the definition)."""
+    shifted = x - x[0]
+    mean = x[0] + shifted.mean(axis=0)
+    m2 = ((shifted - shifted.mean(axis=0)) ** 2).sum(axis=0)
+    return mean, m2
 
 
 @dataclass
@@ -43,18 +91,21 @@ class StreamingStats:
     def from_block(cls, x: np.ndarray, lo: np.ndarray | None = None,
                    hi: np.ndarray | None = None, bins: int = 0) -> StreamingStats:
         """Statistics of one block ``x`` of shape ``(b, ...)``."""
-        # Shifted by the first sample: better conditioned, and exact when all
-        # samples are equal (a deterministic response has zero spread, exactly).
-        shifted = x - x[0]
-        mean = x[0] + shifted.mean(axis=0)
-        m2 = ((shifted - shifted.mean(axis=0)) ** 2).sum(axis=0)
+        x = np.asarray(x)
+        mean, m2 = _moments(x) if x.dtype == np.float64 else reference_block(x)
+        low, high = x.min(axis=0), x.max(axis=0)
         hist = None
         if bins and lo is not None:
-            hist = _histogram(x, lo, hi, bins)
-        return cls(x.shape[0], mean, m2, x.min(axis=0), x.max(axis=0), hist, lo, hi)
+            hist = _histogram(x, lo, hi, bins, envelope=(low, high))
+        return cls(x.shape[0], mean, m2, low, high, hist, lo, hi)
 
-    def merge(self, other: StreamingStats) -> StreamingStats:
-        """Combine with the statistics of disjoint further samples."""
+    def merge(self, other: StreamingStats, in_place: bool = False) -> StreamingStats:
+        """Combine with the statistics of disjoint further samples.
+
+        ``in_place=True`` adds the counts into this histogram's memory when it is
+        already int64 (the caller owns it: a running total, as
+        :class:`suspension.checkpoint.RunState` keeps); the numbers are the same.
+        """
         n = self.n + other.n
         delta = other.mean - self.mean
         mean = self.mean + delta * (other.n / n)
@@ -63,6 +114,8 @@ class StreamingStats:
         # batch (None counts as empty).
         if self.hist is None or other.hist is None:
             hist = self.hist if other.hist is None else other.hist
+        elif in_place and self.hist.dtype == np.int64 and self.hist.flags.writeable:
+            hist = np.add(self.hist, other.hist, out=self.hist)
         else:  # per-block counts may be small integers: accumulate in int64
             hist = self.hist.astype(np.int64, copy=False) + other.hist
         return StreamingStats(n, mean, m2, np.minimum(self.min, other.min),
@@ -101,28 +154,62 @@ class StreamingStats:
         return np.stack(out)
 
 
-def conv_curve(energies: np.ndarray) -> np.ndarray:
-    """Eq. (12) for N = 1..len(energies) from the per-sample integrals."""
-    return np.sqrt(np.cumsum(energies) / np.arange(1, energies.size + 1))
+def conv_curve(energies: np.ndarray, chunk: int = 1 << 16) -> np.ndarray:
+    """Eq. (12) for N = 1..len(energies) from the per-sample integrals.
+
+    ``sqrt(cumsum(energies) / N)``, computed in the one output array (the counts
+    ``N`` a chunk at a time), so that nothing else of the run's length is allocated.
+    """
+    out = np.cumsum(energies).astype(np.float64, copy=False)
+    for k0 in range(0, out.size, chunk):
+        part = out[k0:k0 + chunk]
+        np.true_divide(part, np.arange(k0 + 1, k0 + 1 + part.size, dtype=np.float64),
+                       out=part)
+    return np.sqrt(out, out=out)
 
 
 def _histogram(x: np.ndarray, lo: np.ndarray, hi: np.ndarray, bins: int,
-               chunk: int = 256) -> np.ndarray:
+               chunk: int = 64, envelope: tuple[np.ndarray, np.ndarray] | None = None
+               ) -> np.ndarray:
     """Counts per point: bin 0 below ``lo``, 1..bins inside, bins+1 at or above ``hi``.
 
-    Counted ``chunk`` samples at a time, so the temporaries stay in cache; in the
-    smallest unsigned integer type that holds ``len(x)`` (a block's counts fit in
-    one byte, which keeps per-block histograms small on the wire).
+    A sample falls in bin ``clip(floor((x - lo) * bins / (hi - lo)) + 1, 0, bins + 1)``.
+    Counted ``chunk`` samples at a time in per-thread scratch arrays small enough to
+    stay in cache; in the smallest unsigned integer type that holds ``len(x)`` (a
+    block's counts fit in one byte, which keeps per-block histograms small on the
+    wire). ``envelope``: the block's ``(min, max)`` over axis 0, if known.
     """
-    pts = int(np.prod(x.shape[1:]))
-    offsets = (np.arange(pts) * (bins + 2))[None, :]
+    shape = x.shape[1:]
+    pts = int(np.prod(shape))
+    width = bins + 2
+    dtype = np.min_scalar_type(x.shape[0])
+    counts = np.zeros(pts * width, dtype=dtype)
+    if x.shape[0] == 0:
+        return counts.reshape(shape + (width,))
     inv_width = bins / (hi - lo)
-    counts = np.zeros(pts * (bins + 2), dtype=np.int64)
+    # Inside [lo, hi) the bin is trunc(u) + 1 (u >= 0 there, and rounding is monotonic,
+    # so u <= bins): the floor and the clip can be left out. Else floor(u) + 1 clipped
+    # to [0, bins + 1], which is floor(u) clipped to [-1, bins], plus 1 (integers in
+    # float64, exactly). Either way each point's offset in the flat counts goes in too.
+    low, high = (x.min(axis=0), x.max(axis=0)) if envelope is None else envelope
+    inside = bool(np.all(low >= lo) and np.all(high < hi))
+    first = np.arange(pts, dtype=np.intp) * width + 1
+    if not inside:
+        first = first.astype(np.float64)
+    first = first.reshape(shape)
+    one = dtype.type(1)
     for s0 in range(0, x.shape[0], chunk):
         part = x[s0:s0 + chunk]
-        idx = np.floor((part - lo) * inv_width)
-        np.clip(idx + 1, 0, bins + 1, out=idx)
-        flat = idx.astype(np.int64).reshape(part.shape[0], pts) + offsets
-        counts += np.bincount(flat.ravel(), minlength=pts * (bins + 2))
-    dtype = np.min_scalar_type(x.shape[0])
-    return counts.astype(dtype).reshape(x.shape[1:] + (bins + 2,))
+        u = np.subtract(part, lo, out=_SCRATCH.get("hist", part.shape, np.float64))
+        np.multiply(u, inv_width, out=u)
+        flat = _SCRATCH.get("bin", part.shape, np.intp)
+        if inside:
+            np.copyto(flat, u, casting="unsafe")  # truncation
+            np.add(flat, first, out=flat)
+        else:
+            np.floor(u, out=u)
+            np.clip(u, -1.0, float(bins), out=u)
+            np.add(u, first, out=u)
+            np.copyto(flat, u, casting="unsafe")
+        np.add.at(counts, flat.reshape(-1), one)
+    return counts.reshape(shape + (width,))
