@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from suspension import stats_kernel
 from suspension.analyses import Analysis, response_of
 from suspension.nonparametric import realise
 from suspension.statistics import StreamingStats
@@ -70,7 +71,7 @@ def split(spec: RunSpec, first: int, last: int, evaluated) -> list[BlockResult]:
     for b in range(first, last):
         lo_i, hi_i = b * BLOCK - start, min((b + 1) * BLOCK, spec.n_total) - start
         x = response[lo_i:hi_i]
-        stats = StreamingStats.from_block(x, spec.lo, spec.hi, spec.bins if counting else 0)
+        stats = _block_stats(x, spec.lo, spec.hi, spec.bins if counting else 0)
         stats.lo, stats.hi = spec.lo, spec.hi
         out.append(BlockResult(
             index=b, stats=stats, energies=energies[lo_i:hi_i].copy(),
@@ -79,6 +80,14 @@ def split(spec: RunSpec, first: int, last: int, evaluated) -> list[BlockResult]:
             raw=(raw[lo_i:hi_i].copy() if (spec.keep and raw is not None) else None),
         ))
     return out
+
+
+def _block_stats(x: np.ndarray, lo, hi, bins: int) -> StreamingStats:
+    """One block's statistics: by the compiled kernel when Numba is loaded already
+    (:func:`suspension.stats_kernel.use`), else NumPy; the same bits either way."""
+    if stats_kernel.use() and stats_kernel.supported(x):
+        return stats_kernel.from_block(x, lo, hi, bins)
+    return StreamingStats.from_block(x, lo, hi, bins)
 
 
 def evaluate_blocks(spec: RunSpec, first: int, last: int) -> list[BlockResult]:

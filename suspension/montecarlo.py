@@ -7,10 +7,11 @@ order; hence the result is the same, to the last bit, whatever the batch size
 (batches are whole blocks) and whichever process evaluated each block.
 
 Memory stays bounded as ``n_samples`` grows: only the partial statistics,
-one Eq. (12) integral and the parameter values per sample are kept, unless
-``keep_responses=True`` asks for the full responses (which also makes the
-percentiles exact rather than histogram estimates; see
-:mod:`suspension.statistics`).
+one Eq. (12) integral and the parameter values per sample are kept (8 + 8 d
+bytes, 136 for the paper's 16 variables; the result takes these arrays as they
+are and adds conv(N), 8 more), unless ``keep_responses=True`` asks for the full
+responses (which also makes the percentiles exact rather than histogram
+estimates; see :mod:`suspension.statistics`).
 
 The pieces live below it: the block evaluation that workers run in
 :mod:`suspension.blocks`, the run's state, checkpoints and kept responses in
@@ -58,6 +59,11 @@ from suspension.stochastic import BLOCK, ProbabilisticModel, check_sampler, chec
 from suspension.validate import integer, real
 
 DEFAULT_PERCENTILES = (1.0, 2.5, 5.0, 25.0, 50.0, 75.0, 95.0, 97.5, 99.0)
+#: Samples per solver call by default. Two blocks: as fast as 1000 (measured: the
+#: FRF Monte Carlo, 250 to 1000, within 3 %), and the solver's temporaries (the FRF's
+#: peak about 3x its output: 65 MB for 1000 samples x 200 frequencies) halve, which
+#: keeps a 10^6-sample run under 300 MB (``benchmarks/bench_engine.py``).
+DEFAULT_BATCH = 500
 
 
 def _local_blocks(spec: RunSpec, batches: Iterable[tuple[int, int]]) -> Iterator[BlockResult]:
@@ -97,7 +103,7 @@ def monte_carlo(
     n_samples: int,
     seed: int,
     sampler: str = "mc",
-    batch_size: int = 1000,
+    batch_size: int = DEFAULT_BATCH,
     backend: str = "numpy",
     keep_responses: bool = False,
     confidence: float = 0.95,
@@ -133,7 +139,7 @@ def monte_carlo(
     sampler : {"mc", "lhs", "sobol"}
     batch_size : int
         Samples per solver call, rounded to whole blocks of 250 (memory vs speed;
-        the result does not depend on it).
+        the result does not depend on it); default :data:`DEFAULT_BATCH`.
     backend : {"numpy", "casadi"}
         Which generated model evaluates M, R, K and F.
     keep_responses : bool
@@ -333,8 +339,8 @@ def _memory_estimate(spec: RunSpec, per_batch: int, to_disk: bool) -> int:
 
 
 def check_memory(model: ProbabilisticModel, analysis: Analysis, n_samples: int,
-                 batch_size: int = 1000, keep_responses: bool = False, to_disk: bool = False,
-                 memory_limit_bytes: int | None = None) -> int:
+                 batch_size: int = DEFAULT_BATCH, keep_responses: bool = False,
+                 to_disk: bool = False, memory_limit_bytes: int | None = None) -> int:
     """Refuse (:class:`ResourceError`) a run that would not fit in memory; return
     its estimated peak in bytes. :func:`monte_carlo` calls it before anything is
     allocated; callers that run several studies call it up front."""

@@ -12,9 +12,16 @@ linearly inside a bin, so its error is at most one bin width,
 
 A block's statistics are computed in scratch arrays that each thread keeps
 from block to block (:class:`_Scratch`): fresh temporaries the size of a block
-would be paged in anew for every operation, which cost more than the
-arithmetic. The operations are NumPy's, in the same order as the plain
-expressions they replace (:func:`reference_block`), so the bits are the same.
+(allocated and paged in for every operation) cost more than the arithmetic.
+The operations are NumPy's, in the same order as the plain expressions they
+replace (:func:`reference_block`), so the bits are the same; the histogram
+counts are integers, exact whichever way they are counted.
+
+A fused Numba kernel (:mod:`suspension.stats_kernel`) gives the same bits in
+about half the time, but loading Numba costs about 90 MB of resident memory (its
+import and LLVM), which a 10^6-sample Monte Carlo cannot afford within 300 MB
+(measured: 352 MB against 253 MB, ``benchmarks/bench_engine.py``): the engine
+uses it only when Numba is loaded already.
 """
 
 from __future__ import annotations

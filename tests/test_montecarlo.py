@@ -210,3 +210,32 @@ def test_progress_bar_when_asked_and_quiet_otherwise(capsys):
     assert "Monte Carlo" in err and f"{2 * BLOCK}/{2 * BLOCK}" in err
     monte_carlo(model, FrequencyAnalysis(FREQS), 2 * BLOCK, seed=1)  # stderr is not a terminal
     assert capsys.readouterr().err == ""
+
+
+def test_the_result_adds_conv_and_nothing_else_of_the_run_length(monkeypatch):
+    """Statistics only: the result takes the run's samples and energies as they are
+    (no copies, at 10^6 samples the values alone are 128 MB) and adds conv(N), 8 bytes
+    per sample; what it computes besides (percentiles, the nominal response) does not
+    grow with N. NumPy's allocations, as tracemalloc sees them, while it is built."""
+    import tracemalloc
+
+    real = mc_module._finish
+    seen = {}
+
+    def finish(*args, **kwargs):
+        before = tracemalloc.get_traced_memory()[0]
+        tracemalloc.reset_peak()
+        result = real(*args, **kwargs)
+        seen["added"] = tracemalloc.get_traced_memory()[1] - before
+        return result
+
+    monkeypatch.setattr(mc_module, "_finish", finish)
+    n = 80 * BLOCK
+    tracemalloc.start()
+    try:
+        r = monte_carlo(ProbabilisticModel.paper(0.05),
+                        FrequencyAnalysis(np.geomspace(0.1, 30.0, 20)), n, seed=1)
+    finally:
+        tracemalloc.stop()
+    assert r.samples.shape == (n, 16) and r.energies.shape == r.conv.shape == (n,)
+    assert seen["added"] < 32 * n + 600_000
