@@ -76,11 +76,13 @@ def test_a_single_point_or_another_dtype_is_left_to_numpy():
 
 
 def test_the_engine_never_loads_numba_for_the_statistics():
-    """Loading Numba costs about 90 MB; the kernel is used only when it is loaded."""
+    """Loading Numba costs about 90 MB; the kernel is used only when it is loaded (a
+    transient study loads no compiled kernel; an FRF study loads Numba for the FRF
+    kernel, and then its statistics use it too)."""
     code = ("import sys, numpy as np, suspension as s\n"
             "from suspension import stats_kernel\n"
             "r = s.monte_carlo(s.ProbabilisticModel.paper(0.05), "
-            "s.FrequencyAnalysis(np.geomspace(0.5, 20, 30)), 300, seed=1)\n"
+            "s.TransientAnalysis(np.linspace(0, 1, 51)), 300, seed=1)\n"
             "before = ('numba' in sys.modules, stats_kernel.use())\n"
             "import numba\n"
             "print(before, stats_kernel.use(), stats_kernel.use(False))\n")
