@@ -88,7 +88,7 @@ Every table and key is optional; anything not given takes the paper's value::
     samples = 1000
     seed = 1            # integer in [0, 2**63 - 1]
     sampler = "mc"      # "mc", "lhs", "sobol"
-    batch_size = 1000
+    batch_size = 500    # samples per solver call (the result does not depend on it)
     keep_responses = false
     confidence = 0.95
     stop_rtol = 0.001
@@ -113,6 +113,7 @@ from suspension._generated import (PARAMETER_NAMES, ROAD_NAMES, SEAT_PARAMETER_N
                                    VARIANTS)
 from suspension.errors import ConfigError, SuspensionError
 from suspension.frf import OUTPUTS, PAPER_LOAD
+from suspension.montecarlo import DEFAULT_BATCH
 from suspension.parameters import Parameters
 from suspension.stochastic import PAPER_VARIABLES, SAMPLERS, SEED_MAX, ProbabilisticModel
 
@@ -175,7 +176,7 @@ class Scenario:
     samples: int = 1000
     seed: int = 1
     sampler: str = "mc"
-    batch_size: int = 1000
+    batch_size: int = DEFAULT_BATCH
     keep_responses: bool = False
     confidence: float = 0.95
     stop_rtol: float | None = None

@@ -27,7 +27,7 @@ SECTIONS = [
       "transient", "inputs", "nonlinear", "multibody"]),
     ("Uncertainty and the Monte Carlo engine",
      ["stochastic", "nonparametric", "analyses", "montecarlo", "mcresult", "statistics",
-      "distributed", "blocks", "checkpoint"]),
+      "stats_kernel", "distributed", "blocks", "checkpoint"]),
     ("Quantities and sensitivity", ["quantities", "sensitivity", "local_sensitivity"]),
     ("Ride, roads and robust design", ["road", "comfort", "ride", "ride_kernel", "design"]),
     ("Study, figures, scenarios, command line",
