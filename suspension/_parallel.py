@@ -11,6 +11,7 @@ compiled kernels take :func:`numba_threads`.
 
 from __future__ import annotations
 
+import contextlib
 import os
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
@@ -80,11 +81,8 @@ def for_chunks(fn: Callable[[slice], None], n: int, min_chunk: int = 1) -> None:
     """Call ``fn(slice)`` over contiguous chunks covering ``range(n)``, in threads."""
     global _POOL
     k = min(n_threads(), max(1, n // max(1, min_chunk)))
-    if k <= 1:
-        if configured_threads() == 1:  # told to use one thread: BLAS too
-            with _blas_single_thread():
-                fn(slice(0, n))
-        else:
+    if k <= 1:  # told to use one thread: BLAS too
+        with _blas_single_thread() if configured_threads() == 1 else contextlib.nullcontext():
             fn(slice(0, n))
         return
     if _POOL is None or _POOL._max_workers < k:  # type: ignore[attr-defined]

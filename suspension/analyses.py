@@ -20,7 +20,7 @@ import numpy as np
 
 from suspension._generated import DOF_NAMES, ROAD_NAMES, ROAD_RATE_NAMES, VARIANTS
 from suspension.errors import InputError
-from suspension.frf import OUTPUTS, PAPER_LOAD, check_frequencies, frf
+from suspension.frf import OUTPUTS, PAPER_LOAD, check_frequencies, frf, per_input_units
 from suspension.modal import modes
 from suspension.model import as_vector
 from suspension.parameters import DOF_UNITS, UNIT_OF, Parameters, real_array, show
@@ -370,9 +370,12 @@ class FrequencyAnalysis:
     @property
     def units(self) -> tuple[str, ...]:
         """Units of ``|H|`` per DOF, per unit of the input (N, or m of road)."""
-        per = "N" if self.road is None else ("m" if self.load is None else "input")
-        time = {"displacement": "", "velocity": "/s", "acceleration": "/s^2"}[self.output]
-        return tuple(f"{u}{time}/{per}" for u in dof_units(self.variant))
+        per = "N" if self.road is None else ("m" if self.load is None else None)
+        units = per_input_units(dof_units(self.variant), self.output, per)
+        if units is None:  # loads and a road at once: per unit of the input's scale
+            time = {"displacement": "", "velocity": "/s", "acceleration": "/s^2"}[self.output]
+            units = tuple(f"{u}{time}/input" for u in dof_units(self.variant))
+        return units
 
     def __post_init__(self) -> None:
         f = check_frequencies(self.freqs_hz)

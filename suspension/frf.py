@@ -191,8 +191,14 @@ def _input_unit(f0: np.ndarray, road: bool, params: Parameters) -> str | None:
     if road:
         return "m" if not np.any(f0) else None
     used = {name for name, on in zip(params.load_names, np.any(f0 != 0, axis=0)) if on}
-    kinds = {"N m" if name.startswith("M_") else "N" for name in used}
+    kinds = {unit_of_input(name) for name in used}
     return kinds.pop() if len(kinds) == 1 else None
+
+
+def unit_of_input(name: str) -> str:
+    """The unit of an input by name: m for a road elevation (``z0_..``), N m for a
+    moment (``M_..``), N for a force."""
+    return "m" if name.startswith("z0_") else ("N m" if name.startswith("M_") else "N")
 
 
 def per_input_units(dof_units: tuple[str, ...], output: str, input_unit: str | None
@@ -239,8 +245,7 @@ class FrequencyMatrix:
                 {"H_real": (dims, self.H.real, {"long_name": f"real part of the {what}", **note}),
                  "H_imag": (dims, self.H.imag, {"long_name": f"imaginary part of the {what}",
                                                 **note})})
-        input_units = ["m" if name.startswith("z0_") else ("N m" if name.startswith("M_") else "N")
-                       for name in self.input_names]
+        input_units = [unit_of_input(name) for name in self.input_names]
         return xr.Dataset(data, coords={"frequency": ("frequency", self.freqs_hz, {"units": "Hz"}),
                                         "dof": list(self.dof_names),
                                         "input": list(self.input_names),

@@ -382,7 +382,7 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
         static = static_state(params, elements, loads)
     zero = np.zeros((n, d))
     _, _, _, defl0, _ = model.terms(static, zero, inputs.at(t[0]))
-    model.static_strut = np.stack([np.broadcast_to(v, (n,)) for v in defl0[:4]], 1)
+    model.static_strut = _columns(defl0[:4], n)
     rtol, atol = float(rtol), float(atol)
     x_ref = np.concatenate([static, zero], axis=1)
     _check_start_outside_stops(model, x0, inputs)
@@ -512,7 +512,7 @@ def _check_start_outside_stops(model: _Model, x0: np.ndarray, inputs: _Inputs) -
         return
     d = model.d
     _, _, _, defl, _ = model.terms(x0[:, :d], x0[:, d:], inputs.at(inputs.t[0]))
-    travel = np.stack([np.broadcast_to(v, (model.n,)) for v in defl[:4]], 1) - model.static_strut
+    travel = _columns(defl[:4], model.n) - model.static_strut
     for clearance, sign, word in ((el.bump_clearance_m, 1.0, "bump"),
                                   (el.rebound_clearance_m, -1.0, "rebound")):
         if clearance is None:

@@ -218,9 +218,8 @@ def test_road_response_does_not_depend_on_the_chunking(monkeypatch):
     for a, b in ((whole.U, pieces.U), (whole.dU, pieces.dU), (whole.ddU, pieces.ddU)):
         np.testing.assert_array_equal(a, b)
     # and sample 7 alone is sample 7 of the batch (its own road)
-    one = tr.transient(p.take(7) if hasattr(p, "take") else p.replace(
-        **{k: v[7:8] for k, v in p.to_dict().items() if np.ndim(v)}), t, z0=z0[7:8])
-    np.testing.assert_allclose(one.U[0], whole.U[7], rtol=0, atol=1e-12 * np.abs(whole.U).max())
+    one = tr.transient(p.sample(7), t, z0=z0[7])
+    np.testing.assert_allclose(one.U, whole.U[7], rtol=0, atol=1e-12 * np.abs(whole.U).max())
 
 
 def test_road_response_memory_stays_near_its_output():
