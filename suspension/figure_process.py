@@ -1,12 +1,16 @@
 """Drawing figures in a second process, while the first one computes.
 
-Drawing a figure (``savefig`` as PNG and PDF) is pure-Python work under the GIL:
-a fifth of the paper study's time. :class:`FigureProcess` hands each finished
-figure, pickled, to a worker process (``python -m suspension.figure_process``,
+Building a figure (its layout measures every text) and drawing it (``savefig`` as
+PNG and PDF) is pure-Python work under the GIL: a fifth of the paper study's time.
+:class:`FigureProcess` hands each figure, pickled, to a worker process (``python -m suspension.figure_process``,
 started once; no ``multiprocessing``, so a user's script needs no ``__main__``
 guard) and gets the files' bytes back; the caller writes them where and how it
 writes any file. Requests and replies are pickles on the worker's stdin and
 stdout, read back by a thread so that neither side can block the other.
+
+A request is either a finished figure or a *recipe*: a picklable callable that
+builds one (``functools.partial(plots.frf_band, result, ...)``), so that the worker
+builds it too and the caller never spends time on matplotlib.
 
 >>> import matplotlib
 >>> matplotlib.use("Agg")
@@ -18,6 +22,16 @@ stdout, read back by a thread so that neither side can block the other.
 ...     (stem, files), = fp.results(wait=True)
 >>> stem, sorted(files), files["png"][:4]
 ('line', ['pdf', 'png'], b'\\x89PNG')
+>>> import functools
+>>> import numpy as np
+>>> from suspension import plots
+>>> recipe = functools.partial(plots.convergence, {"run": np.array([1.0, 0.9, 0.95])},
+...                            {"run": "conv(N) (m)"})
+>>> with FigureProcess() as fp:
+...     fp.submit("conv", recipe, {"dpi": 50})
+...     (stem, files), = fp.results(wait=True)
+>>> stem, files["pdf"][:4]
+('conv', b'%PDF')
 """
 
 from __future__ import annotations
@@ -79,7 +93,8 @@ class FigureProcess:
             self.replies.put((None, None, repr(exc)))
 
     def submit(self, stem: str, fig, options: dict[str, Any]) -> None:
-        """Queue ``fig`` (pickled now: later changes to it are not drawn)."""
+        """Queue ``fig``, a figure or a recipe building one (pickled now: later
+        changes to it are not drawn)."""
         data = pickle.dumps(fig)
         self.sent[stem] = (data, options)
         self.outstanding += 1
@@ -134,10 +149,12 @@ class FigureProcess:
 
 
 def draw(data: bytes, options: dict[str, Any]) -> dict[str, bytes]:
-    """A pickled figure drawn in every format: ``{format: bytes}``."""
+    """A pickled figure (or recipe) drawn in every format: ``{format: bytes}``."""
     import matplotlib.pyplot as plt
 
     fig = pickle.loads(data)
+    if callable(fig):  # a recipe: build the figure here
+        fig = fig()
     files = {}
     try:
         for ext in FORMATS:

@@ -10,6 +10,8 @@ keeps the files it finished, listed in the manifest as the package's.
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import os
 import pickle
 import time
@@ -163,19 +165,35 @@ def run_paper_study(out: str | os.PathLike = "paper-study", n_samples: int = 100
                         matching_reading=summary, files=files)
 
 
-def _figure(target: OutputDirectory, fig, stem: str) -> None:
-    """Save ``fig`` as ``stem``.png and .pdf in the study directory, atomically: drawn
-    by the study's figure process (:class:`_FigureSaver`) while the computation goes
-    on, or here when there is none."""
+def _figure(target: OutputDirectory, stem: str, plot, *args, **kwargs) -> None:
+    """Save ``plot(*args, **kwargs)`` as ``stem``.png and .pdf in the study directory,
+    atomically: built and drawn by the study's figure process (:class:`_FigureSaver`)
+    while the computation goes on, or here when there is none (or the arguments
+    cannot be pickled)."""
     saver = _SAVERS.get(id(target))
+    if saver is not None and saver.submit(
+            functools.partial(plot, *_for_plot(args), **_for_plot(kwargs)), stem):
+        return
+    fig = plot(*args, **kwargs)
     try:
-        if saver is not None and saver.submit(fig, stem):
-            return
         for ext in ("png", "pdf"):
             target.write(f"figures/{stem}.{ext}", lambda tmp, ext=ext: fig.savefig(
                 tmp, format=ext, **FIGURE_OPTIONS))
     finally:
         plots._pyplot().close(fig)
+
+
+def _for_plot(value):
+    """``value`` with the Monte Carlo results in it (also inside tuples, lists and
+    dicts) stripped of their per-sample responses: no figure of the study draws them,
+    and they are most of what would be pickled to the figure process."""
+    if isinstance(value, MonteCarloResult):
+        return dataclasses.replace(value, responses=None, raw=None)
+    if isinstance(value, dict):
+        return {k: _for_plot(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return type(value)(_for_plot(v) for v in value)
+    return value
 
 
 #: How every figure is saved.
@@ -185,12 +203,12 @@ _SAVERS: dict[int, _FigureSaver] = {}
 
 
 class _FigureSaver:
-    """Draws the study's figures in a second process
-    (:class:`suspension.figure_process.FigureProcess`: drawing them is a fifth of the
-    study's time and needs nothing computed after them) and writes each one's files,
-    atomically, from this process as soon as they are drawn. A figure that cannot
-    be pickled, or that the worker cannot draw, is drawn here; on an interruption
-    the figures not drawn yet are abandoned with the run."""
+    """Builds and draws the study's figures in a second process
+    (:class:`suspension.figure_process.FigureProcess`: figures are a fifth of the
+    study's time and need nothing computed after them) and writes each one's files,
+    atomically, from this process as soon as they are drawn. A figure whose recipe
+    cannot be pickled, or that the worker cannot draw, is drawn here; on an
+    interruption the figures not drawn yet are abandoned with the run."""
 
     def __init__(self, target: OutputDirectory) -> None:
         from suspension.figure_process import FigureProcess
@@ -198,9 +216,9 @@ class _FigureSaver:
         self.target = target
         self.process = FigureProcess()
 
-    def submit(self, fig, stem: str) -> bool:
+    def submit(self, recipe, stem: str) -> bool:
         try:
-            self.process.submit(stem, fig, FIGURE_OPTIONS)
+            self.process.submit(stem, recipe, FIGURE_OPTIONS)
         except (pickle.PicklingError, TypeError, AttributeError):  # drawn here instead
             return False
         self.drain(wait=False)
@@ -321,7 +339,7 @@ def _fig2_section(ctx: _Study) -> list[str]:
         theirs = None
     lines += ["## Fig. 2: release from U(0) = 0 against an independent multibody model", ""]
     if theirs is not None:
-        _figure(target, plots.transient_comparison(t, ours.U, theirs), "fig2_multibody")
+        _figure(target, "fig2_multibody", plots.transient_comparison, t, ours.U, theirs)
         peak = np.abs(ours.U).max(axis=0)
         diff = np.abs(ours.U - theirs).max(axis=0)
         lines += ["Tire damping zero, 5 s, output every 1 ms. The multibody model (Exudyn: "
@@ -379,13 +397,12 @@ def _convergence_section(ctx: _Study) -> list[str]:
     target, n = ctx.target, ctx.n
     r5, rt, base = (ctx.results[k] for k in ("r5", "rt", "base"))
     lines: list[str] = []
-    _figure(target, plots.convergence(
-        {"transient release, delta = 0.05": rt.conv, "FRF, delta = 0.05": r5.conv},
-        {"transient release, delta = 0.05": "conv(N) (m s^0.5)",
-         "FRF, delta = 0.05": "conv(N) (m Hz^0.5 / N)"}), "fig3_convergence")
-    _figure(target, plots.parameter_histograms(r5.samples, r5.variables, base,
-                                               ["K_dd", "Kn_dd", "Rn_dd", "R_dd"]),
-            "fig4_histograms")
+    _figure(target, "fig3_convergence", plots.convergence,
+            {"transient release, delta = 0.05": rt.conv, "FRF, delta = 0.05": r5.conv},
+            {"transient release, delta = 0.05": "conv(N) (m s^0.5)",
+             "FRF, delta = 0.05": "conv(N) (m Hz^0.5 / N)"})
+    _figure(target, "fig4_histograms", plots.parameter_histograms, r5.samples, r5.variables,
+            base, ["K_dd", "Kn_dd", "Rn_dd", "R_dd"])
 
     def settle(conv):
         half = conv[conv.size // 2:]
@@ -411,19 +428,18 @@ def _frf_sections(ctx: _Study) -> list[str]:
     lines: list[str] = []
     # one scale for Figs. 5-8, so that 7-8 read against 5-6, whose band they show too
     ylim = plots.frf_limits([r5, *high.values()])
-    _figure(target, plots.frf_band(r5, ["u_dd", "u_di"],
-                                   "Fig. 5: front wheels, delta = 0.05, unit forces on the "
-                                   "right front and right rear masses", ylim=ylim),
-            "fig5_frf_front")
-    _figure(target, plots.frf_band(r5, ["u_ss"], "Fig. 6: plate heave, delta = 0.05",
-                                   ylim=ylim), "fig6_frf_plate")
+    _figure(target, "fig5_frf_front", plots.frf_band, r5, ["u_dd", "u_di"],
+            "Fig. 5: front wheels, delta = 0.05, unit forces on the right front and right "
+            "rear masses", ylim=ylim)
+    _figure(target, "fig6_frf_plate", plots.frf_band, r5, ["u_ss"],
+            "Fig. 6: plate heave, delta = 0.05", ylim=ylim)
     same = dict(reference=r5, reference_label="delta = 0.05 (Figs. 5-6)", ylim=ylim)
     for k, (label, r) in enumerate(high.items()):
         tag = "ab"[k]
-        _figure(target, plots.frf_band(r, ["u_dd"], f"Fig. 7{tag}: right front wheel, delta = "
-                                       f"1/sqrt(3) on {label}", **same), f"fig7{tag}_frf_front")
-        _figure(target, plots.frf_band(r, ["u_ss"], f"Fig. 8{tag}: plate heave, delta = "
-                                       f"1/sqrt(3) on {label}", **same), f"fig8{tag}_frf_plate")
+        _figure(target, f"fig7{tag}_frf_front", plots.frf_band, r, ["u_dd"],
+                f"Fig. 7{tag}: right front wheel, delta = 1/sqrt(3) on {label}", **same)
+        _figure(target, f"fig8{tag}_frf_plate", plots.frf_band, r, ["u_ss"],
+                f"Fig. 8{tag}: plate heave, delta = 1/sqrt(3) on {label}", **same)
 
     lines += ["## Figs. 5-6: FRFs, delta = 0.05 on all 16 variables", "",
               "Unit forces on the right front and right rear masses (the paper's load case); "
@@ -505,9 +521,9 @@ def _sensitivity_section(target: OutputDirectory, seed: int,
     r = sobol_indices(model, q, n_base=n_base, seed=seed, bootstrap=200, progress=progress)
 
     _netcdf(target, r.to_xarray(), "sobol_indices.nc")
-    _figure(target, plots.sobol_bars(r, SENSITIVITY_QUANTITIES), "sensitivity_bars")
-    _figure(target, plots.sobol_vs_frequency(r, ["frf:u_dd", "frf:u_ss"]),
-            "sensitivity_vs_frequency")
+    _figure(target, "sensitivity_bars", plots.sobol_bars, r, SENSITIVITY_QUANTITIES)
+    _figure(target, "sensitivity_vs_frequency", plots.sobol_vs_frequency, r,
+            ["frf:u_dd", "frf:u_ss"])
     loc = local_sensitivity(Parameters.paper(), ["peak:u_dd", "peak:u_ss", "frequency:1",
                                                  "peak_frequency:u_ss"])
     lines = ["## Which parameters are risky? Sensitivity analysis (beyond the paper)", "",
@@ -577,7 +593,7 @@ def _ride_section(target: OutputDirectory, n: int, seed: int, progress) -> list[
     r = monte_carlo(base, ride, n, seed, keep_responses=True, progress=progress)
     _netcdf(target, r.to_xarray(), "ride_delta_0.05.nc")
     nominal = dict(zip(r.components, r.nominal[0]))
-    _figure(target, plots.ride_measures(ride, nominal, r), "ride_measures")
+    _figure(target, "ride_measures", plots.ride_measures, ride, nominal, r)
     lines = ["## Ride: comfort, road holding and suspension travel (beyond the paper)", "",
              f"The platform driving at {RIDE_SPEED_MPS:g} m/s over an ISO 8608 class "
              f"{RIDE_ROAD} road (left and right tracks independent, the rear wheels on the "
@@ -641,7 +657,7 @@ def _ride_section(target: OutputDirectory, n: int, seed: int, progress) -> list[
                "road_class": RIDE_ROAD, "speed_mps": RIDE_SPEED_MPS,
                "samples_per_design": n, "seed": seed}),
             "ride_tradeoff.nc")
-    _figure(target, plots.ride_tradeoff(sweep, stats), "ride_tradeoff")
+    _figure(target, "ride_tradeoff", plots.ride_tradeoff, sweep, stats)
     aw, tl = stats["a_w"], stats["tire_load_td"]
     best_comfort = int(np.argmin(aw["high"]))
     best_holding = int(np.argmin(tl["high"]))
@@ -687,9 +703,9 @@ def _bar_and_seat_section(ctx: _Study) -> list[str]:
         frfs[label] = monte_carlo(model, freq, n, seed, progress=progress)
         modal[label] = monte_carlo(model, ModalAnalysis(), n, seed, keep_responses=True,
                                    progress=progress)
-    _figure(target, plots.band_overlay(frfs, "phi_xx", "Plate roll under the paper's load "
-                                       "(right side), delta = 0.05: with and without a front "
-                                       "anti-roll bar"), "antiroll_roll_frf")
+    _figure(target, "antiroll_roll_frf", plots.band_overlay, frfs, "phi_xx",
+            "Plate roll under the paper's load (right side), delta = 0.05: with and "
+            "without a front anti-roll bar")
     import xarray as xr
 
     labels = list(designs)
@@ -886,14 +902,14 @@ def _nonlinear_section(ctx: _Study) -> list[str]:
         k = int(np.flatnonzero(fine_gap >= 0.01)[0])
         bracket = (fine[k - 1], fine[k])
     labels = list(cases)
-    _figure(target, plots.linearity_sweep([
+    _figure(target, "nonlinear_threshold", plots.linearity_sweep, [
         {"title": "Release from static, roll A and pitch A/2", "xlabel": "A (rad)",
          "curves": {lab: (angles, release[lab]) for lab in labels}, "thresholds": thresholds},
         {"title": f"Half-cosine bump under the left wheels, {BUMP_LENGTH_M:g} m long, "
                   f"{BUMP_SPEED_MPS:g} m/s", "xlabel": "bump height (m)",
          "curves": {"paper's platform, lift-off and bump stops": (heights, bump)},
          "thresholds": {"paper's platform, lift-off and bump stops": bump_threshold}},
-    ]), "nonlinear_threshold")
+    ])
     gap = ("max over time and DOFs of |nonlinear - linear| (motions about each model's "
            "static state) / peak of the nonlinear motion")
     _netcdf(target, xr.Dataset(
@@ -992,9 +1008,9 @@ def _nonparametric_section(ctx: _Study) -> list[str]:
     _netcdf(target, rn.to_xarray(), "frf_nonparametric.nc")
     both = {"parametric (Gamma, delta = 0.05 on V1-V16)": r5,
             f"nonparametric (SE+, delta_K = {delta_K:.3f})": rn}
-    _figure(target, plots.band_overlay(both, ["u_dd", "u_ss"], "Parametric against "
-                                       "nonparametric uncertainty, the same band at the heave "
-                                       f"peak ({f_peak:.2f} Hz)"), "nonparametric_frf")
+    _figure(target, "nonparametric_frf", plots.band_overlay, both, ["u_dd", "u_ss"],
+            "Parametric against nonparametric uncertainty, the same band at the heave "
+            f"peak ({f_peak:.2f} Hz)")
     kd = r5.components.index("u_dd")
     i_hop = int(np.argmax(np.where((r5.points > 7.0) & (r5.points < 15.0), r5.nominal[:, kd],
                                    0.0)))

@@ -38,6 +38,58 @@ def test_worker_draws_what_we_would_draw():
         plt.close(fig)
 
 
+def test_a_recipe_is_built_by_the_worker_into_the_same_files(monkeypatch):
+    import functools
+    import io
+
+    import suspension.figure_process as fpm
+    from suspension import plots
+
+    curves = {"run": np.array([1.0, 0.9, 0.95, 0.97])}
+    recipe = functools.partial(plots.convergence, curves, {"run": "conv(N) (m)"})
+
+    def not_here(*args):
+        raise AssertionError("drawn by the caller, not by the worker")
+
+    with FigureProcess() as fp:
+        monkeypatch.setattr(fpm, "draw", not_here)  # the worker's own draw is untouched
+        fp.submit("recipe", recipe, {"dpi": 40})
+        ((stem, files),) = fp.results(wait=True)
+    monkeypatch.undo()
+    here = plots.convergence(curves, {"run": "conv(N) (m)"})
+    buf = io.BytesIO()
+    here.savefig(buf, format="png", dpi=40)
+    plt.close(here)
+    assert stem == "recipe"
+    assert files["png"] == buf.getvalue()
+
+
+def test_the_study_sends_recipes_without_the_per_sample_responses(monkeypatch):
+    import suspension as s
+    from suspension import study
+
+    r = s.monte_carlo(s.ProbabilisticModel.paper(0.05), s.FrequencyAnalysis([1.0, 2.0]), 8,
+                      seed=1, keep_responses=True, progress=False)
+    assert r.responses is not None
+    sent = []
+
+    class Saver:
+        def submit(self, recipe, stem):
+            sent.append((stem, recipe))
+            return True
+
+    monkeypatch.setitem(study._SAVERS, id("target"), Saver())
+    study._figure("target", "band", study.plots.frf_band, r, ["u_dd"], "title",
+                  reference={"a": [r]})
+    ((stem, recipe),) = sent
+    assert stem == "band" and recipe.func is study.plots.frf_band
+    light, = recipe.args[:1]
+    assert light.responses is None and light.raw is None
+    assert np.array_equal(light.band_high, r.band_high)
+    assert recipe.keywords["reference"]["a"][0].responses is None
+    assert r.responses is not None  # the caller's result is untouched
+
+
 def test_a_dead_worker_leaves_nothing_undrawn():
     fp = FigureProcess()
     fp.proc.kill()

@@ -51,7 +51,8 @@ def test_the_studys_sobol_bar_chart_shows_every_scalar_quantity(monkeypatch):
     import suspension.sensitivity as sensitivity
 
     figures, results = {}, []
-    monkeypatch.setattr(study, "_figure", lambda target, fig, stem: figures.update({stem: fig}))
+    monkeypatch.setattr(study, "_figure", lambda target, stem, plot, *a, **k:
+                        figures.update({stem: plot(*a, **k)}))
     monkeypatch.setattr(study, "_netcdf", lambda target, ds, name: None)
     real = sensitivity.sobol_indices
 
@@ -135,7 +136,8 @@ def frf_studies():
 def test_figs_7_8_share_the_axes_of_figs_5_6_and_show_their_band(monkeypatch, frf_studies):
     r5, high = frf_studies
     figures = {}
-    monkeypatch.setattr(study, "_figure", lambda target, fig, stem: figures.update({stem: fig}))
+    monkeypatch.setattr(study, "_figure", lambda target, stem, plot, *a, **k:
+                        figures.update({stem: plot(*a, **k)}))
     ctx = study._Study(target=None, n=40, seed=1, progress=False, log=lambda *a: None,
                        results={"r5": r5, "high": high})
     study._frf_sections(ctx)
