@@ -16,6 +16,8 @@ repeats of engine / bare - 1.
 Memory: one fresh process per sample count runs the same Monte Carlo (no warm-up)
 and reports its peak resident set (``ru_maxrss``) and its time; the growth per
 sample is the difference of the two peaks over the difference of the counts.
+The rows "without samples" run with ``keep_samples=False`` (this tree only): the
+statistics alone, the sampled values regenerable from the seed.
 ``--output`` adds the same runs with an output file (checkpoints every 30 s and the
 final NetCDF write).
 
@@ -93,7 +95,8 @@ def _timing(samples: int, freqs: int, batch_size: int | None,
     return out
 
 
-def _memory(samples: int, freqs: int, batch_size: int | None, output: bool) -> dict:
+def _memory(samples: int, freqs: int, batch_size: int | None, output: bool,
+            keep_samples: bool = True) -> dict:
     import resource
     import time
 
@@ -108,7 +111,8 @@ def _memory(samples: int, freqs: int, batch_size: int | None, output: bool) -> d
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         r = s.monte_carlo(model, analysis, samples, seed=1, batch_size=batch_size,
-                          output=Path(tmp) / "run.nc" if output else None)
+                          output=Path(tmp) / "run.nc" if output else None,
+                          **({} if keep_samples else {"keep_samples": False}))
         elapsed = time.perf_counter() - t0
     assert r.n_samples == samples and r.responses is None
     return {"peak_bytes": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024,
@@ -188,16 +192,21 @@ def main() -> None:
     counts = [int(c) for c in a.memory.split(",") if c.strip()]
     if len(counts) != 2:
         return
+    rows_of = dict(trees)
+    for name, (tree, numba) in trees.items():
+        if tree == HERE:
+            rows_of[f"{name}, without samples"] = (tree, numba)
     for output in (False, True) if a.output else (False,):
         what = "with an output file" if output else "no output file"
         print(f"Peak memory (fresh process, ru_maxrss), {what}:")
-        for name, (tree, numba) in trees.items():
+        for name, (tree, numba) in rows_of.items():
+            extra = {"keep_samples": False} if name.endswith("without samples") else {}
             got = [_run(tree, "memory", numba, samples=n, freqs=a.freqs,
-                        batch_size=a.batch_size, output=output) for n in counts]
+                        batch_size=a.batch_size, output=output, **extra) for n in counts]
             growth = (got[1]["peak_bytes"] - got[0]["peak_bytes"]) / (counts[1] - counts[0])
             rows = ", ".join(f"{n} samples {_mb(g['peak_bytes'])} in {g['seconds']:.1f} s"
                              for n, g in zip(counts, got))
-            print(f"  {name:23s} batches of {got[0]['batch_size']}: {rows}; growth "
+            print(f"  {name:40s} batches of {got[0]['batch_size']}: {rows}; growth "
                   f"{growth:.0f} bytes/sample")
 
 

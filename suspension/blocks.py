@@ -49,6 +49,9 @@ class RunSpec:
     keep: bool
     lo: np.ndarray | None = None
     hi: np.ndarray | None = None
+    #: Whether the run keeps the sampled values (a statistics-only run need not:
+    #: they are regenerated exactly by ``model.sample_values``).
+    keep_samples: bool = True
 
 
 def evaluate(spec: RunSpec, first: int, last: int):

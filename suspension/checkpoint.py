@@ -55,6 +55,8 @@ def fingerprint(spec: RunSpec, stop_rtol: float | None = None) -> str:
         "kind": spec.analysis.kind, "points_sha256": points_digest(spec.analysis),
         "components": list(spec.analysis.components),
         "stop_rtol": None if stop_rtol is None else float(stop_rtol),
+        # absent when the samples are kept (the default), so earlier fingerprints match
+        **({} if spec.keep_samples else {"keep_samples": False}),
         # the matrices' dispersions of a nonparametric model (absent otherwise, so the
         # parametric checkpoints keep their fingerprints)
         **({"nonparametric": spec.model.settings()} if hasattr(spec.model, "settings") else {}),
@@ -99,7 +101,7 @@ class RunState:
 
     n_total: int
     energies: np.ndarray
-    values: np.ndarray
+    values: np.ndarray | None  # None: the run does not keep its samples
     stats: StreamingStats | None = None
     responses: list = field(default_factory=list)
     raw: list = field(default_factory=list)
@@ -112,14 +114,16 @@ class RunState:
     digests: list = field(default_factory=list)  # SHA-256 of each block in the spool
 
     @classmethod
-    def empty(cls, n_total: int, d: int) -> RunState:
-        return cls(n_total, np.empty(n_total), np.empty((n_total, d)))
+    def empty(cls, n_total: int, d: int, keep_samples: bool = True) -> RunState:
+        return cls(n_total, np.empty(n_total), np.empty((n_total, d)) if keep_samples else None)
 
     def grown(self, n_total: int) -> RunState:
         """The same state in arrays sized for ``n_total`` samples (extension)."""
-        bigger = RunState.empty(n_total, self.values.shape[1])
+        kept = self.values is not None
+        bigger = RunState.empty(n_total, self.values.shape[1] if kept else 0, kept)
         bigger.energies[:self.n_done] = self.energies[:self.n_done]
-        bigger.values[:self.n_done] = self.values[:self.n_done]
+        if kept:
+            bigger.values[:self.n_done] = self.values[:self.n_done]
         for name in ("stats", "responses", "raw", "blocks_done", "n_done", "lo", "hi",
                      "energy_sum", "spool", "digests"):
             setattr(bigger, name, getattr(self, name))
@@ -153,7 +157,8 @@ class RunState:
         b = block.energies.size
         self.energies[self.n_done:self.n_done + b] = block.energies
         self.energy_sum += float(block.energies.sum())
-        self.values[self.n_done:self.n_done + b] = block.values
+        if self.values is not None:
+            self.values[self.n_done:self.n_done + b] = block.values
         # the running histogram is the state's own: counts are added into it in place
         self.stats = (block.stats if self.stats is None
                       else self.stats.merge(block.stats, in_place=True))
@@ -204,7 +209,8 @@ class RunState:
             units=tuple(a.units),
             # the state's arrays themselves, not copies: at 10^6 samples a copy of
             # the values alone is 128 MB (the state is not used after its result)
-            variables=spec.model.variables, samples=self.values[:n],
+            variables=spec.model.variables,
+            samples=None if self.values is None else self.values[:n],
             mean=s.mean, std=s.std, min=s.min, max=s.max,
             percentile_levels=levels, percentiles=pct, percentile_method=method,
             confidence=confidence, band_low=low, band_high=high,
@@ -216,7 +222,8 @@ class RunState:
     # -- checkpoints ------------------------------------------------------
     def _arrays(self) -> dict[str, np.ndarray]:
         s = self.stats
-        arrays = {"energies": self.energies[:self.n_done], "values": self.values[:self.n_done],
+        arrays = {"energies": self.energies[:self.n_done],
+                  **({} if self.values is None else {"values": self.values[:self.n_done]}),
                   "mean": s.mean, "m2": s.m2, "min": s.min, "max": s.max,
                   "lo": self.lo, "hi": self.hi}
         if s.hist is not None:
@@ -325,7 +332,8 @@ class RunState:
             if "hist" in ds:
                 arrays["hist"] = ds["hist"].values
             arrays["energies"] = src[names["energies"]].values
-            arrays["values"] = src[names["values"]].values
+            if names["values"] in src:  # absent: a run that does not keep its samples
+                arrays["values"] = src[names["values"]].values
             held = {}  # responses checked block by block against their digests instead
             if names["responses"] in src:
                 held["responses"] = src[names["responses"]].values
@@ -342,11 +350,13 @@ class RunState:
         if not ok:
             raise refuse("fails its checksum (its bytes changed after it was written)")
         spec = json.loads(fingerprint)
-        state = cls.empty(int(spec["n_total"]), arrays["values"].shape[1])
+        kept = "values" in arrays
+        state = cls.empty(int(spec["n_total"]), arrays["values"].shape[1] if kept else 0, kept)
         state.energies[:n_done] = arrays["energies"]
         for b0 in range(0, n_done, BLOCK):  # block by block, as the run summed them
             state.energy_sum += float(state.energies[b0:min(b0 + BLOCK, n_done)].sum())
-        state.values[:n_done] = arrays["values"]
+        if kept:
+            state.values[:n_done] = arrays["values"]
         state.stats = StreamingStats(
             meta["count"], arrays["mean"], arrays["m2"], arrays["min"], arrays["max"],
             arrays.get("hist"), arrays["lo"], arrays["hi"])

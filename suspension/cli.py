@@ -298,8 +298,8 @@ def _cmd_mc(args: argparse.Namespace) -> int:
     out = _outputs(args)
     r = suspension.monte_carlo(
         model, analysis, sc.samples, sc.seed, sampler=sc.sampler, batch_size=sc.batch_size,
-        backend=sc.backend, keep_responses=sc.keep_responses, confidence=sc.confidence,
-        stop_rtol=sc.stop_rtol, output=out, resume=args.resume,
+        backend=sc.backend, keep_responses=sc.keep_responses, keep_samples=sc.keep_samples,
+        confidence=sc.confidence, stop_rtol=sc.stop_rtol, output=out, resume=args.resume,
         progress=False if args.no_progress else None, scheduler=args.scheduler,
         address=args.address, n_workers=args.workers, overwrite=args.overwrite,
         checkpoint_s=args.checkpoint_s,

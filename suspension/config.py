@@ -90,6 +90,7 @@ Every table and key is optional; anything not given takes the paper's value::
     sampler = "mc"      # "mc", "lhs", "sobol"
     batch_size = 500    # samples per solver call (the result does not depend on it)
     keep_responses = false
+    keep_samples = true # false: statistics only (the samples regenerate from the seed)
     confidence = 0.95
     stop_rtol = 0.001
     backend = "numpy"
@@ -134,7 +135,8 @@ _SCHEMA: dict[str, dict[str, tuple]] = {
     "frequency": {"f_min_hz": (_NUMBER,), "f_max_hz": (_NUMBER,), "n": (int,),
                   "spacing": (str,), "output": (str,), "conv_band_hz": (list,)},
     "monte_carlo": {"analysis": (str,), "samples": (int,), "seed": (int,), "sampler": (str,),
-                    "batch_size": (int,), "keep_responses": (bool,), "confidence": (_NUMBER,),
+                    "batch_size": (int,), "keep_responses": (bool,), "keep_samples": (bool,),
+                    "confidence": (_NUMBER,),
                     "stop_rtol": (_NUMBER,), "backend": (str,)},
     "initial": {"U0": (str, list), "dU0": (list,)},
     "comfort": {"road_class": (str,), "speed_mps": (_NUMBER,), "seat_xy_m": (list,),
@@ -178,6 +180,7 @@ class Scenario:
     sampler: str = "mc"
     batch_size: int = DEFAULT_BATCH
     keep_responses: bool = False
+    keep_samples: bool = True
     confidence: float = 0.95
     stop_rtol: float | None = None
     backend: str = "numpy"

@@ -31,8 +31,10 @@ class MonteCarloResult:
         The unit of each component (of its response; FRFs: per unit input).
     variables : tuple of str (d)
         The uncertain parameters, in the paper's order V1..V16 first.
-    samples : ndarray (N, d)
-        The sampled parameter values.
+    samples : ndarray (N, d) or None
+        The sampled parameter values; None for a run with ``keep_samples=False``
+        (``ProbabilisticModel.sample_values(0, N, seed, sampler)`` regenerates
+        them bit for bit, from the seed and sampler in ``attrs``).
     mean, std, min, max : ndarray (P, C)
         Sample mean, unbiased standard deviation and envelope of the response
         (``|H|`` for FRF studies).
@@ -65,7 +67,7 @@ class MonteCarloResult:
     component_dim: str
     components: tuple[str, ...]
     variables: tuple[str, ...]
-    samples: np.ndarray
+    samples: np.ndarray | None
     mean: np.ndarray
     std: np.ndarray
     min: np.ndarray
@@ -107,8 +109,9 @@ class MonteCarloResult:
             "percentiles": (("percentile", P, C), self.percentiles, meta["percentiles"]),
             "conv": (("N",), self.conv, meta["conv"]),
             "energy": (("sample",), self.energies, meta["energy"]),
-            "samples": (("sample", "parameter"), self.samples, meta["samples"]),
         }
+        if self.samples is not None:
+            data["samples"] = (("sample", "parameter"), self.samples, meta["samples"])
         if responses and self.responses is not None:
             data["response"] = (("sample", P, C), self.responses, meta["response"])
         if responses and self.raw is not None:
@@ -187,7 +190,7 @@ class MonteCarloResult:
             components=tuple(str(c) for c in ds[C].values),
             units=tuple(str(u) for u in ds["component_units"].values) if "component_units" in ds.coords else (),
             variables=tuple(str(v) for v in ds["parameter"].values),
-            samples=ds["samples"].values, mean=ds["mean"].values, std=ds["std"].values,
+            samples=ds["samples"].values if "samples" in ds else None, mean=ds["mean"].values, std=ds["std"].values,
             min=ds["min"].values, max=ds["max"].values,
             percentile_levels=ds["percentile"].values, percentiles=ds["percentiles"].values,
             percentile_method=method, confidence=confidence,

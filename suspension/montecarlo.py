@@ -106,6 +106,7 @@ def monte_carlo(
     batch_size: int = DEFAULT_BATCH,
     backend: str = "numpy",
     keep_responses: bool = False,
+    keep_samples: bool = True,
     confidence: float = 0.95,
     percentiles: Sequence[float] = DEFAULT_PERCENTILES,
     bins: int = 256,
@@ -144,6 +145,14 @@ def monte_carlo(
         Which generated model evaluates M, R, K and F.
     keep_responses : bool
         Keep every response (and compute exact percentiles).
+    keep_samples : bool
+        Keep the sampled parameter values (``result.samples``, ``N x d`` floats:
+        128 MB at 10^6 samples). With False the result's ``samples`` is None and
+        its file holds none: a statistics-only run then grows by 16 bytes per
+        sample (the energies and conv(N)). The values are not lost: sample ``i``
+        depends only on the seed, the sampler and ``i``, so
+        ``model.sample_values(0, result.n_samples, seed, sampler)`` gives them
+        back bit for bit.
     confidence : float
         Level of the central band, in (0, 1); default 0.95.
     percentiles : sequence of float
@@ -215,18 +224,19 @@ def monte_carlo(
     spec, levels, confidence, per_batch = _check_run(
         model, analysis, n_samples, seed, sampler, batch_size, backend, keep_responses,
         confidence, percentiles, bins, stop_rtol, resume, output, checkpoint_s, scheduler,
-        address, n_workers)
+        address, n_workers, keep_samples)
     n_total = spec.n_total
     if memory_limit_bytes is not None:
         integer("memory_limit_bytes", memory_limit_bytes, 1)
     check_memory(model, analysis, n_total, batch_size, spec.keep, to_disk=output is not None,
-                 memory_limit_bytes=memory_limit_bytes)
+                 memory_limit_bytes=memory_limit_bytes, keep_samples=spec.keep_samples)
     run = dict(stop_rtol=stop_rtol, checkpoint_s=float(checkpoint_s), progress=progress,
                scheduler=scheduler, address=address, n_workers=n_workers,
                per_batch=per_batch, say=say)
     t_start = time.perf_counter()
     if output is None:
-        state = _execute(spec, RunState.empty(n_total, len(model.variables)), None, "", **run)
+        state = _execute(spec, RunState.empty(n_total, len(model.variables), spec.keep_samples),
+                         None, "", **run)
         return _finish(spec, state, levels, confidence, t_start, run, resumed_from=0)
 
     output = check_output_file(output, overwrite=overwrite)
@@ -280,7 +290,7 @@ def monte_carlo(
 
 def _check_run(model, analysis, n_samples, seed, sampler, batch_size, backend, keep_responses,
                confidence, percentiles, bins, stop_rtol, resume, output, checkpoint_s,
-               scheduler, address, n_workers):
+               scheduler, address, n_workers, keep_samples=True):
     """Validate every argument of :func:`monte_carlo`; nothing is computed here."""
     if not isinstance(model, ProbabilisticModel):
         raise TypeError(f"model is a {type(model).__name__}; it must be a ProbabilisticModel")
@@ -294,6 +304,8 @@ def _check_run(model, analysis, n_samples, seed, sampler, batch_size, backend, k
     bins = integer("bins", bins, 1)
     if not isinstance(keep_responses, (bool, np.bool_)):
         raise InputError(f"keep_responses is {keep_responses!r}; it must be True or False")
+    if not isinstance(keep_samples, (bool, np.bool_)):
+        raise InputError(f"keep_samples is {keep_samples!r}; it must be True or False")
     confidence = real("confidence", confidence, "in (0, 1)", lambda v: 0.0 < v < 1.0)
     levels = _levels(percentiles, confidence)
     if stop_rtol is not None:
@@ -315,7 +327,8 @@ def _check_run(model, analysis, n_samples, seed, sampler, batch_size, backend, k
         integer("n_workers", n_workers, 1)
     if resume and output is None:
         raise InputError("resume=True needs output, the file whose checkpoint to resume")
-    spec = RunSpec(model, analysis, seed, sampler, n_total, backend, bins, bool(keep_responses))
+    spec = RunSpec(model, analysis, seed, sampler, n_total, backend, bins, bool(keep_responses),
+                   keep_samples=bool(keep_samples))
     return spec, levels, confidence, max(1, batch_size // BLOCK)
 
 
@@ -328,7 +341,7 @@ def _memory_estimate(spec: RunSpec, per_batch: int, to_disk: bool) -> int:
     pc = len(a.points) * len(a.components) * 8
     n = spec.n_total
     b = min(per_batch * BLOCK, n)
-    total = 2 * n * (len(spec.model.variables) + 1) * 8
+    total = 2 * n * ((len(spec.model.variables) if spec.keep_samples else 0) + 1) * 8
     total += pc * (8 + spec.bins + 2)
     total += 5 * b * pc + 32_000_000
     if spec.keep and not to_disk:
@@ -340,11 +353,13 @@ def _memory_estimate(spec: RunSpec, per_batch: int, to_disk: bool) -> int:
 
 def check_memory(model: ProbabilisticModel, analysis: Analysis, n_samples: int,
                  batch_size: int = DEFAULT_BATCH, keep_responses: bool = False,
-                 to_disk: bool = False, memory_limit_bytes: int | None = None) -> int:
+                 to_disk: bool = False, memory_limit_bytes: int | None = None,
+                 keep_samples: bool = True) -> int:
     """Refuse (:class:`ResourceError`) a run that would not fit in memory; return
     its estimated peak in bytes. :func:`monte_carlo` calls it before anything is
     allocated; callers that run several studies call it up front."""
-    spec = RunSpec(model, analysis, 0, "mc", int(n_samples), "numpy", 256, bool(keep_responses))
+    spec = RunSpec(model, analysis, 0, "mc", int(n_samples), "numpy", 256, bool(keep_responses),
+                   keep_samples=bool(keep_samples))
     need = _memory_estimate(spec, max(1, int(batch_size) // BLOCK), to_disk)
     disk = " (or give an output: kept responses then go to disk)"
     require_memory(
@@ -361,7 +376,8 @@ def _file_estimate(spec: RunSpec) -> int:
     a = spec.analysis
     pc = len(a.points) * len(a.components) * 8
     n = spec.n_total
-    total = n * (len(spec.model.variables) + 2) * 8 + pc * (20 + spec.bins + 2) + (1 << 20)
+    d = len(spec.model.variables) if spec.keep_samples else 0
+    total = n * (d + 2) * 8 + pc * (20 + spec.bins + 2) + (1 << 20)
     if spec.keep:
         total += n * pc * (3 if has_raw(a) else 1)
     return int(total)
@@ -397,7 +413,7 @@ def _starting_state(spec, fingerprint, output, checkpoint, resume, overwrite, sa
                 if not overwrite:
                     raise
                 say(f"{output} cannot be resumed; replacing it (overwrite)")
-                return RunState.empty(n_total, d)
+                return RunState.empty(n_total, d, spec.keep_samples)
             old, new = json.loads(old_fp), json.loads(fingerprint)
             if old == new:
                 stored = MonteCarloResult.from_netcdf(output)
@@ -432,7 +448,7 @@ def _starting_state(spec, fingerprint, output, checkpoint, resume, overwrite, sa
             say(f"extending {output} from {state.n_done} to {n_total} samples")
             return state.grown(n_total)
         say(f"nothing to resume at {output}; starting a new run")
-    return RunState.empty(n_total, d)
+    return RunState.empty(n_total, d, spec.keep_samples)
 
 
 def _progress_of(checkpoint: Path) -> int | None:
@@ -540,6 +556,9 @@ def _finish(spec, state, levels, confidence, t_start, run, resumed_from) -> Mont
         "stop_rtol": "none" if stop_rtol is None else stop_rtol,
         "stopped_early": "yes" if state.n_done < spec.n_total else "no",
         "resumed_from": int(resumed_from), "model_variant": model.mean.variant,
+        **({} if spec.keep_samples else {
+            "samples_kept": "no: ProbabilisticModel.sample_values(0, N, seed, sampler) "
+                            "regenerates them"}),
         **model.attrs(), **{f"analysis_{k}": v for k, v in analysis.describe().items()},
     })
 

@@ -49,6 +49,7 @@ samples = 300
 seed = 4
 sampler = "sobol"
 keep_responses = true
+keep_samples = false
 stop_rtol = 1e-3
 """)
     sc = load(path)
@@ -60,8 +61,8 @@ stop_rtol = 1e-3
     assert sc.times().size == 1001 and sc.conv_window_s == (0.5, 1.5)
     np.testing.assert_allclose(sc.freqs(), np.linspace(0, 20, 41))
     assert sc.frf_inputs() == ({"F_ss": -1000.0}, {"z0_td": 0.01})
-    assert (sc.analysis, sc.samples, sc.seed, sc.sampler, sc.keep_responses) == (
-        "transient", 300, 4, "sobol", True)
+    assert (sc.analysis, sc.samples, sc.seed, sc.sampler, sc.keep_responses,
+            sc.keep_samples) == ("transient", 300, 4, "sobol", True, False)
 
 
 @pytest.mark.parametrize(

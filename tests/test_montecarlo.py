@@ -239,3 +239,96 @@ def test_the_result_adds_conv_and_nothing_else_of_the_run_length(monkeypatch):
         tracemalloc.stop()
     assert r.samples.shape == (n, 16) and r.energies.shape == r.conv.shape == (n,)
     assert seen["added"] < 32 * n + 600_000
+
+
+# -- statistics only, without the samples ---------------------------------------------
+
+STATS = ("mean", "std", "min", "max", "percentiles", "band_low", "band_high", "conv",
+         "energies", "nominal")
+
+
+@pytest.mark.parametrize("sampler", ["mc", "lhs"])
+def test_a_run_without_its_samples_computes_the_same_bits_and_can_regenerate_them(sampler):
+    model = ProbabilisticModel.paper(0.1)
+    a = FrequencyAnalysis(FREQS)
+    n = 2 * BLOCK + 17
+    kept = monte_carlo(model, a, n, seed=3, sampler=sampler, batch_size=BLOCK)
+    bare = monte_carlo(model, a, n, seed=3, sampler=sampler, keep_samples=False)
+    assert bare.samples is None and kept.samples.shape == (n, 16)
+    for name in STATS:
+        assert np.array_equal(getattr(bare, name), getattr(kept, name)), name
+    assert "samples_kept" in bare.attrs and "samples_kept" not in kept.attrs
+    # sample i depends on (seed, sampler, i) alone: the documented way back
+    again = model.sample_values(0, bare.n_samples, bare.attrs["seed"], bare.attrs["sampler"],
+                                n_total=n)
+    assert np.array_equal(again, kept.samples)
+
+
+def test_a_run_without_its_samples_holds_none_of_them_in_memory():
+    """The run keeps 16 bytes per sample (energies and conv) instead of 8 (d + 2):
+    tracemalloc's peak over the same statistics-only run, with and without them,
+    differs by the N x d values (within a tenth)."""
+    import tracemalloc
+
+    model = ProbabilisticModel.paper(0.05)
+    a = FrequencyAnalysis(np.geomspace(0.1, 30.0, 10))
+    n = 160 * BLOCK
+    peaks = {}
+    for keep in (True, False):
+        tracemalloc.start()
+        try:
+            monte_carlo(model, a, n, seed=1, keep_samples=keep)
+            peaks[keep] = tracemalloc.get_traced_memory()[1]
+        finally:
+            tracemalloc.stop()
+    values = n * len(model.variables) * 8
+    assert peaks[True] - peaks[False] == pytest.approx(values, rel=0.1)
+
+
+def test_a_run_without_its_samples_writes_none_resumes_and_refuses_the_other_setting(
+        tmp_path, monkeypatch):
+    model = ProbabilisticModel.paper(0.1)
+    a = FrequencyAnalysis(FREQS)
+    n = 4 * BLOCK
+    clean = monte_carlo(model, a, n, seed=21, keep_samples=False)
+    path = tmp_path / "run.nc"
+    real = mc_module.evaluate_blocks
+    calls = {"n": 0}
+
+    def dying(spec, first, last):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise KeyboardInterrupt("simulated interruption")
+        return real(spec, first, last)
+
+    monkeypatch.setattr(mc_module, "evaluate_blocks", dying)
+    with pytest.raises(KeyboardInterrupt):
+        monte_carlo(model, a, n, seed=21, keep_samples=False, batch_size=BLOCK, output=path,
+                    checkpoint_s=0.0)
+    monkeypatch.setattr(mc_module, "evaluate_blocks", real)
+    with pytest.raises(suspension.errors.CheckpointError, match="keep_samples differ"):
+        monte_carlo(model, a, n, seed=21, batch_size=BLOCK, output=path, resume=True)
+    resumed = monte_carlo(model, a, n, seed=21, keep_samples=False, batch_size=BLOCK,
+                          output=path, resume=True)
+    back = MonteCarloResult.from_netcdf(path)
+    for r in (resumed, back):
+        assert r.samples is None
+        for name in STATS:
+            assert np.array_equal(getattr(r, name), getattr(clean, name)), name
+    import xarray as xr
+
+    with xr.open_dataset(path, engine="h5netcdf") as ds:
+        assert "samples" not in ds and ds.attrs["samples_kept"].startswith("no")
+    # a finished run without samples is extended like any other, bit for bit
+    longer = monte_carlo(model, a, n + BLOCK, seed=21, keep_samples=False, output=path,
+                         resume=True)
+    fresh = monte_carlo(model, a, n + BLOCK, seed=21, keep_samples=False)
+    for name in STATS:
+        assert np.array_equal(getattr(longer, name), getattr(fresh, name)), name
+
+
+def test_keep_samples_must_be_a_bool(tmp_path):
+    with pytest.raises(InputError, match="keep_samples is 'no'; it must be True or False"):
+        monte_carlo(ProbabilisticModel.paper(0.05), FrequencyAnalysis(FREQS), 10, seed=1,
+                    keep_samples="no", output=tmp_path / "out.nc")
+    assert list(tmp_path.iterdir()) == []
