@@ -260,6 +260,8 @@ def _study(target: OutputDirectory, n: int, seed: int, progress, log, t_start: f
     """The study as a table of contents: each step computes, saves its figures and
     results, and returns its part of the report; the report is rendered last."""
     ctx = _Study(target, n, seed, progress, log)
+    # In the report's order; Fig. 2 is computed last, so that Exudyn's release
+    # (started first, in a second process: it holds the GIL) runs beside the others.
     steps = [
         (None, _model_section),
         ("Fig. 2 (release, two engines)", _fig2_section),
@@ -273,13 +275,19 @@ def _study(target: OutputDirectory, n: int, seed: int, progress, log, t_start: f
         ("nonlinear platform (amplitude sweeps)", _nonlinear_section),
         ("nonparametric (calibration and Monte Carlo)", _nonparametric_section),
     ]
-    lines: list[str] = []
+    last = [_fig2_section]
+    order = [k for k, (_, step) in enumerate(steps) if step not in last] + \
+        [k for k, (_, step) in enumerate(steps) if step in last]
+    parts: dict[int, list[str]] = {}
     timings: dict[str, float] = {}
     saver = _SAVERS[id(target)] = _FigureSaver(target)
+    ctx.results["release"] = (release_parameters(), _release_times())
+    ctx.results["exudyn"] = _start_exudyn(*ctx.results["release"])
     try:
-        for label, step in steps:
+        for k in order:
+            label, step = steps[k]
             t0 = time.perf_counter()
-            lines += step(ctx)
+            parts[k] = step(ctx)
             if label is not None:
                 timings[label] = time.perf_counter() - t0
         t0 = time.perf_counter()
@@ -287,9 +295,14 @@ def _study(target: OutputDirectory, n: int, seed: int, progress, log, t_start: f
         timings["figures not drawn yet at the end"] = time.perf_counter() - t0
     except BaseException:
         saver.close(wait=False)
+        if ctx.results["exudyn"] is not None:
+            ctx.results["exudyn"].cancel()
         raise
     finally:
         _SAVERS.pop(id(target), None)
+    lines = [line for k in range(len(steps)) for line in parts[k]]
+    timings = {label: timings[label] for label, _ in steps if label in timings} | {
+        k: v for k, v in timings.items() if k.startswith("figures")}
     text = _render_report(ctx, lines, timings, time.perf_counter() - t_start)
     target.write("report.md", lambda tmp: Path(tmp).write_text(text))
     return ctx.results["verdict"]
@@ -324,19 +337,53 @@ def _model_section(ctx: _Study) -> list[str]:
     return lines
 
 
+def _release_times() -> np.ndarray:
+    return np.linspace(0.0, T_END_S, int(round(T_END_S / DT_S)) + 1)
+
+
+#: Exudyn's step for Fig. 2, s (its implicit trapezoidal solver; divides DT_S).
+EXUDYN_STEP_S = 2e-4
+
+
+def _start_exudyn(rp: Parameters, t: np.ndarray):
+    """Exudyn's release of Fig. 2 started in a second process
+    (:class:`suspension.side_process.SideCall`), or None without Exudyn."""
+    import importlib.util
+
+    if importlib.util.find_spec("exudyn") is None:
+        return None
+    from suspension.multibody import exudyn_transient
+    from suspension.side_process import SideCall
+
+    return SideCall(exudyn_transient, rp, t, step_s=EXUDYN_STEP_S)
+
+
+def _exudyn_release(ctx: _Study, rp: Parameters, t: np.ndarray):
+    """Exudyn's ``U`` of Fig. 2 (from the second process; computed here if that
+    process was lost), or None without Exudyn."""
+    from suspension.side_process import SideCallLost
+
+    call = ctx.results.get("exudyn")
+    if call is not None:
+        try:
+            return call.result(timeout=600.0).U
+        except (SideCallLost, ImportError):  # computed here instead (or skipped)
+            pass
+    try:
+        from suspension.multibody import exudyn_transient
+
+        return exudyn_transient(rp, t, step_s=EXUDYN_STEP_S).U
+    except ImportError:
+        return None
+
+
 def _fig2_section(ctx: _Study) -> list[str]:
     """Fig. 2: the release against the Exudyn multibody model."""
     lines: list[str] = []
     target = ctx.target
-    rp = release_parameters()
-    t = np.linspace(0.0, T_END_S, int(round(T_END_S / DT_S)) + 1)
+    rp, t = ctx.results["release"]
     ours = transient(rp, t)
-    try:
-        from suspension.multibody import exudyn_transient
-
-        theirs = exudyn_transient(rp, t, step_s=2e-4).U
-    except ImportError:
-        theirs = None
+    theirs = _exudyn_release(ctx, rp, t)
     lines += ["## Fig. 2: release from U(0) = 0 against an independent multibody model", ""]
     if theirs is not None:
         _figure(target, "fig2_multibody", plots.transient_comparison, t, ours.U, theirs)
@@ -355,7 +402,6 @@ def _fig2_section(ctx: _Study) -> list[str]:
     else:
         lines += ["Exudyn is not installed (`pip install 'suspension[multibody]'`); "
                   "Fig. 2 was skipped.", ""]
-    ctx.results["release"] = (rp, t)
     return lines
 
 

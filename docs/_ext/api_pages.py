@@ -31,7 +31,7 @@ SECTIONS = [
     ("Quantities and sensitivity", ["quantities", "sensitivity", "local_sensitivity"]),
     ("Ride, roads and robust design", ["road", "comfort", "ride", "ride_kernel", "design"]),
     ("Study, figures, scenarios, command line",
-     ["study", "plots", "figure_process", "config", "cli"]),
+     ["study", "plots", "figure_process", "side_process", "config", "cli"]),
     ("Files, provenance and errors",
      ["outputs", "netcdf", "cf", "provenance", "signals", "validate", "errors"]),
 ]

@@ -1,0 +1,127 @@
+"""One function call in a second process, while this one computes.
+
+:class:`SideCall` runs ``fn(*args, **kwargs)`` in a worker process (``python -m
+suspension.side_process``: no ``multiprocessing``, so a user's script needs no
+``__main__`` guard) and hands back its value, or re-raises its exception. It is for
+work that holds the GIL and needs nothing else of the caller: the paper study runs
+Exudyn's multibody release (Fig. 2; Exudyn keeps the GIL while it solves) beside its
+Monte Carlo studies. The call and its value travel as pickles on the worker's stdin
+and stdout, through threads, so that neither side can block the other.
+
+>>> import math
+>>> call = SideCall(math.hypot, 3.0, 4.0)
+>>> call.result()
+5.0
+>>> SideCall(math.sqrt, -1.0).result()
+Traceback (most recent call last):
+    ...
+ValueError: math domain error
+"""
+
+from __future__ import annotations
+
+import pickle
+import subprocess
+import sys
+import threading
+from typing import Any, Callable
+
+
+class SideCallLost(RuntimeError):
+    """The worker ended (killed, crashed, stopped) without a value or an exception."""
+
+
+class SideCall:
+    """``fn(*args, **kwargs)`` computed in a worker process started now.
+
+    ``fn`` and its arguments must be picklable (a module-level function); a
+    ``pickle.PicklingError`` (or ``TypeError``) is raised here, before any process is
+    started, when they are not.
+    """
+
+    def __init__(self, fn: Callable[..., Any], *args: Any, **kwargs: Any) -> None:
+        payload = pickle.dumps((fn, args, kwargs))
+        self.proc = subprocess.Popen([sys.executable, "-m", "suspension.side_process"],
+                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE)
+        self._reply: tuple[str, Any] | None = None
+        self._writer = threading.Thread(target=self._write, args=(payload,), daemon=True,
+                                        name="suspension-side-call")
+        self._reader = threading.Thread(target=self._read, daemon=True,
+                                        name="suspension-side-reply")
+        self._writer.start()
+        self._reader.start()
+
+    def _write(self, payload: bytes) -> None:
+        try:
+            self.proc.stdin.write(payload)
+            self.proc.stdin.close()
+        except (OSError, ValueError):  # the worker is gone: the reader says so
+            pass
+
+    def _read(self) -> None:
+        try:
+            self._reply = pickle.load(self.proc.stdout)
+        except Exception as exc:  # EOF or a garbled reply: the worker is gone
+            self._reply = ("lost", f"{type(exc).__name__}: {exc}")
+
+    def result(self, timeout: float | None = None) -> Any:
+        """The call's value (waiting for it at most ``timeout`` seconds); its
+        exception re-raised here; :class:`SideCallLost` when the worker gave
+        neither (it is killed first if it is still running)."""
+        self._reader.join(timeout)
+        if self._reader.is_alive():
+            self.cancel()
+            raise SideCallLost(f"no reply from the worker (pid {self.proc.pid}) in "
+                               f"{timeout:g} s; it was stopped")
+        self.proc.wait()
+        kind, value = self._reply
+        if kind == "ok":
+            return value
+        if kind == "error":
+            raise value
+        raise SideCallLost(f"the worker (pid {self.proc.pid}) ended with exit status "
+                           f"{self.proc.returncode} and no reply ({value})")
+
+    def cancel(self) -> None:
+        """Stop the worker (its value, if any, is dropped)."""
+        if self.proc.poll() is None:
+            self.proc.kill()
+        self.proc.wait()
+
+
+def _serve() -> None:
+    """The worker: one call from stdin, its value or exception to stdout. Ctrl-C is
+    the caller's to handle: ignored here."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    stdin, stdout = sys.stdin.buffer, sys.stdout.buffer
+    sys.stdout = sys.stderr  # a stray print must not corrupt the reply
+    try:
+        fn, args, kwargs = pickle.load(stdin)
+    except Exception:  # the caller ended before sending the call: nothing to do
+        return
+    try:
+        reply = ("ok", fn(*args, **kwargs))
+    except Exception as exc:
+        reply = ("error", exc)
+    try:
+        data = pickle.dumps(reply)
+    except Exception as exc:  # a value or an exception that cannot be pickled
+        data = pickle.dumps(("lost", f"the reply cannot be pickled ({type(exc).__name__}: "
+                                     f"{exc}); the call was {reply[0]}"))
+    try:
+        stdout.write(data)
+        stdout.flush()
+    except OSError:  # the caller is gone (killed): nothing to tell
+        return
+
+
+if __name__ == "__main__":
+    import os
+
+    _serve()
+    os._exit(0)  # no flush at exit into a pipe whose reader may be gone
+
+
+__all__ = ["SideCall", "SideCallLost"]

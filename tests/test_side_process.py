@@ -1,0 +1,69 @@
+"""A call in a second process: its value, its exception, a lost worker, a call that
+cannot be pickled; and the paper study's Fig. 2 computed there equals it computed here."""
+
+from __future__ import annotations
+
+import math
+import pickle
+
+import numpy as np
+import pytest
+
+from suspension.side_process import SideCall, SideCallLost
+
+
+def test_the_value_comes_back_and_the_worker_ends():
+    call = SideCall(np.linspace, 0.0, 1.0, num=5)
+    assert np.array_equal(call.result(timeout=60), np.linspace(0.0, 1.0, 5))
+    assert call.proc.returncode == 0
+
+
+def test_the_exception_is_raised_here():
+    with pytest.raises(ValueError, match="math domain error"):
+        SideCall(math.sqrt, -1.0).result(timeout=60)
+
+
+def test_a_killed_worker_is_a_lost_call_not_a_hang():
+    import time
+
+    call = SideCall(time.sleep, 30)
+    call.proc.kill()
+    with pytest.raises(SideCallLost, match="no reply"):
+        call.result(timeout=30)
+
+
+def test_a_stuck_worker_is_stopped_after_the_timeout():
+    import time
+
+    call = SideCall(time.sleep, 30)
+    t0 = time.perf_counter()
+    with pytest.raises(SideCallLost, match=r"in 0\.5 s; it was stopped"):
+        call.result(timeout=0.5)
+    assert time.perf_counter() - t0 < 10 and call.proc.poll() is not None
+
+
+def test_a_call_that_cannot_be_pickled_is_refused_before_any_process_starts(monkeypatch):
+    import subprocess
+
+    started = []
+    monkeypatch.setattr(subprocess, "Popen", lambda *a, **k: started.append(a))
+    with pytest.raises((pickle.PicklingError, AttributeError, TypeError)):
+        SideCall(lambda: 1)
+    assert started == []
+
+
+def test_the_studys_exudyn_release_is_the_same_there_and_here():
+    pytest.importorskip("exudyn")
+    from suspension import study
+    from suspension.multibody import exudyn_transient
+
+    rp, t = study.release_parameters(), study._release_times()[:501]
+    ctx = study._Study(target=None, n=1, seed=1, progress=False, log=print)
+    ctx.results["exudyn"] = study._start_exudyn(rp, t)
+    there = study._exudyn_release(ctx, rp, t)
+    here = exudyn_transient(rp, t, step_s=study.EXUDYN_STEP_S).U
+    assert np.array_equal(there, here)
+    # a lost worker: computed here instead, the same numbers
+    ctx.results["exudyn"] = study._start_exudyn(rp, t)
+    ctx.results["exudyn"].proc.kill()
+    assert np.array_equal(study._exudyn_release(ctx, rp, t), here)
