@@ -264,7 +264,7 @@ def _study(target: OutputDirectory, n: int, seed: int, progress, log, t_start: f
     # (started first, in a second process: it holds the GIL) runs beside the others.
     steps = [
         (None, _model_section),
-        ("Fig. 2 (release, two engines)", _fig2_section),
+        ("Fig. 2 (release, two engines; Exudyn in a second process, waited for)", _fig2_section),
         ("FRF studies (3 x Monte Carlo)", _frf_studies),
         ("transient study (Monte Carlo)", _transient_study),
         (None, _convergence_section),
