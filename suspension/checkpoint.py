@@ -95,6 +95,38 @@ def digest(fingerprint: str, meta: dict, arrays: dict[str, np.ndarray]) -> str:
 
 
 
+class KeptRows:
+    """Per-sample rows kept in memory (responses, complex FRFs), written block by
+    block into one array sized for the whole run, so that the result is a view of
+    it: no list of blocks concatenated (copied) at the end."""
+
+    def __init__(self, n_total: int) -> None:
+        self.n_total, self.n, self.data = n_total, 0, None
+
+    def append(self, rows: np.ndarray) -> None:
+        need = self.n + rows.shape[0]
+        if self.data is None or need > self.data.shape[0]:  # first rows, or more than planned
+            data = np.empty((max(self.n_total, need),) + rows.shape[1:], dtype=rows.dtype)
+            if self.data is not None:
+                data[:self.n] = self.data[:self.n]
+            self.data = data
+        self.data[self.n:need] = rows
+        self.n += rows.shape[0]
+
+    def __bool__(self) -> bool:
+        return self.n > 0
+
+    def array(self) -> np.ndarray:
+        """The rows kept so far (a view)."""
+        return self.data[:self.n]
+
+    def grown(self, n_total: int) -> KeptRows:
+        bigger = KeptRows(n_total)
+        if self:
+            bigger.append(self.array())
+        return bigger
+
+
 @dataclass
 class RunState:
     """Accumulated state of a run; also what a checkpoint holds."""
@@ -103,8 +135,8 @@ class RunState:
     energies: np.ndarray
     values: np.ndarray | None  # None: the run does not keep its samples
     stats: StreamingStats | None = None
-    responses: list = field(default_factory=list)
-    raw: list = field(default_factory=list)
+    responses: KeptRows = field(default_factory=lambda: KeptRows(0))
+    raw: KeptRows = field(default_factory=lambda: KeptRows(0))
     blocks_done: int = 0
     n_done: int = 0
     lo: np.ndarray | None = None
@@ -115,7 +147,8 @@ class RunState:
 
     @classmethod
     def empty(cls, n_total: int, d: int, keep_samples: bool = True) -> RunState:
-        return cls(n_total, np.empty(n_total), np.empty((n_total, d)) if keep_samples else None)
+        return cls(n_total, np.empty(n_total), np.empty((n_total, d)) if keep_samples else None,
+                   responses=KeptRows(n_total), raw=KeptRows(n_total))
 
     def grown(self, n_total: int) -> RunState:
         """The same state in arrays sized for ``n_total`` samples (extension)."""
@@ -124,9 +157,10 @@ class RunState:
         bigger.energies[:self.n_done] = self.energies[:self.n_done]
         if kept:
             bigger.values[:self.n_done] = self.values[:self.n_done]
-        for name in ("stats", "responses", "raw", "blocks_done", "n_done", "lo", "hi",
-                     "energy_sum", "spool", "digests"):
+        for name in ("stats", "blocks_done", "n_done", "lo", "hi", "energy_sum", "spool",
+                     "digests"):
             setattr(bigger, name, getattr(self, name))
+        bigger.responses, bigger.raw = self.responses.grown(n_total), self.raw.grown(n_total)
         if bigger.spool is not None:
             bigger.spool.resize(n_total)
         return bigger
@@ -135,8 +169,8 @@ class RunState:
         """Keep responses in ``spool`` from now on; move there those held in memory
         (a finished file being extended) and check those already there (resume)."""
         if self.responses:
-            held = np.concatenate(self.responses, axis=0)
-            raw = np.concatenate(self.raw, axis=0) if self.raw else None
+            held = self.responses.array()
+            raw = self.raw.array() if self.raw else None
             found = [spool.write(b0, held[b0:b0 + BLOCK], None if raw is None else
                                  raw[b0:b0 + BLOCK]) for b0 in range(0, self.n_done, BLOCK)]
             bad = next((b for b, (x, y) in enumerate(zip(found, self.digests)) if x != y),
@@ -148,7 +182,7 @@ class RunState:
                 f"the responses kept for {where} fail their checksum at block {bad} "
                 f"({spool.paths[0]}); they cannot be resumed: pass overwrite=True "
                 "(--overwrite) to start over")
-        self.responses, self.raw, self.spool = [], [], spool
+        self.responses, self.raw, self.spool = KeptRows(0), KeptRows(0), spool
 
     def add(self, block: BlockResult, stop_rtol: float | None) -> bool:
         if block.index != self.blocks_done:
@@ -192,7 +226,7 @@ class RunState:
             pct = self.spool.percentiles(n, levels)
             method = "exact"
         elif spec.keep:
-            responses = np.concatenate(self.responses, axis=0)
+            responses = self.responses.array()
             pct = np.percentile(responses, levels, axis=0)
             method = "exact"
         else:
@@ -201,7 +235,7 @@ class RunState:
             method = f"histogram, bins={spec.bins}"
         low = pct[band_level(levels, 50.0 * (1 - confidence))]
         high = pct[band_level(levels, 50.0 * (1 + confidence))]
-        raw = np.concatenate(self.raw, axis=0) if self.raw else None
+        raw = self.raw.array() if self.raw else None
         a = spec.analysis
         return MonteCarloResult(
             kind=a.kind, point_dim=a.point_dim, points=np.asarray(a.points),
@@ -229,9 +263,9 @@ class RunState:
         if s.hist is not None:
             arrays["hist"] = s.hist
         if self.responses:
-            arrays["responses"] = np.concatenate(self.responses, axis=0)
+            arrays["responses"] = self.responses.array()
         if self.raw:
-            arrays["raw"] = np.concatenate(self.raw, axis=0)
+            arrays["raw"] = self.raw.array()
         return arrays
 
     def _meta(self) -> dict:
@@ -361,9 +395,9 @@ class RunState:
             meta["count"], arrays["mean"], arrays["m2"], arrays["min"], arrays["max"],
             arrays.get("hist"), arrays["lo"], arrays["hi"])
         if "responses" in held:
-            state.responses = [held["responses"]]
+            state.responses.append(held["responses"])
         if "raw" in held:
-            state.raw = [held["raw"]]
+            state.raw.append(held["raw"])
         state.digests = digests
         state.blocks_done = meta["blocks_done"]
         state.n_done = n_done

@@ -332,3 +332,18 @@ def test_keep_samples_must_be_a_bool(tmp_path):
         monte_carlo(ProbabilisticModel.paper(0.05), FrequencyAnalysis(FREQS), 10, seed=1,
                     keep_samples="no", output=tmp_path / "out.nc")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_kept_rows_are_the_blocks_concatenated_even_beyond_the_planned_size():
+    from suspension.checkpoint import KeptRows
+
+    rng = np.random.default_rng(0)
+    blocks = [rng.standard_normal((k, 3, 2)) + 1j * rng.standard_normal((k, 3, 2))
+              for k in (4, 1, 6)]
+    for planned in (0, 5, 11, 40):
+        rows = KeptRows(planned)
+        assert not rows
+        for b in blocks:
+            rows.append(b)
+        assert np.array_equal(rows.array(), np.concatenate(blocks)) and rows.array().dtype == complex
+        assert np.array_equal(rows.grown(20).array(), np.concatenate(blocks))
