@@ -435,8 +435,8 @@ def road_frf(params: Parameters, freqs_hz: Any, backend: str = "numpy",
     def part(rng: slice) -> None:
         for s0 in range(rng.start, rng.stop, chunk):
             sl = slice(s0, min(rng.stop, s0 + chunk))
-            H[sl] = _modal(M[sl], R[sl], K[sl], Kz[sl], Rz[sl], w,
-                           None if outputs is None else outputs[sl])
+            _modal(M[sl], R[sl], K[sl], Kz[sl], Rz[sl], w,
+                   None if outputs is None else outputs[sl], out=H[sl])  # written in place
 
     for_chunks(part, batch, min_chunk=8)
     return H
