@@ -225,3 +225,74 @@ def test_kernel_falls_back_to_numpy_for_ill_conditioned_modal_bases(monkeypatch)
     slow = ride.measures(params, kernel=False)          # (direct solves in both)
     for name in ride.components:
         np.testing.assert_allclose(fell_back[name], slow[name], rtol=1e-12, err_msg=name)
+
+
+def _plain_integrals(lam, coef, lag_tau, Kn, Rn, front, rear, w, weight, wk2, out):
+    """The ride kernel as a plain complex loop over frequency, track, output and mode
+    (the kernel before it went in blocks of frequencies): the reference its numbers
+    must match to the bit."""
+    n, ns = lam.shape
+    nr = coef.shape[3]
+    for i in range(n):
+        acc = np.zeros(nr)
+        u = np.empty(ns, dtype=np.complex128)
+        p = np.zeros(nr)
+        for f in range(w.size):
+            wf = w[f]
+            for j in range(ns):
+                u[j] = 1.0 / (1j * wf - lam[i, j])
+            p[:] = 0.0
+            for t in range(2):
+                fi, ri = front[t], rear[t]
+                lag = np.exp(-1j * wf * lag_tau[i, t])
+                for r in range(nr):
+                    s = 0j
+                    for j in range(ns):
+                        s += u[j] * (coef[i, j, fi, r] + lag * coef[i, j, ri, r])
+                    if 5 <= r < 9:
+                        k = r - 5
+                        if k == fi:
+                            s += 1.0
+                        elif k == ri:
+                            s += lag
+                        s *= Kn[i, k] + 1j * wf * Rn[i, k]
+                    elif r == 0 or r == 9:
+                        s *= -wf * wf
+                    p[r] += s.real * s.real + s.imag * s.imag
+            for r in range(nr):
+                if r == 0 or r == 9:
+                    acc[r] += weight[f] * wk2[f] * p[r]
+                else:
+                    acc[r] += weight[f] * p[r]
+        out[i] = acc
+
+
+@pytest.mark.parametrize("seat", [False, True])
+def test_kernel_is_the_plain_complex_loop_to_the_bit(monkeypatch, seat):
+    """The blocked, vectorised kernel forms every number by the same operations, in
+    the same order, as the plain complex loop (compiled the same way): equal bits, on
+    a grid that is not a multiple of the block (and the platform with an occupant,
+    16 modes and a tenth output)."""
+    numba = pytest.importorskip("numba")
+    from suspension import ride_kernel
+
+    plain, real = numba.njit(_plain_integrals), ride_kernel._kernel
+    args = {}
+    monkeypatch.setattr(ride_kernel, "_kernel", lambda *a: (args.setdefault("a", a), real(*a)))
+    model = ProbabilisticModel.paper(0.2)
+    mean = Parameters.paper().with_seat() if seat else Parameters.paper()
+    params = ProbabilisticModel(mean, model.dispersions).sample(7, 3)
+    f = np.geomspace(0.3, 80.0, 2 * ride_kernel._BLOCK + 13)
+    ride = RideAnalysis("C", 20.0, seat_xy_m=(0.3, 0.2), freqs_hz=f, floor=seat)
+    ride.measures(params, kernel=True)
+    a = args["a"]
+    ref = np.empty_like(a[-1])
+    plain(*a[:-1], ref)
+    assert np.array_equal(a[-1], ref)
+    # Python's complex division raises on a zero denominator; so does the kernel
+    lam = a[0].copy()
+    lam[0, 0] = 1j * a[7][5]  # an undamped mode exactly on the grid
+    with pytest.raises(ZeroDivisionError):
+        real(lam, *a[1:-1], np.empty_like(ref))
+    with pytest.raises(ZeroDivisionError):
+        plain(lam, *a[1:-1], np.empty_like(ref))
