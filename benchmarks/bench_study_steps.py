@@ -18,7 +18,8 @@ Every (step, code) pair runs in its own subprocess (the old code through
 linked in), once to warm up (Numba's compilation and disk cache), then ``--repeat``
 times; the medians and the ratio old / new are printed. ``--save DIR`` also writes
 each code's results (``DIR/<step>_<old|new>.npz``) and reports whether they are
-bit-identical, else the largest relative difference.
+bit-identical, else the largest relative difference. The CPU time (all threads of
+the process) is printed too: on a shared machine it moves less than the wall time.
 """
 
 from __future__ import annotations
@@ -87,14 +88,15 @@ def _ride(n: int) -> dict[str, np.ndarray]:
 def _worker(step: str, repeat: int, samples: int, save: str | None) -> None:
     run = _sensitivity if step == "sensitivity" else (lambda: _ride(samples))
     result = run()  # warm-up: compilation, caches
-    times = []
+    times, cpu = [], []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         run()
         times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
     if save:
         np.savez(save, **result)
-    print(json.dumps({"times": times}))
+    print(json.dumps({"times": times, "cpu": cpu}))
 
 
 def _compare(a_path: Path, b_path: Path) -> str:
@@ -133,7 +135,7 @@ def main() -> None:
         os.makedirs(a.save, exist_ok=True)
     codes = [("new", None)] if a.new_only else [("old", a.old), ("new", None)]
     for step in a.steps.split(","):
-        med = {}
+        med, cpu = {}, {}
         for label, path in codes:
             env = dict(os.environ)
             if path:
@@ -146,12 +148,15 @@ def main() -> None:
                                  cwd="/")
             if res.returncode:
                 sys.exit(f"{step} ({label}) failed:\n{res.stderr}")
-            times = json.loads(res.stdout.strip().splitlines()[-1])["times"]
-            med[label] = statistics.median(times)
+            got = json.loads(res.stdout.strip().splitlines()[-1])
+            med[label] = statistics.median(got["times"])
+            cpu[label] = statistics.median(got["cpu"])
             print(f"{step:12s} {label}: median {med[label]:.2f} s of "
-                  f"{', '.join(f'{t:.2f}' for t in times)}", flush=True)
+                  f"{', '.join(f'{t:.2f}' for t in got['times'])} (CPU, all threads: median "
+                  f"{cpu[label]:.2f} s)", flush=True)
         if "old" in med:
-            print(f"{step:12s} old / new = {med['old'] / med['new']:.2f}x", flush=True)
+            print(f"{step:12s} old / new = {med['old'] / med['new']:.2f}x "
+                  f"(CPU {cpu['old'] / cpu['new']:.2f}x)", flush=True)
             if a.save:
                 print(f"{step:12s} results: "
                       f"{_compare(Path(a.save) / f'{step}_old.npz', Path(a.save) / f'{step}_new.npz')}",

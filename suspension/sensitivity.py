@@ -181,10 +181,19 @@ def estimate(A: np.ndarray, B: np.ndarray, AB: np.ndarray, bootstrap: int = 200,
     a, b, ab = ((A - mu) / sd).reshape(n, -1), ((B - mu) / sd).reshape(n, -1), \
         ((AB - mu) / sd).reshape(d, n, -1)
     p = a.shape[1]
-    # Per-row contributions, columns: [a + b, a^2 + b^2, S1 terms (d p), ST terms (d p)].
-    g = np.concatenate([a + b, a * a + b * b,
-                        np.moveaxis(b[None] * (ab - a[None]), 0, 1).reshape(n, d * p),
-                        np.moveaxis(0.5 * (a[None] - ab) ** 2, 0, 1).reshape(n, d * p)], axis=1)
+    # Per-row contributions, columns: [a + b, a^2 + b^2, S1 terms (d p), ST terms (d p)],
+    # each written in place (the same operations as building and joining the blocks).
+    g = np.empty((n, 2 * p + 2 * d * p))
+    np.add(a, b, out=g[:, :p])
+    np.add(a * a, b * b, out=g[:, p:2 * p])
+    s1 = g[:, 2 * p:2 * p + d * p].reshape(n, d, p)   # views of g
+    st = g[:, 2 * p + d * p:].reshape(n, d, p)
+    ab_rows = np.swapaxes(ab, 0, 1)                    # (n, d, p)
+    np.subtract(ab_rows, a[:, None], out=s1)           # b (ab - a)
+    np.multiply(b[:, None], s1, out=s1)
+    np.subtract(a[:, None], ab_rows, out=st)           # 0.5 (a - ab)^2
+    np.square(st, out=st)
+    np.multiply(0.5, st, out=st)
     rng = np.random.default_rng(0) if rng is None else rng
     draws = rng.integers(0, n, (bootstrap, n))
     W = np.empty((bootstrap + 1, n))

@@ -74,3 +74,34 @@ def test_quantities_are_an_analysis_for_the_engine():
     direct = q.values(params)
     np.testing.assert_allclose(r.responses[:, 0, 0], direct["peak:u_dd"], rtol=1e-12)
     np.testing.assert_allclose(r.responses[:, 0, 2:], direct["frf:phi_xx"], rtol=1e-12)
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_the_frf_of_some_dofs_is_frf_to_the_bit(monkeypatch, compiled):
+    """frf_of_dofs (what the FRF quantities use) gives frf()'s numbers for the chosen
+    DOFs exactly: through the compiled modal sum restricted to those outputs, and on
+    the NumPy route (where it is frf itself), for loads, road inputs, the three
+    outputs, one platform and an occupant's DOF."""
+    from suspension import frf_kernel
+    from suspension.frf import frf
+    from suspension.quantities import frf_of_dofs
+    from suspension.parameters import Parameters
+    from suspension.stochastic import ProbabilisticModel
+
+    if compiled and not frf_kernel.available():
+        pytest.skip("Numba is not installed")
+    if not compiled:
+        monkeypatch.setattr(frf_kernel, "numba", None)
+    model = ProbabilisticModel.paper(0.2)
+    f = np.geomspace(0.1, 30.0, 150)
+    cases = [(model.sample(40, 1), [0, 4], {"F_dd": 1.0, "F_td": 1.0}, None, "displacement"),
+             (model.sample(9, 2), [6, 2, 3], None, {"z0_dd": 1.0, "z0_ti": 0.5}, "velocity"),
+             (Parameters.paper(), [5], {"F_di": 2.0}, {"z0_td": 0.1}, "acceleration"),
+             (ProbabilisticModel(Parameters.paper().with_seat(), model.dispersions).sample(5, 3),
+              [7, 4], {"F_seat": 1.0}, None, "acceleration")]
+    for params, dofs, load, road, output in cases:
+        H = frf(params, f, load=load, road=road, output=output).H
+        H = H if H.ndim == 3 else H[None]
+        got = frf_of_dofs(params, f, dofs, load=load, road=road, output=output)
+        assert got.shape == (H.shape[0], f.size, len(dofs))
+        assert np.array_equal(got, H[:, :, dofs])
