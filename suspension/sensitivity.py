@@ -183,7 +183,9 @@ def estimate(A: np.ndarray, B: np.ndarray, AB: np.ndarray, bootstrap: int = 200,
     p = a.shape[1]
     # Per-row contributions, columns: [a + b, a^2 + b^2, S1 terms (d p), ST terms (d p)],
     # each written in place (the same operations as building and joining the blocks).
-    g = np.empty((n, 2 * p + 2 * d * p))
+    # The layout is the one np.concatenate gave the joined blocks (column-major for a
+    # scalar quantity with several variables): the product W @ g rounds by layout.
+    g = np.empty((n, 2 * p + 2 * d * p), order="F" if p == 1 and d > 1 else "C")
     np.add(a, b, out=g[:, :p])
     np.add(a * a, b * b, out=g[:, p:2 * p])
     s1 = g[:, 2 * p:2 * p + d * p].reshape(n, d, p)   # views of g

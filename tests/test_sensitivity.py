@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.stats import norm
 
 from suspension import InputError, ProbabilisticModel
 from suspension.quantities import Quantities
@@ -142,3 +143,53 @@ def test_bad_input():
         r.ranking("frf:u_dd")
     with pytest.raises(InputError, match="no uncertain variable"):
         sobol_indices(ProbabilisticModel.paper(0.0), q, n_base=32)
+
+
+def _estimate_joined(A, B, AB, bootstrap, rng):
+    """The estimator with its per-row contributions built as blocks and joined (as it
+    was written before they went in place): the reference of the bits."""
+    n, d = A.shape[0], AB.shape[0]
+    trailing = A.shape[1:]
+    scale = np.concatenate([A, B, AB.reshape((-1,) + trailing)])
+    mu, sd = scale.mean(axis=0), scale.std(axis=0)
+    sd = np.where(sd > 0, sd, 1.0)
+    a, b, ab = ((A - mu) / sd).reshape(n, -1), ((B - mu) / sd).reshape(n, -1), \
+        ((AB - mu) / sd).reshape(d, n, -1)
+    p = a.shape[1]
+    g = np.concatenate([a + b, a * a + b * b,
+                        np.moveaxis(b[None] * (ab - a[None]), 0, 1).reshape(n, d * p),
+                        np.moveaxis(0.5 * (a[None] - ab) ** 2, 0, 1).reshape(n, d * p)], axis=1)
+    draws = rng.integers(0, n, (bootstrap, n))
+    W = np.empty((bootstrap + 1, n))
+    W[0] = 1.0
+    for k in range(bootstrap):
+        W[k + 1] = np.bincount(draws[k], minlength=n)
+    return (W @ g) / n
+
+
+@pytest.mark.parametrize("n, d, trailing", [(256, 16, ()), (64, 1, ()), (64, 3, (5,)),
+                                            (128, 16, (40,)), (32, 4, (2, 3))])
+def test_estimator_sums_are_the_joined_blocks_to_the_bit(n, d, trailing):
+    """The in-place contributions give the bootstrap sums of the joined blocks exactly
+    (same operations, same memory layout for the product), on outputs spanning
+    decades."""
+    rng = np.random.default_rng(n + d)
+    Y = np.exp(3.0 * rng.standard_normal((n * (d + 2),) + trailing))
+    A, B, AB = split_design(Y, d)
+    ref = _estimate_joined(A, B, AB, 50, np.random.default_rng(7))
+    ix = estimate(A, B, AB, bootstrap=50, rng=np.random.default_rng(7))
+    # the point estimates and intervals follow from the sums as estimate() does
+    z = norm.ppf(0.975)
+    p = int(np.prod(trailing, dtype=int))
+    mean_x = ref[:, :p] / 2
+    var = ref[:, p:2 * p] / 2 - mean_x**2
+    ok = var > np.finfo(float).eps
+    var = np.where(ok, var, 1.0)
+    st = np.where(ok[:, None, :], ref[:, 2 * p + d * p:].reshape(-1, d, p) / var[:, None, :], 0.0)
+    s1 = np.where(ok[:, None, :], ref[:, 2 * p:2 * p + d * p].reshape(-1, d, p) / var[:, None, :],
+                  0.0)
+    shape = (d,) + trailing
+    assert np.array_equal(ix.S1, s1[0].reshape(shape))
+    assert np.array_equal(ix.ST, st[0].reshape(shape))
+    assert np.array_equal(ix.S1_conf, (z * s1[1:].std(axis=0, ddof=1)).reshape(shape))
+    assert np.array_equal(ix.ST_conf, (z * st[1:].std(axis=0, ddof=1)).reshape(shape))
