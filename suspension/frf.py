@@ -12,6 +12,7 @@ modes) fall back to direct solves, which ``method="direct"`` uses throughout.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from collections.abc import Sequence
 from typing import Any, Literal
 
 import numpy as np
@@ -107,8 +108,10 @@ def frf(
     output: Output = "displacement",
     method: Literal["modal", "direct"] = "modal",
     backend: str = "numpy",
+    dofs: Sequence[str] | None = None,
 ) -> FrequencyResult:
-    """Frequency response of all DOFs to a load pattern and/or road inputs.
+    """Frequency response of all DOFs (or of ``dofs``) to a load pattern and/or road
+    inputs.
 
     Parameters
     ----------
@@ -128,18 +131,25 @@ def frf(
     method : {"modal", "direct"}
         Modal superposition (default, fast) or one complex solve per frequency.
     backend : {"numpy", "casadi"}
+    dofs : sequence of str, optional
+        Only these DOFs, in this order (``H[..., k]`` is ``dofs[k]``): the same
+        numbers, to the bit, as the columns of the full response. With the compiled
+        modal sum (Numba) only they are summed, so the cost falls with their number;
+        the NumPy route and ``method="direct"`` compute all and select.
 
     Returns
     -------
     FrequencyResult
         ``H`` of shape ``(n, n_freqs, d)``, or ``(n_freqs, d)`` for one platform
-        (``d = len(params.dof_names)``).
+        (``d = len(params.dof_names)``, or ``len(dofs)``).
 
     Examples
     --------
     >>> r = frf(Parameters.paper(), [0.0, 1.0, 10.0], load=PAPER_LOAD)
     >>> r.H.shape
     (3, 7)
+    >>> frf(Parameters.paper(), [1.0], load=PAPER_LOAD, dofs=["u_ss", "u_dd"]).dof_names
+    ('u_ss', 'u_dd')
     """
     params = _check_params(params)
     f_hz = check_frequencies(freqs_hz)
@@ -149,6 +159,7 @@ def frf(
         raise InputError(f"method is {show(method)}; it must be 'modal' or 'direct'")
     if load is None and road is None:
         raise InputError("give load (a load pattern) or road (road amplitudes), or both")
+    names = params.dof_names if dofs is None else _check_dofs(dofs, params.dof_names)
     n = params.n_samples
     batch = n or 1
     M, R, K = matrices(params, backend=backend)
@@ -165,24 +176,52 @@ def frf(
         f0 = f0 + np.einsum("nij,nj->ni", Kz, Z)
         f1 = f1 + np.einsum("nij,nj->ni", Rz, Z)
     w = 2 * np.pi * f_hz
-    H = np.empty((batch, w.size, nd), dtype=complex)
+    index = [params.dof_names.index(d) for d in names]
+    # Some DOFs alone through the compiled modal sum: rows of the identity as its
+    # outputs pick V's rows exactly (the NumPy route's product would round otherwise).
+    pick = None
+    if dofs is not None and method == "modal" and _compiled_modal_sum():
+        pick = np.zeros((len(index), nd))
+        pick[np.arange(len(index)), index] = 1.0
+        pick = np.broadcast_to(pick, (batch, len(index), nd))
+    H = np.empty((batch, w.size, nd if pick is None else len(index)), dtype=complex)
     chunk = max(1, _CHUNK_ENTRIES // (w.size * 2 * nd))
 
     def part(rng: slice) -> None:  # one thread's samples, in memory-bounded chunks
         for s0 in range(rng.start, rng.stop, chunk):
             sl = slice(s0, min(rng.stop, s0 + chunk))
             if method == "modal":  # written in place: no copy of the chunk
-                _modal(M[sl], R[sl], K[sl], f0[sl], f1[sl], w, out=H[sl])
+                _modal(M[sl], R[sl], K[sl], f0[sl], f1[sl], w, out=H[sl],
+                       outputs=None if pick is None else pick[sl])
             else:
                 H[sl] = _direct(M[sl], R[sl], K[sl], f0[sl], f1[sl], w)
 
     for_chunks(part, batch, min_chunk=8)
+    if pick is None and dofs is not None:
+        H = H[:, :, index]
     if output == "velocity":
         H *= 1j * w[:, None]
     elif output == "acceleration":
         H *= -(w**2)[:, None]
     return FrequencyResult(freqs_hz=f_hz, H=H if n is not None else H[0], output=output,
-                           dof_names=params.dof_names, input_unit=input_unit)
+                           dof_names=tuple(names), input_unit=input_unit)
+
+
+def _check_dofs(dofs: Any, names: tuple[str, ...]) -> tuple[str, ...]:
+    if isinstance(dofs, str) or not all(isinstance(d, str) for d in dofs) or not len(dofs):
+        raise InputError(f"dofs is {show(dofs)}; it must be a non-empty sequence of DOF names "
+                         f"({', '.join(names)})")
+    unknown = [d for d in dofs if d not in names]
+    if unknown:
+        raise InputError(f"dofs names {', '.join(map(repr, unknown))}, not a DOF of this "
+                         f"model ({', '.join(names)})")
+    return tuple(dofs)
+
+
+def _compiled_modal_sum() -> bool:
+    from suspension import frf_kernel  # lazily, as in _modal
+
+    return frf_kernel.available()
 
 
 def _input_unit(f0: np.ndarray, road: bool, params: Parameters) -> str | None:

@@ -31,7 +31,7 @@ import numpy as np
 
 from suspension._generated import DOF_NAMES, VARIANTS
 from suspension.errors import InputError
-from suspension.frf import OUTPUTS, PAPER_LOAD, check_frequencies
+from suspension.frf import OUTPUTS, PAPER_LOAD, check_frequencies, frf
 from suspension.modal import natural_frequencies
 from suspension.parameters import Parameters
 from suspension.transient import check_time_grid, transient
@@ -89,65 +89,6 @@ def refine_peak(f: np.ndarray, mag: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     c = y1 - a * x1**2 - b * x1
     yv = np.where(ok, a * xv**2 + b * xv + c, y1)
     return np.exp(xv), np.exp(yv)
-
-
-def frf_of_dofs(params: Parameters, freqs_hz: np.ndarray, dofs: Sequence[int], load: Any,
-                road: Any, output: str = "displacement", backend: str = "numpy") -> np.ndarray:
-    """``frf(params, freqs_hz, load, road, output).H[..., dofs]`` as ``(n, n_freqs,
-    len(dofs))``: the same numbers to the bit (``tests/test_quantities.py``).
-
-    With the compiled kernel of the modal sum (Numba), which sums each output on its
-    own, the sum runs for the chosen DOFs alone: rows of the identity as the modal
-    sum's ``outputs`` pick V's rows exactly, and the work falls with the number of
-    DOFs. The NumPy route's matrix product would round differently with fewer
-    columns, so there all DOFs are computed as :func:`suspension.frf` does.
-    ``freqs_hz`` and ``output`` are validated by the caller."""
-    from suspension import frf_kernel
-    from suspension.frf import _CHUNK_ENTRIES, _modal, frf
-    from suspension.model import (_check_params, as_vector, check_conditioning, matrices,
-                                  road_input_matrices)
-    from suspension._generated import ROAD_NAMES
-    from suspension._parallel import for_chunks
-
-    if not frf_kernel.available():
-        H = frf(params, freqs_hz, load=load, road=road, output=output, backend=backend).H
-        return (H if H.ndim == 3 else H[None])[:, :, list(dofs)]
-    # frf()'s set-up, as it is written there
-    params = _check_params(params)
-    if load is None and road is None:
-        raise InputError("give load (a load pattern) or road (road amplitudes), or both")
-    n = params.n_samples
-    batch = n or 1
-    M, R, K = matrices(params, backend=backend)
-    check_conditioning(params, M, K, R)
-    nd = M.shape[-1]
-    M, R, K = (np.broadcast_to(a, (batch, nd, nd)) for a in (M, R, K))
-    f0 = np.broadcast_to(as_vector("load", load, params.load_names, n), (batch, nd)).astype(float)
-    f1 = np.zeros((batch, nd))
-    if road is not None:
-        Z = np.broadcast_to(as_vector("road", road, ROAD_NAMES, n), (batch, 4))
-        Kz, Rz = (np.broadcast_to(a, (batch, nd, 4)) for a in road_input_matrices(params))
-        f0 = f0 + np.einsum("nij,nj->ni", Kz, Z)
-        f1 = f1 + np.einsum("nij,nj->ni", Rz, Z)
-    w = 2 * np.pi * freqs_hz
-    pick = np.zeros((len(dofs), nd))
-    pick[np.arange(len(dofs)), list(dofs)] = 1.0
-    pick = np.broadcast_to(pick, (batch, len(dofs), nd))
-    H = np.empty((batch, w.size, 1, len(dofs)), dtype=complex)
-    chunk = max(1, _CHUNK_ENTRIES // (w.size * 2 * nd))
-
-    def part(rng: slice) -> None:
-        for s0 in range(rng.start, rng.stop, chunk):
-            sl = slice(s0, min(rng.stop, s0 + chunk))
-            _modal(M[sl], R[sl], K[sl], f0[sl], f1[sl], w, outputs=pick[sl], out=H[sl])
-
-    for_chunks(part, batch, min_chunk=8)
-    H = H[:, :, 0, :]
-    if output == "velocity":
-        H *= 1j * w[:, None]
-    elif output == "acceleration":
-        H *= -(w**2)[:, None]
-    return H
 
 
 @dataclass(frozen=True)
@@ -295,8 +236,9 @@ class Quantities:
         dofs = sorted({a for _, k, a in self._parsed if k in ("peak", "peak_frequency", "rms",
                                                                "frf")})
         if dofs:
-            H = frf_of_dofs(params, self.freqs_hz, dofs, load=self.load, road=self.road,
-                            output=self.output, backend=backend)      # (n, nf, len(dofs))
+            H = frf(params, self.freqs_hz, load=self.load, road=self.road, output=self.output,
+                    backend=backend, dofs=[params.dof_names[d] for d in dofs]).H
+            H = H if H.ndim == 3 else H[None]                             # (n, nf, len(dofs))
             mag = {dof: np.abs(H[:, :, k]) for k, dof in enumerate(dofs)}  # (n, nf) each
         if "frequency" in kinds:
             fn = natural_frequencies(params, backend=backend)  # = modes(...).freqs_hz

@@ -78,13 +78,12 @@ def test_quantities_are_an_analysis_for_the_engine():
 
 @pytest.mark.parametrize("compiled", [True, False])
 def test_the_frf_of_some_dofs_is_frf_to_the_bit(monkeypatch, compiled):
-    """frf_of_dofs (what the FRF quantities use) gives frf()'s numbers for the chosen
+    """frf(dofs=...) (what the FRF quantities use) gives frf()'s numbers for the chosen
     DOFs exactly: through the compiled modal sum restricted to those outputs, and on
-    the NumPy route (where it is frf itself), for loads, road inputs, the three
+    the NumPy route (which selects from all), for loads, road inputs, the three
     outputs, one platform and an occupant's DOF."""
     from suspension import frf_kernel
     from suspension.frf import frf
-    from suspension.quantities import frf_of_dofs
     from suspension.parameters import Parameters
     from suspension.stochastic import ProbabilisticModel
 
@@ -102,6 +101,22 @@ def test_the_frf_of_some_dofs_is_frf_to_the_bit(monkeypatch, compiled):
     for params, dofs, load, road, output in cases:
         H = frf(params, f, load=load, road=road, output=output).H
         H = H if H.ndim == 3 else H[None]
-        got = frf_of_dofs(params, f, dofs, load=load, road=road, output=output)
+        names = [params.dof_names[d] for d in dofs]
+        got = frf(params, f, load=load, road=road, output=output, dofs=names)
+        assert got.dof_names == tuple(names)
+        got = got.H if got.H.ndim == 3 else got.H[None]
         assert got.shape == (H.shape[0], f.size, len(dofs))
         assert np.array_equal(got, H[:, :, dofs])
+
+
+@pytest.mark.parametrize("dofs, message", [
+    ("u_dd", r"dofs is 'u_dd'; it must be a non-empty sequence of DOF names"),
+    ([], r"dofs is \[\]; it must be a non-empty sequence"),
+    (["u_dd", "u_seat"], r"dofs names 'u_seat', not a DOF of this model"),
+])
+def test_frf_refuses_dofs_it_does_not_have(dofs, message):
+    from suspension.frf import frf
+    from suspension.parameters import Parameters
+
+    with pytest.raises(InputError, match=message):
+        frf(Parameters.paper(), [1.0], load={"F_dd": 1.0}, dofs=dofs)
