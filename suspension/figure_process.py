@@ -168,16 +168,13 @@ def draw(data: bytes, options: dict[str, Any]) -> dict[str, bytes]:
 
 def _serve() -> None:
     """The worker: draw each request until stdin closes (the parent exiting, however
-    it ends, closes it). Ctrl-C is the parent's to handle: ignored here."""
-    import signal
-
+    it ends, closes it)."""
     import matplotlib
 
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    from suspension.side_process import send, worker_streams
 
+    stdin, stdout = worker_streams()
     matplotlib.use("Agg")
-    stdin, stdout = sys.stdin.buffer, sys.stdout.buffer
-    sys.stdout = sys.stderr  # a stray print must not corrupt the replies
     while True:
         try:
             stem, data, options = pickle.load(stdin)
@@ -187,10 +184,7 @@ def _serve() -> None:
             reply = (stem, draw(data, options), None)
         except Exception as exc:  # reported to the caller, who draws it itself
             reply = (stem, None, f"{type(exc).__name__}: {exc}")
-        try:
-            pickle.dump(reply, stdout)
-            stdout.flush()
-        except OSError:  # the caller is gone (killed): nothing to tell
+        if not send(stdout, pickle.dumps(reply)):  # the caller is gone (killed)
             return
 
 

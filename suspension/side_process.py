@@ -89,14 +89,32 @@ class SideCall:
         self.proc.wait()
 
 
-def _serve() -> None:
-    """The worker: one call from stdin, its value or exception to stdout. Ctrl-C is
-    the caller's to handle: ignored here."""
+def worker_streams():
+    """A worker's side of the pipes: Ctrl-C ignored (the caller's to handle), and
+    stdin and stdout as binary streams, with ``sys.stdout`` sent to stderr so that a
+    stray print cannot corrupt a reply. Shared with
+    :mod:`suspension.figure_process`."""
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     stdin, stdout = sys.stdin.buffer, sys.stdout.buffer
-    sys.stdout = sys.stderr  # a stray print must not corrupt the reply
+    sys.stdout = sys.stderr
+    return stdin, stdout
+
+
+def send(stdout, data: bytes) -> bool:
+    """Write one pickled reply; False when the caller is gone (killed)."""
+    try:
+        stdout.write(data)
+        stdout.flush()
+    except OSError:
+        return False
+    return True
+
+
+def _serve() -> None:
+    """The worker: one call from stdin, its value or exception to stdout."""
+    stdin, stdout = worker_streams()
     try:
         fn, args, kwargs = pickle.load(stdin)
     except Exception:  # the caller ended before sending the call: nothing to do
@@ -110,11 +128,7 @@ def _serve() -> None:
     except Exception as exc:  # a value or an exception that cannot be pickled
         data = pickle.dumps(("lost", f"the reply cannot be pickled ({type(exc).__name__}: "
                                      f"{exc}); the call was {reply[0]}"))
-    try:
-        stdout.write(data)
-        stdout.flush()
-    except OSError:  # the caller is gone (killed): nothing to tell
-        return
+    send(stdout, data)
 
 
 if __name__ == "__main__":

@@ -132,12 +132,9 @@ def test_netcdf_round_trip_with_metadata(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["study.nc"]
 
 
-def test_interrupted_run_resumes_to_the_same_result(tmp_path, monkeypatch):
-    model = ProbabilisticModel.paper(0.1)
-    a = FrequencyAnalysis(FREQS)
-    n = 5 * BLOCK
-    clean = monte_carlo(model, a, n, seed=21, keep_responses=True, batch_size=BLOCK)
-    path = tmp_path / "run.nc"
+def _dying_at_the_third_batch():
+    """The engine's batch evaluation, interrupted (Ctrl-C) at its third call; and the
+    call counter (reset it to interrupt again)."""
     real = mc_module.evaluate_blocks
     calls = {"n": 0}
 
@@ -147,6 +144,17 @@ def test_interrupted_run_resumes_to_the_same_result(tmp_path, monkeypatch):
             raise KeyboardInterrupt("simulated interruption")
         return real(spec, first, last)
 
+    return dying, calls
+
+
+def test_interrupted_run_resumes_to_the_same_result(tmp_path, monkeypatch):
+    model = ProbabilisticModel.paper(0.1)
+    a = FrequencyAnalysis(FREQS)
+    n = 5 * BLOCK
+    clean = monte_carlo(model, a, n, seed=21, keep_responses=True, batch_size=BLOCK)
+    path = tmp_path / "run.nc"
+    real = mc_module.evaluate_blocks
+    dying, calls = _dying_at_the_third_batch()
     monkeypatch.setattr(mc_module, "evaluate_blocks", dying)
     with pytest.raises(KeyboardInterrupt):
         monte_carlo(model, a, n, seed=21, keep_responses=True, batch_size=BLOCK, output=path,
@@ -293,14 +301,7 @@ def test_a_run_without_its_samples_writes_none_resumes_and_refuses_the_other_set
     clean = monte_carlo(model, a, n, seed=21, keep_samples=False)
     path = tmp_path / "run.nc"
     real = mc_module.evaluate_blocks
-    calls = {"n": 0}
-
-    def dying(spec, first, last):
-        calls["n"] += 1
-        if calls["n"] == 3:
-            raise KeyboardInterrupt("simulated interruption")
-        return real(spec, first, last)
-
+    dying, _ = _dying_at_the_third_batch()
     monkeypatch.setattr(mc_module, "evaluate_blocks", dying)
     with pytest.raises(KeyboardInterrupt):
         monte_carlo(model, a, n, seed=21, keep_samples=False, batch_size=BLOCK, output=path,

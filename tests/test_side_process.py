@@ -67,3 +67,10 @@ def test_the_studys_exudyn_release_is_the_same_there_and_here():
     ctx.results["exudyn"] = study._start_exudyn(rp, t)
     ctx.results["exudyn"].proc.kill()
     assert np.array_equal(study._exudyn_release(ctx, rp, t), here)
+
+
+def test_a_value_that_cannot_be_pickled_is_a_lost_call_that_says_why():
+    import threading
+
+    with pytest.raises(SideCallLost, match="the reply cannot be pickled"):
+        SideCall(threading.Lock).result(timeout=60)
