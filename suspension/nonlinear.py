@@ -65,6 +65,10 @@ _P = np.array([
     [0.0, 1.3824689317781436, -3.764937863556287, 2.382468931778144],
 ])
 
+# the same coefficients as rows, for the stage sums (see integrate)
+_A_ROWS = [a.reshape(1, -1) for a in _A]
+_B_ROW, _E_ROW, _PT = _B.reshape(1, -1), _E.reshape(1, -1), _P.T
+
 
 @dataclass(frozen=True)
 class NonlinearElements:
@@ -215,24 +219,49 @@ class _Model:
             f[:, 10] = self.seat[0] * D[:, 10] + self.seat[1] * V[:, 10]
         return f, stop
 
+    def plan(self, G: list) -> list:
+        """Per equation, its element map's entries other than the structural zeros (the
+        generator prints them as int 0): ``(j, entry)`` with ``entry`` +1 or -1 for
+        the constant unit entries (added or subtracted: the same bits as multiplying
+        by them) and None for the others. Found once: which entries are constants
+        does not depend on the state."""
+        if self._entries is None:
+            e = self.n_e
+            rows = []
+            for i in range(self.d):
+                row = []
+                for j in range(e):
+                    g = G[i * e + j]
+                    if type(g) is int and g == 0:
+                        continue
+                    unit = isinstance(g, (int, float)) and abs(g) == 1
+                    row.append((j, int(g) if unit else None))
+                rows.append(row)
+            self._entries = rows
+        return self._entries
+
     def accelerations(self, q, dq, u, with_details: bool = False):
         mass, bias, G, defl, rate = self.terms(q, dq, u)
         f, stop = self.forces(defl, rate)
         e = self.n_e
-        if self._entries is None:  # the element map's structural zeros, found once
-            self._entries = [[j for j in range(e)  # the generator prints them as int 0
-                              if not (type(G[i * e + j]) is int and G[i * e + j] == 0)]
-                             for i in range(self.d)]
-        acc = np.empty((self.n, self.d))
+        fT = f.T
+        acc = np.empty((self.d, self.n))  # returned transposed: rows are the equations
         total = np.empty(self.n)
-        for i, columns in enumerate(self._entries):
+        prod = np.empty(self.n)
+        for i, row in enumerate(self.plan(G)):
             total[:] = bias[i]
-            for j in columns:
-                total += G[i * e + j] * f[:, j]
-            np.divide(total, mass[i], out=acc[:, i])
+            for j, unit in row:
+                if unit is None:
+                    np.multiply(G[i * e + j], fT[j], out=prod)
+                    total += prod
+                elif unit > 0:
+                    total += fT[j]
+                else:
+                    total -= fT[j]
+            np.divide(total, mass[i], out=acc[i])
         if with_details:
-            return acc, _columns(defl, self.n), stop
-        return acc
+            return acc.T, _columns(defl, self.n), stop
+        return acc.T
 
 
 class _Inputs:
@@ -269,20 +298,42 @@ class _Inputs:
         #: The longest step that still sees every feature of the inputs: a road given
         #: on the grid is piecewise linear between its points.
         self.max_step = float(t[1] - t[0]) if (zs or dzs) else math.inf
+        self._series = self._rows = None  # gathered at the first per-sample call
 
     def at(self, time) -> list:
         """The inputs at ``time``: one time for all samples, or one per sample ``(n,)``."""
         time = np.asarray(time, dtype=float)
+        if time.ndim == 0:
+            return self._at_scalar(time)
+        if self._rows is None:  # the road and its rate (those that vary) side by side
+            self._load_columns = list(self.loads.T)
+            varying = [S for S in (self.Z, self.dZ) if S.shape[1] > 1]
+            self._series = np.concatenate(varying, axis=2) if varying else None
+            self._rows = np.arange(self.n)
+            if self._series is None:
+                self._constant = [*self.Z[:, 0].T, *self.dZ[:, 0].T]
+        if self._series is None:
+            return self._load_columns + self._constant
+        # the same operations as _at_scalar's per-sample branch, the two series at once
+        k = np.searchsorted(self.t, time, side="right") - 1
+        np.maximum(k, 0, out=k)
+        np.minimum(k, self.t.size - 2, out=k)
+        w = (time - self.t[k]) / (self.t[k + 1] - self.t[k])
+        S, rows = self._series, self._rows
+        v = S[rows, k] * (1 - w)[:, None] + S[rows, k + 1] * w[:, None]
+        if S.shape[2] == 8:
+            return self._load_columns + list(v.T)
+        z = v.T if self.Z.shape[1] > 1 else self.Z[:, 0].T
+        dz = v.T if self.dZ.shape[1] > 1 else self.dZ[:, 0].T
+        return self._load_columns + [*z, *dz]
 
+    def _at_scalar(self, time: np.ndarray) -> list:
         def interp(S):
             if S.shape[1] == 1:
                 return S[:, 0]
             k = np.clip(np.searchsorted(self.t, time, side="right") - 1, 0, self.t.size - 2)
             w = (time - self.t[k]) / (self.t[k + 1] - self.t[k])
-            if time.ndim == 0:
-                return S[:, k] * (1 - w) + S[:, k + 1] * w
-            rows = np.arange(S.shape[0])
-            return S[rows, k] * (1 - w)[:, None] + S[rows, k + 1] * w[:, None]
+            return S[:, k] * (1 - w) + S[:, k + 1] * w
         z, dz = interp(self.Z), interp(self.dZ)
         return [*self.loads.T, *z.T, *dz.T]
 
@@ -393,6 +444,10 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
         dx = np.concatenate([x[:, d:], acc], axis=1)
         return (dx, out[1], out[2]) if details else dx
 
+    def rhs_into(out: np.ndarray, time, x: np.ndarray) -> None:
+        out[:, :d] = x[:, d:]
+        out[:, d:] = model.accelerations(x[:, :d], x[:, d:], inputs.at(time))
+
     rows = 3 * d if derivatives else 2 * d
     Y = np.empty((n, t.size, rows))
     x = np.array(x0, dtype=float, copy=True)
@@ -412,6 +467,13 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
     k_out = np.ones(n, dtype=np.int64)
     steps = np.zeros(n, dtype=np.int64)
     K = np.empty((7,) + x.shape)
+    # the stage sums as np.tensordot forms them (the same BLAS calls, so the same bits),
+    # into buffers: K flattened to (7, n 2d), one output row
+    K2 = K.reshape(7, -1)
+    stage = np.empty_like(x)
+    stage_row = stage.reshape(1, -1)
+    Q = np.empty((4,) + x.shape)
+    Q2 = Q.reshape(4, -1)
     rows_n = np.arange(n)
     while True:
         active = t_now < t_end - eps
@@ -424,12 +486,16 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
             reach = np.where(nxt > t_now + eps, nxt - t_now, reach)
         hh = np.where(active, np.minimum(h, reach), 0.0)  # finished: null steps
         K[0] = k1
+        hc = hh[:, None]
         for s in range(1, 6):
-            K[s] = rhs(t_now + _C[s] * hh, x + hh[:, None] * np.tensordot(_A[s], K[:s], axes=1))
-        x_new = x + hh[:, None] * np.tensordot(_B, K[:6], axes=1)
+            np.dot(_A_ROWS[s], K2[:s], out=stage_row)
+            rhs_into(K[s], t_now + _C[s] * hh, x + hc * stage)
+        np.dot(_B_ROW, K2[:6], out=stage_row)
+        x_new = x + hc * stage
         k_new, D, stop = rhs(t_now + hh, x_new, True)
         K[6] = k_new
-        err = hh[:, None] * np.tensordot(_E, K, axes=1)
+        np.dot(_E_ROW, K2, out=stage_row)
+        err = hc * stage
         scale = atol + rtol * np.maximum(np.abs(x - x_ref), np.abs(x_new - x_ref))
         err_norm = np.sqrt(np.mean((err / scale) ** 2, axis=1))
         if not np.all(np.isfinite(err_norm[active])):
@@ -446,7 +512,7 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
                                  f"at t = {t_now[i]:.6g} s (sample {i})")
         if ok.any():
             t_new = t_now + hh
-            Q = np.tensordot(_P.T, K, axes=([1], [0]))  # (4, n, 2d)
+            np.dot(_PT, K2, out=Q2)  # (4, n, 2d)
             # dense output at the grid times inside (t_now, t_new] of the accepted samples
             pending = ok & (k_out < t.size)
             pending[pending] = t[k_out[pending]] <= t_new[pending] + 1e-12 * dt_out
