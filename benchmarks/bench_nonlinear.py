@@ -3,7 +3,7 @@ generated right-hand side, with tire lift-off (and bump stops) active; or (``--s
 the paper study's nonlinear workloads, this tree against an older one.
 
     python benchmarks/bench_nonlinear.py [--samples 1000] [--loop 20] [--t-end 5]
-    python benchmarks/bench_nonlinear.py --study [--repeats 5] [--old /tmp/old]
+    python benchmarks/bench_nonlinear.py --study [--repeats 5] [--old /tmp/old] [--numpy]
 
 The case: the paper's platform with the paper's dispersions (delta = 0.05 on V1-V16),
 every sample dropped from 8 cm above its static state with a 0.05 rad roll, so that
@@ -110,8 +110,9 @@ def study(repeats: int, old: str | None) -> None:
         env = {**os.environ, "PYTHONPATH": path}
         code = (f"import sys; sys.path.insert(0, {os.path.dirname(os.path.abspath(__file__))!r}); "
                 f"import bench_nonlinear as b; print(b.study_runs({save!r}))")
-        res = subprocess.run([sys.executable, "-c", code], env=env, check=True,
-                             capture_output=True, text=True)
+        # -P: the working directory (maybe this tree) must not come before PYTHONPATH
+        res = subprocess.run([sys.executable, "-P", "-c", code], env=env, check=True,
+                             capture_output=True, text=True, cwd=tempfile.gettempdir())
         return float(res.stdout.split()[-1])
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -152,7 +153,13 @@ def main() -> None:
                     help="time the paper study's nonlinear runs instead")
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--old", help="a tree with an older suspension package to compare with")
+    ap.add_argument("--numpy", action="store_true",
+                    help="this tree's NumPy route (as without Numba), not the compiled one")
     args = ap.parse_args()
+    if args.numpy:
+        from suspension import nonlinear_kernel
+
+        nonlinear_kernel.available = lambda: False
     if args.study:
         study(args.repeats, args.old)
         return

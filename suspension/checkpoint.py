@@ -60,12 +60,20 @@ def fingerprint(spec: RunSpec, stop_rtol: float | None = None) -> str:
         **({"nonparametric": spec.model.settings()} if hasattr(spec.model, "settings") else {}),
         # the compiled kernels (FRF modal sums, ride measures) agree with the NumPy
         # routes to round-off, not to the bit: a run is resumed only by the same route
-        **({"kernels": compiled_route()} if spec.analysis.kind in KERNEL_KINDS else {}),
+        **({"kernels": compiled_route()} if _runs_a_kernel(spec.analysis) else {}),
     }, sort_keys=True)
 
 
 #: Analyses whose evaluation runs a compiled kernel when Numba imports.
 KERNEL_KINDS = ("frf", "ride", "quantities")
+
+
+def _runs_a_kernel(analysis) -> bool:
+    """Whether the analysis's evaluation takes a compiled route when Numba imports: the
+    kinds above, and transient runs of the nonlinear model (suspension.nonlinear_kernel;
+    a linear transient run's fingerprint stays as it was)."""
+    return analysis.kind in KERNEL_KINDS or (
+        analysis.kind == "transient" and getattr(analysis, "model", "linear") == "nonlinear")
 
 
 def compiled_route() -> str:

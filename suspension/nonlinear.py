@@ -397,7 +397,8 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
               elements: NonlinearElements = NonlinearElements(), loads=None, z0=None,
               dz0=None, rtol: float = 1e-8, atol: float = 1e-10,
               static: np.ndarray | None = None, derivatives: bool = False,
-              max_steps: int = 200_000) -> tuple[np.ndarray, NonlinearHistory]:
+              max_steps: int = 200_000,
+              kernel: bool | None = None) -> tuple[np.ndarray, NonlinearHistory]:
     """Integrate the nonlinear model of every sample over the uniform grid ``t``.
 
     Every sample keeps its own time and step size (a landing in one sample does not
@@ -419,6 +420,10 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
         Refuse (ParameterError) a run whose any sample needs more accepted steps: a
         stiff problem (a stop or tire far stiffer than the rest) that an explicit
         integrator crawls through.
+    kernel : bool, optional
+        Run the compiled route (:mod:`suspension.nonlinear_kernel`: the same algorithm
+        sample by sample in Numba, equal to this loop to round-off) or this NumPy loop;
+        default: the compiled route when Numba is installed.
 
     Returns
     -------
@@ -432,11 +437,14 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
     if static is None:
         static = static_state(params, elements, loads)
     zero = np.zeros((n, d))
-    _, _, _, defl0, _ = model.terms(static, zero, inputs.at(t[0]))
+    _, _, G0, defl0, _ = model.terms(static, zero, inputs.at(t[0]))
     model.static_strut = _columns(defl0[:4], n)
     rtol, atol = float(rtol), float(atol)
     x_ref = np.concatenate([static, zero], axis=1)
     _check_start_outside_stops(model, x0, inputs)
+    if _use_kernel(kernel, params):
+        return _integrate_compiled(model, inputs, t, x0, x_ref, G0, rtol, atol,
+                                   derivatives, max_steps)
 
     def rhs(time, x: np.ndarray, details: bool = False):
         out = model.accelerations(x[:, :d], x[:, d:], inputs.at(time), details)
@@ -450,7 +458,7 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
 
     rows = 3 * d if derivatives else 2 * d
     Y = np.empty((n, t.size, rows))
-    x = np.array(x0, dtype=float, copy=True)
+    x = np.array(x0, dtype=float, order="C")  # a copy (x0 may be a broadcast view)
     k1, D, stop = rhs(t[0], x, True)
     Y[:, 0, :2 * d] = x
     airborne = np.zeros((n, 4))
@@ -470,7 +478,7 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
     # the stage sums as np.tensordot forms them (the same BLAS calls, so the same bits),
     # into buffers: K flattened to (7, n 2d), one output row
     K2 = K.reshape(7, -1)
-    stage = np.empty_like(x)
+    stage = np.empty(x.shape)  # C order, so that the row is a view of it
     stage_row = stage.reshape(1, -1)
     Q = np.empty((4,) + x.shape)
     Q2 = Q.reshape(4, -1)
@@ -499,17 +507,13 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
         scale = atol + rtol * np.maximum(np.abs(x - x_ref), np.abs(x_new - x_ref))
         err_norm = np.sqrt(np.mean((err / scale) ** 2, axis=1))
         if not np.all(np.isfinite(err_norm[active])):
-            i = int(np.argmax(~np.isfinite(err_norm) & active))
-            where = "" if params.n_samples is None else f" in sample {i}"
-            raise ParameterError(f"the nonlinear integration diverged{where} (a non-finite "
-                                 "state); look at the initial state, the loads and the elements")
+            raise _diverged(params, int(np.argmax(~np.isfinite(err_norm) & active)))
         ok = active & (err_norm <= 1.0)
         bad = active & ~ok
         h = np.where(bad, h * np.maximum(0.2, 0.9 * np.maximum(err_norm, 1e-10) ** -0.2), h)
         if np.any(bad & (h < 1e-12 * max(1.0, t_end))):
             i = int(np.argmax(bad & (h < 1e-12 * max(1.0, t_end))))
-            raise ParameterError(f"the nonlinear integration's step fell below {h[i]:.3g} s "
-                                 f"at t = {t_now[i]:.6g} s (sample {i})")
+            raise _step_too_small(h[i], t_now[i], i)
         if ok.any():
             t_new = t_now + hh
             np.dot(_PT, K2, out=Q2)  # (4, n, 2d)
@@ -547,11 +551,7 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
             steps += ok
             if steps.max() > max_steps:
                 i = int(np.argmax(steps))
-                raise ParameterError(
-                    f"the nonlinear integration needed more than {max_steps} steps (sample {i} "
-                    f"at t = {t_now[i]:.4g} s of {t_end:g} s): the problem is stiff (a stop or "
-                    "tire far stiffer than the rest, or a coarse tolerance fighting a kink); "
-                    "soften the stiffest element or raise max_steps")
+                raise _too_many_steps(max_steps, i, t_now[i], t_end)
             grow = np.minimum(5.0, np.maximum(0.2, 0.9 * np.maximum(err_norm, 1e-10) ** -0.2))
             h = np.where(ok, h * grow, h)
     left = k_out < t.size  # the last grid time, exactly at the end
@@ -560,6 +560,91 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
     if derivatives:
         for k in range(t.size):
             Y[:, k, 2 * d:] = rhs(t[k], Y[:, k, :2 * d])[:, d:]
+    return Y, NonlinearHistory(airborne_s=airborne, peak_stop_force_N=peak_stop,
+                               max_travel_m=travel, n_steps=int(steps.max()))
+
+
+def _diverged(params: Parameters, i: int) -> ParameterError:
+    where = "" if params.n_samples is None else f" in sample {i}"
+    return ParameterError(f"the nonlinear integration diverged{where} (a non-finite "
+                          "state); look at the initial state, the loads and the elements")
+
+
+def _step_too_small(h: float, t_now: float, i: int) -> ParameterError:
+    return ParameterError(f"the nonlinear integration's step fell below {h:.3g} s "
+                          f"at t = {t_now:.6g} s (sample {i})")
+
+
+def _too_many_steps(max_steps: int, i: int, t_now: float, t_end: float) -> ParameterError:
+    return ParameterError(
+        f"the nonlinear integration needed more than {max_steps} steps (sample {i} "
+        f"at t = {t_now:.4g} s of {t_end:g} s): the problem is stiff (a stop or "
+        "tire far stiffer than the rest, or a coarse tolerance fighting a kink); "
+        "soften the stiffest element or raise max_steps")
+
+
+def _use_kernel(kernel: bool | None, params: Parameters) -> bool:
+    """Whether :func:`integrate` takes the compiled route (see its ``kernel``)."""
+    from suspension import nonlinear_kernel
+
+    if kernel is not None and not isinstance(kernel, (bool, np.bool_)):
+        raise InputError(f"kernel is {show(kernel)}; it must be True, False or None")
+    supported = VARIANTS[params.variant].numpy_nonlinear_module in nonlinear_kernel.MODULES
+    if kernel and not (nonlinear_kernel.available() and supported):
+        raise InputError("kernel=True needs Numba (pip install \"suspension[fast]\") and a "
+                         "model variant the compiled route knows; give kernel=None or False")
+    return bool(kernel if kernel is not None else nonlinear_kernel.available() and supported)
+
+
+def _integrate_compiled(model: _Model, inputs: _Inputs, t, x0, x_ref, G, rtol, atol,
+                        derivatives, max_steps):
+    """:func:`integrate` by :mod:`suspension.nonlinear_kernel` (same arguments, same
+    results to round-off, the same errors)."""
+    from suspension import nonlinear_kernel
+
+    n, d, el = model.n, model.d, model.elements
+    plan = model.plan(G)
+    table = np.full((d, max(len(r) for r in plan), 2), -1, dtype=np.int64)
+    for i, row in enumerate(plan):
+        for m, (j, unit) in enumerate(row):
+            table[i, m] = (j, 0 if unit is None else unit)
+    law = np.array([
+        el.bump_clearance_m or 0.0, el.bump_clearance_m is not None,
+        el.rebound_clearance_m or 0.0, el.rebound_clearance_m is not None,
+        el.stop_stiffness_N_per_m, el.stop_cubic_N_per_m3, el.compression_damping,
+        el.rebound_damping, not (el.compression_damping == el.rebound_damping == 1.0),
+        el.tire_lift_off], dtype=float)
+    seat = (np.stack(model.seat, axis=1) if model.params.has_seat else np.zeros((n, 2)))
+    A = np.zeros((6, 5))
+    for s, a in enumerate(_A):
+        A[s, :s] = a
+    t = np.ascontiguousarray(t, dtype=float)
+    t_end = float(t[-1])
+    h_max = min(inputs.max_step, 0.1 * (t_end - float(t[0])))
+    Y = np.empty((n, t.size, 3 * d if derivatives else 2 * d))
+    airborne, peak_stop, travel = (np.empty((n, 4)) for _ in range(3))
+    steps = np.zeros(n, dtype=np.int64)
+    status = np.full((n, 4), -1.0)
+
+    def c(a):  # C-ordered and writable, copied: one signature for the kernel
+        return np.array(a, dtype=float, order="C")
+
+    nonlinear_kernel.run(
+        nonlinear_kernel.MODULES[VARIANTS[model.params.variant].numpy_nonlinear_module],
+        (c(_C), A, c(_B), c(_E), c(_P)), t, c(x0), c(x_ref), d, c(np.stack(model.p, axis=1)),
+        c(model.I_zz), c(inputs.loads), c(inputs.Z), c(inputs.dZ), law, c(model.K),
+        c(model.R), c(model.Kn), c(model.Rn), c(model.K_arb), c(seat), c(model.static_strut),
+        table, rtol, atol, h_max, math.isfinite(inputs.max_step), max_steps, derivatives, Y,
+        airborne, peak_stop, travel, steps, status)
+    failed = np.flatnonzero(status[:, 0] >= 0)
+    if failed.size:  # the failure the NumPy loop meets first: earliest attempt, check, sample
+        i = int(min(failed, key=lambda k: (status[k, 0], status[k, 1], k)))
+        code = int(status[i, 1])
+        if code == nonlinear_kernel.DIVERGED:
+            raise _diverged(model.params, i)
+        if code == nonlinear_kernel.STEP_TOO_SMALL:
+            raise _step_too_small(status[i, 2], status[i, 3], i)
+        raise _too_many_steps(max_steps, i, status[i, 2], t_end)
     return Y, NonlinearHistory(airborne_s=airborne, peak_stop_force_N=peak_stop,
                                max_travel_m=travel, n_steps=int(steps.max()))
 

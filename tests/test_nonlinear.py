@@ -18,6 +18,19 @@ CORNERS = ("dd", "di", "td", "ti")
 NO_TIRE_DAMPING = {f"Rn_{c}": 0.0 for c in CORNERS}
 
 
+@pytest.fixture(autouse=True, params=["compiled", "numpy"])
+def route(request, monkeypatch):
+    """Every test on both routes of the integrator: the compiled one (Numba; skipped
+    where it is not installed) and the NumPy loop (the default without Numba)."""
+    from suspension import nonlinear_kernel
+
+    if request.param == "compiled" and not nonlinear_kernel.available():
+        pytest.skip("Numba is not installed")
+    if request.param == "numpy":
+        monkeypatch.setattr(nonlinear_kernel, "available", lambda: False)
+    return request.param
+
+
 def _balanced() -> Parameters:
     """Equal arms front and rear: the static state has no pitch (nor roll)."""
     return Parameters.paper().replace(e_d=1.0, e_t=1.0)
@@ -318,3 +331,91 @@ def test_against_exudyn_at_large_rotations():
     lin = np.abs(linear - theirs).max(axis=0) / peak
     assert np.all(err < 0.01), err
     assert lin[5] > 0.03 and lin[6] > 0.03, lin
+
+
+def _bump_case(n: int = 4):
+    """The study's bump sweep: half-cosine bumps under the left wheels, lift-off and
+    bump stops, asymmetric dampers too; road on the grid."""
+    p = Parameters.paper()
+    heights = np.geomspace(0.03, 0.2, n)
+    ps = p.replace(M_s=np.full(n, p.M_s))
+    t = np.linspace(0.0, 1.5, 751)
+    z = np.zeros((n, t.size, 4))
+    for k, c in enumerate(CORNERS):
+        if c[1] == "i":
+            x = p.e_d if c[0] == "d" else -p.e_t
+            s_ = 10.0 * t - (p.e_d - x) - 1.0
+            inside = (s_ > 0) & (s_ < 0.5)
+            z[:, :, k] = heights[:, None] * np.where(
+                inside, 0.5 * (1 - np.cos(2 * np.pi * s_ / 0.5)), 0.0)[None]
+    el = NonlinearElements(tire_lift_off=True, bump_clearance_m=0.06,
+                           stop_stiffness_N_per_m=2e5, stop_cubic_N_per_m3=5e7,
+                           compression_damping=0.8, rebound_damping=1.3)
+    static = static_state(ps, el)
+    x0 = np.concatenate([static, np.zeros_like(static)], axis=1)
+    return ps, t, x0, el, z, static
+
+
+def test_compiled_route_equals_the_numpy_loop_to_round_off(route):
+    """The two routes differ only in how the stage sums are added (BLAS in the NumPy
+    loop): a smooth release agrees within 1e-12 of each sample's peak motion (also the
+    seat variant, and the derivatives); with lift-off a tire's force jumps at touchdown
+    (its damping), which turns round-off into a slightly different step sequence, so
+    there the routes agree to a fraction of the tolerance (rtol / 3 of the peak) and the
+    histories to 1e-8 s and 1e-6 of the peak stop force."""
+    if route != "compiled":
+        pytest.skip("compares the two routes once")
+    rng = np.random.default_rng(5)
+    for p in (asymmetric(rng, 3), Parameters.paper().with_seat().replace(
+            M_s=np.full(2, Parameters.paper().M_s))):
+        el = NonlinearElements()
+        t = np.linspace(0.0, 1.0, 401)
+        static = static_state(p, el)
+        x0 = np.concatenate([static, np.zeros_like(static)], axis=1)
+        x0[:, 5] += 0.2
+        x0[:, 6] -= 0.1
+        a, _ = integrate(p, t, x0, el, rtol=1e-9, static=static, derivatives=True,
+                         kernel=True)
+        b, _ = integrate(p, t, x0, el, rtol=1e-9, static=static, derivatives=True,
+                         kernel=False)
+        d = static.shape[1]
+        for part in (slice(0, d), slice(d, 2 * d), slice(2 * d, 3 * d)):
+            peak = np.abs(b[:, :, part] - b[:, :1, part]).max(axis=(1, 2))
+            assert np.all(np.abs(a[:, :, part] - b[:, :, part]).max(axis=(1, 2)) < 1e-12 * peak)
+    rtol = 1e-8
+    ps, t, x0, el, z, static = _bump_case()
+    a, ha = integrate(ps, t, x0, el, z0=z, rtol=rtol, static=static, kernel=True)
+    b, hb = integrate(ps, t, x0, el, z0=z, rtol=rtol, static=static, kernel=False)
+    assert hb.airborne_s.max() > 0.02 and hb.peak_stop_force_N.max() > 1e3  # it does fly
+    peak = np.abs(b[..., :7] - b[:, :1, :7]).max(axis=(1, 2))
+    assert np.all(np.abs(a[..., :7] - b[..., :7]).max(axis=(1, 2)) < rtol / 3 * peak)
+    np.testing.assert_allclose(ha.airborne_s, hb.airborne_s, rtol=0, atol=1e-8)
+    np.testing.assert_allclose(ha.peak_stop_force_N, hb.peak_stop_force_N, rtol=1e-6,
+                               atol=1e-6 * hb.peak_stop_force_N.max())
+    np.testing.assert_allclose(ha.max_travel_m, hb.max_travel_m, rtol=1e-7)
+    assert abs(ha.n_steps - hb.n_steps) <= 0.01 * hb.n_steps
+
+
+def test_routes_refuse_alike(route):
+    """Divergence, a step below the floor and too many steps: the same errors (and the
+    same sample) on both routes."""
+    from suspension import ParameterError
+
+    p = asymmetric(np.random.default_rng(3), 3)
+    t = np.linspace(0.0, 0.2, 21)
+    static = static_state(p, NonlinearElements())
+    x0 = np.concatenate([static, np.zeros_like(static)], axis=1)
+    x0[1, 5] = np.nan  # sample 1 is non-finite from the start
+    stiff = p.replace(Kn_dd=np.array([1e5, 1e12, 1e12]))
+    x1 = np.concatenate([static, np.full_like(static, 0.1)], axis=1)
+    routes = (True, False) if route == "compiled" else (False,)
+    messages = []
+    for kernel in routes:
+        with pytest.raises(ParameterError, match="diverged in sample 1") as e1:
+            integrate(p, t, x0, static=static, kernel=kernel)
+        with pytest.raises(ParameterError, match=r"needed more than 40 steps \(sample [12] ") as e2:
+            integrate(stiff, t, x1, static=static, max_steps=40, kernel=kernel)
+        messages.append((str(e1.value), str(e2.value)))
+    assert all(m == messages[0] for m in messages)
+    with pytest.raises(InputError, match="kernel is 'yes'"):
+        integrate(p, t, x0, static=static, kernel="yes")
