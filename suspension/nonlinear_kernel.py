@@ -10,9 +10,11 @@ element map's sums, so it gives the NumPy right-hand side's numbers bit for bit
 (checked in ``tests/test_nonlinear.py``; the stops' cube, ``pen * pen * pen`` here, can
 differ in its last bit from NumPy's ``pen ** 3``). The stage sums are plain sums,
 where the NumPy route's come from BLAS (which fuses and orders them its own way), so the
-two routes agree to round-off, not to the bit: a few 1e-16 of the motion per step,
-which the step control does not amplify (the tests hold them within 1e-11 of the
-motion's peak). Used when Numba is installed (``pip install "suspension[fast]"``);
+two routes agree to round-off, not to the bit: within 1e-13 of the peak motion for a
+smooth problem; where a force jumps (a tire touching down, with its damping; an
+asymmetric damper as its strut turns) round-off changes the step sequence, and the
+routes then differ by the integration's accuracy (up to about rtol of the peak; both
+checked in ``tests/test_nonlinear.py``). Used when Numba is installed (``pip install "suspension[fast]"``);
 ``integrate(..., kernel=False)`` takes the NumPy route.
 """
 

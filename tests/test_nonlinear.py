@@ -360,8 +360,9 @@ def test_compiled_route_equals_the_numpy_loop_to_round_off(route):
     """The two routes differ only in how the stage sums are added (BLAS in the NumPy
     loop): a smooth release agrees within 1e-12 of each sample's peak motion (also the
     seat variant, and the derivatives); with lift-off a tire's force jumps at touchdown
-    (its damping), which turns round-off into a slightly different step sequence, so
-    there the routes agree to a fraction of the tolerance (rtol / 3 of the peak) and the
+    (its damping), and so does an asymmetric damper's as its strut turns, which turns
+    round-off into a slightly different step sequence there: the routes then agree to
+    the integration's accuracy (2 rtol of each sample's peak; 0.9 rtol seen), the
     histories to 1e-8 s and 1e-6 of the peak stop force."""
     if route != "compiled":
         pytest.skip("compares the two routes once")
@@ -388,7 +389,7 @@ def test_compiled_route_equals_the_numpy_loop_to_round_off(route):
     b, hb = integrate(ps, t, x0, el, z0=z, rtol=rtol, static=static, kernel=False)
     assert hb.airborne_s.max() > 0.02 and hb.peak_stop_force_N.max() > 1e3  # it does fly
     peak = np.abs(b[..., :7] - b[:, :1, :7]).max(axis=(1, 2))
-    assert np.all(np.abs(a[..., :7] - b[..., :7]).max(axis=(1, 2)) < rtol / 3 * peak)
+    assert np.all(np.abs(a[..., :7] - b[..., :7]).max(axis=(1, 2)) < 2 * rtol * peak)
     np.testing.assert_allclose(ha.airborne_s, hb.airborne_s, rtol=0, atol=1e-8)
     np.testing.assert_allclose(ha.peak_stop_force_N, hb.peak_stop_force_N, rtol=1e-6,
                                atol=1e-6 * hb.peak_stop_force_N.max())
@@ -406,14 +407,14 @@ def test_routes_refuse_alike(route):
     static = static_state(p, NonlinearElements())
     x0 = np.concatenate([static, np.zeros_like(static)], axis=1)
     x0[1, 5] = np.nan  # sample 1 is non-finite from the start
-    stiff = p.replace(Kn_dd=np.array([1e5, 1e12, 1e12]))
+    stiff = p.replace(Kn_dd=np.array([1e5, 1e12, 1e12]))  # 40 steps: too few for any
     x1 = np.concatenate([static, np.full_like(static, 0.1)], axis=1)
     routes = (True, False) if route == "compiled" else (False,)
     messages = []
     for kernel in routes:
         with pytest.raises(ParameterError, match="diverged in sample 1") as e1:
             integrate(p, t, x0, static=static, kernel=kernel)
-        with pytest.raises(ParameterError, match=r"needed more than 40 steps \(sample [12] ") as e2:
+        with pytest.raises(ParameterError, match=r"needed more than 40 steps \(sample \d at t = ") as e2:
             integrate(stiff, t, x1, static=static, max_steps=40, kernel=kernel)
         messages.append((str(e1.value), str(e2.value)))
     assert all(m == messages[0] for m in messages)
