@@ -24,7 +24,7 @@ from pathlib import Path
 SECTIONS = [
     ("The model and its solvers",
      ["parameters", "model", "statics", "modal", "frf", "frf_kernel", "lti", "statespace",
-      "transient", "inputs", "nonlinear", "multibody"]),
+      "transient", "inputs", "nonlinear", "nonlinear_kernel", "multibody"]),
     ("Uncertainty and the Monte Carlo engine",
      ["stochastic", "nonparametric", "analyses", "montecarlo", "mcresult", "statistics",
       "stats_kernel", "distributed", "blocks", "checkpoint"]),
