@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import io
 import os
+import sys
 from pathlib import Path
 
 from suspension import cf
@@ -69,13 +70,11 @@ def netcdf_writer(ds, groups: dict | None = None, after=None, target: Path | Non
         marked = cf.finish(ds, name).assign_attrs({OWNER_ATTR: OWNER, FILE_ATTR: name})
         # With a Dask client alive, xarray would take a *distributed* write lock,
         # i.e. ask the scheduler, which may be the thing that just failed; the
-        # data are in memory, so write with Dask's synchronous scheduler.
-        try:
-            import dask
-
-            local = dask.config.set(scheduler="synchronous")
-        except ImportError:
-            local = contextlib.nullcontext()
+        # data are in memory, so write with Dask's synchronous scheduler. (No Dask
+        # imported, no client: nothing to set, and no import of Dask to pay for.)
+        dask = sys.modules.get("dask")
+        local = (dask.config.set(scheduler="synchronous") if dask is not None
+                 else contextlib.nullcontext())
         try:
             check_free_space(tmp, int(size * 1.05) + (1 << 16), "output")
         except ResourceError as exc:
