@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from suspension import stats_kernel
+from suspension._parallel import for_chunks
 from suspension.analyses import Analysis, response_of
 from suspension.nonparametric import realise
 from suspension.statistics import StreamingStats
@@ -71,13 +72,22 @@ def split(spec: RunSpec, first: int, last: int, evaluated) -> list[BlockResult]:
     start, values, response, raw, energies = evaluated
     out = []
     counting = spec.bins and not spec.keep and spec.lo is not None
-    for b in range(first, last):
-        lo_i, hi_i = b * BLOCK - start, min((b + 1) * BLOCK, spec.n_total) - start
+    rows = [(b * BLOCK - start, min((b + 1) * BLOCK, spec.n_total) - start)
+            for b in range(first, last)]
+    stats = [None] * len(rows)
+
+    def part(sl: slice) -> None:  # the blocks' statistics are independent: in threads
+        for k in range(sl.start, sl.stop):
+            lo_k, hi_k = rows[k]
+            stats[k] = _block_stats(response[lo_k:hi_k], spec.lo, spec.hi,
+                                    spec.bins if counting else 0)
+            stats[k].lo, stats[k].hi = spec.lo, spec.hi
+
+    for_chunks(part, len(rows))
+    for b, (lo_i, hi_i), stats_b in zip(range(first, last), rows, stats):
         x = response[lo_i:hi_i]
-        stats = _block_stats(x, spec.lo, spec.hi, spec.bins if counting else 0)
-        stats.lo, stats.hi = spec.lo, spec.hi
         out.append(BlockResult(
-            index=b, stats=stats, energies=energies[lo_i:hi_i].copy(),
+            index=b, stats=stats_b, energies=energies[lo_i:hi_i].copy(),
             values=values[lo_i:hi_i].copy(),
             responses=x.copy() if spec.keep else None,
             raw=(raw[lo_i:hi_i].copy() if (spec.keep and raw is not None) else None),
