@@ -89,8 +89,11 @@ def split(spec: RunSpec, first: int, last: int, evaluated) -> list[BlockResult]:
         out.append(BlockResult(
             index=b, stats=stats_b, energies=energies[lo_i:hi_i].copy(),
             values=values[lo_i:hi_i].copy(),
-            responses=x.copy() if spec.keep else None,
-            raw=(raw[lo_i:hi_i].copy() if (spec.keep and raw is not None) else None),
+            # Views, not copies: the engine copies them into its state before it
+            # evaluates the next batch, a spool writes them, and a Dask worker's
+            # pickle holds only the view's rows.
+            responses=x if spec.keep else None,
+            raw=raw[lo_i:hi_i] if (spec.keep and raw is not None) else None,
         ))
     return out
 
