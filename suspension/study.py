@@ -283,6 +283,7 @@ def _study(target: OutputDirectory, n: int, seed: int, progress, log, t_start: f
     saver = _SAVERS[id(target)] = _FigureSaver(target)
     ctx.results["release"] = (release_parameters(), _release_times())
     ctx.results["exudyn"] = _start_exudyn(*ctx.results["release"])
+    ctx.results["warm"] = _start_warming()
     try:
         for k in order:
             label, step = steps[k]
@@ -295,8 +296,9 @@ def _study(target: OutputDirectory, n: int, seed: int, progress, log, t_start: f
         timings["figures not drawn yet at the end"] = time.perf_counter() - t0
     except BaseException:
         saver.close(wait=False)
-        if ctx.results["exudyn"] is not None:
-            ctx.results["exudyn"].cancel()
+        for side in ("exudyn", "warm"):
+            if ctx.results[side] is not None:
+                ctx.results[side].cancel()
         raise
     finally:
         _SAVERS.pop(id(target), None)
@@ -356,6 +358,48 @@ def _start_exudyn(rp: Parameters, t: np.ndarray):
     from suspension.side_process import SideCall
 
     return SideCall(exudyn_transient, rp, t, step_s=EXUDYN_STEP_S)
+
+
+def _start_warming():
+    """:func:`_warm_kernels` started in a second process, or None without Numba."""
+    import importlib.util
+
+    if importlib.util.find_spec("numba") is None:
+        return None
+    from suspension.side_process import SideCall
+
+    return SideCall(_warm_kernels)
+
+
+def _warm_kernels() -> None:
+    """Compile the nonlinear model's kernel (:mod:`suspension.nonlinear_kernel`) for
+    the calls the study makes, or load it from Numba's cache. The study runs this in a
+    second process from its start: a first run (nothing cached yet) compiles it there,
+    beside the Monte Carlo studies, and the nonlinear step, after waiting for it
+    (:func:`_wait_for_warming`), loads it from the cache."""
+    from suspension.nonlinear import NonlinearElements
+
+    p = Parameters.paper()
+    ps = p.replace(M_s=np.full(2, p.M_s))
+    t = np.linspace(0.0, 0.02, 11)
+    static = transient(ps, t[:2], U0="static", model="nonlinear").U_static
+    transient(ps, t, U0=static + 1e-3, model="nonlinear", rtol=1e-9)
+    elements = NonlinearElements(tire_lift_off=True, bump_clearance_m=0.06,
+                                 stop_stiffness_N_per_m=2e5, stop_cubic_N_per_m3=5e7)
+    transient(ps, t, U0="static", z0=np.zeros((2, t.size, 4)), model="nonlinear",
+              elements=elements, rtol=1e-8)
+
+
+def _wait_for_warming(ctx: _Study) -> None:
+    """Wait for :func:`_warm_kernels`' process; whatever became of it (lost, failed,
+    a cache that cannot be written), the study's own calls compile what they need."""
+    call = ctx.results.get("warm")
+    if call is not None:
+        ctx.results["warm"] = None
+        try:
+            call.result(timeout=600.0)
+        except Exception:  # not needed for the results: only for the time they take
+            pass
 
 
 def _exudyn_release(ctx: _Study, rp: Parameters, t: np.ndarray):
@@ -901,6 +945,7 @@ def _nonlinear_section(ctx: _Study) -> list[str]:
     from suspension.nonlinear import NonlinearElements
 
     target = ctx.target
+    _wait_for_warming(ctx)
     t = np.linspace(0.0, 3.0, 1501)
     angles = np.array(RELEASE_ANGLES)
     direction = np.array([0, 0, 0, 0, 0, 1.0, 0.5])  # roll A, pitch A / 2

@@ -74,3 +74,21 @@ def test_a_value_that_cannot_be_pickled_is_a_lost_call_that_says_why():
 
     with pytest.raises(SideCallLost, match="the reply cannot be pickled"):
         SideCall(threading.Lock).result(timeout=60)
+
+
+def test_the_studys_warm_up_compiles_what_its_nonlinear_step_runs(monkeypatch):
+    """The second process's warm-up (study._warm_kernels) must compile the kernel for
+    the very signatures the nonlinear step calls it with: otherwise a first run
+    compiles them again, in the study's own process. Here both run in this process,
+    and the step adds no signature to the ones the warm-up made."""
+    pytest.importorskip("numba")
+    from suspension import nonlinear_kernel, study
+
+    study._warm_kernels()
+    made = set(nonlinear_kernel._kernel.signatures)
+    assert made
+    monkeypatch.setattr(study, "_figure", lambda *a, **k: None)
+    monkeypatch.setattr(study, "_netcdf", lambda *a, **k: None)
+    ctx = study._Study(target=None, n=1, seed=1, progress=False, log=print)
+    study._nonlinear_section(ctx)
+    assert set(nonlinear_kernel._kernel.signatures) == made
