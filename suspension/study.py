@@ -280,7 +280,11 @@ def _study(target: OutputDirectory, n: int, seed: int, progress, log, t_start: f
         [k for k, (_, step) in enumerate(steps) if step in last]
     parts: dict[int, list[str]] = {}
     timings: dict[str, float] = {}
-    saver = _SAVERS[id(target)] = _FigureSaver(target)
+    # Second processes (figures, Exudyn, the kernel's warm-up) use a second core: none
+    # when the package is told to use one thread (SUSPENSION_THREADS=1).
+    saver = None if _one_core() else _FigureSaver(target)
+    if saver is not None:
+        _SAVERS[id(target)] = saver
     ctx.results["release"] = (release_parameters(), _release_times())
     ctx.results["exudyn"] = _start_exudyn(*ctx.results["release"])
     ctx.results["warm"] = _start_warming()
@@ -291,11 +295,13 @@ def _study(target: OutputDirectory, n: int, seed: int, progress, log, t_start: f
             parts[k] = step(ctx)
             if label is not None:
                 timings[label] = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        saver.close(wait=True)
-        timings["figures not drawn yet at the end"] = time.perf_counter() - t0
+        if saver is not None:
+            t0 = time.perf_counter()
+            saver.close(wait=True)
+            timings["figures not drawn yet at the end"] = time.perf_counter() - t0
     except BaseException:
-        saver.close(wait=False)
+        if saver is not None:
+            saver.close(wait=False)
         for side in ("exudyn", "warm"):
             if ctx.results[side] is not None:
                 ctx.results[side].cancel()
@@ -349,10 +355,11 @@ EXUDYN_STEP_S = 2e-4
 
 def _start_exudyn(rp: Parameters, t: np.ndarray):
     """Exudyn's release of Fig. 2 started in a second process
-    (:class:`suspension.side_process.SideCall`), or None without Exudyn."""
+    (:class:`suspension.side_process.SideCall`), or None without Exudyn (or with one
+    thread: it is then computed in this process, when Fig. 2's step comes)."""
     import importlib.util
 
-    if importlib.util.find_spec("exudyn") is None:
+    if _one_core() or importlib.util.find_spec("exudyn") is None:
         return None
     from suspension.multibody import exudyn_transient
     from suspension.side_process import SideCall
@@ -360,11 +367,19 @@ def _start_exudyn(rp: Parameters, t: np.ndarray):
     return SideCall(exudyn_transient, rp, t, step_s=EXUDYN_STEP_S)
 
 
+def _one_core() -> bool:
+    """Whether the package is told to use one thread (``SUSPENSION_THREADS=1``)."""
+    from suspension._parallel import configured_threads
+
+    return configured_threads() == 1
+
+
 def _start_warming():
-    """:func:`_warm_kernels` started in a second process, or None without Numba."""
+    """:func:`_warm_kernels` started in a second process, or None without Numba (or
+    with one thread)."""
     import importlib.util
 
-    if importlib.util.find_spec("numba") is None:
+    if _one_core() or importlib.util.find_spec("numba") is None:
         return None
     from suspension.side_process import SideCall
 

@@ -92,3 +92,21 @@ def test_the_studys_warm_up_compiles_what_its_nonlinear_step_runs(monkeypatch):
     ctx = study._Study(target=None, n=1, seed=1, progress=False, log=print)
     study._nonlinear_section(ctx)
     assert set(nonlinear_kernel._kernel.signatures) == made
+
+
+def test_told_to_use_one_thread_the_study_starts_no_second_process(monkeypatch):
+    """SUSPENSION_THREADS=1: Exudyn's release, the kernel's warm-up and the figures
+    stay in the study's own process (Fig. 2 is then computed when its step comes)."""
+    from suspension import study
+
+    monkeypatch.setenv("SUSPENSION_THREADS", "1")
+    rp, t = study.release_parameters(), study._release_times()[:11]
+    assert study._start_exudyn(rp, t) is None and study._start_warming() is None
+    monkeypatch.setenv("SUSPENSION_THREADS", "2")
+    calls = [study._start_exudyn(rp, t), study._start_warming()]
+    try:
+        assert all(c is not None for c in calls) or pytest.importorskip("exudyn")
+    finally:
+        for c in calls:
+            if c is not None:
+                c.cancel()
