@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -37,6 +38,42 @@ def frf_unit(dof: str, output: str = "displacement", per: str = "N") -> str:
     ('rad/N', 'm/(m s)')
     """
     return _FRF_FORMS[output].format(u=UNIT_OF[dof], per=per)
+
+
+_SUPERSCRIPT = str.maketrans("0123456789-", "\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076\u2077\u2078\u2079\u207b")
+
+
+def plain_power(label: str) -> str:
+    """A log axis's mathtext tick label as plain text with Unicode superscripts (the
+    same look, without running matplotlib's mathtext parser for every label: a sixth
+    of the time the study's figures take).
+
+    >>> plain_power(r"$\\mathdefault{10^{-5}}$"), plain_power(r"$\\mathdefault{2\\times10^{1}}$")
+    ('10⁻⁵', '2×10¹')
+    """
+    if not (label.startswith("$") and label.endswith("$")):
+        return label
+    body = label[1:-1]
+    if body.startswith("\\mathdefault{") and body.endswith("}"):
+        body = body[len("\\mathdefault{"):-1]
+    body = body.replace("\\times", "\u00d7")
+    return re.sub(r"\^\{([^}]*)\}", lambda m: m.group(1).translate(_SUPERSCRIPT), body)
+
+
+def log_axes(ax, x: bool = True, y: bool = True) -> None:
+    """Logarithmic ``x`` and/or ``y`` axes whose tick labels are plain text
+    (:func:`plain_power`), as matplotlib would label them otherwise."""
+    import matplotlib.ticker as mticker
+
+    class PlainLogFormatter(mticker.LogFormatterSciNotation):
+        def __call__(self, value, pos=None):
+            return plain_power(super().__call__(value, pos))
+
+    for on, axis, scale in ((x, ax.xaxis, ax.set_xscale), (y, ax.yaxis, ax.set_yscale)):
+        if on:
+            scale("log")
+            axis.set_major_formatter(PlainLogFormatter(10.0))
+            axis.set_minor_formatter(PlainLogFormatter(10.0, labelOnlyBase=False))
 
 
 def _pyplot():
@@ -224,8 +261,7 @@ def frf_band(result, dofs: Sequence[str], title: str, output: str = "displacemen
                         label=f"{100 * result.confidence:.0f} % band")
         ax.plot(f, result.mean[:, k], color="C0", lw=1.4, label="mean")
         ax.plot(f, result.nominal[:, k], "k--", lw=1.0, label="nominal (mean model)")
-        ax.set_xscale("log")
-        ax.set_yscale("log")
+        log_axes(ax)
         ax.set_xlim(f.min(), f.max())
         if ylim is not None and name in ylim:
             ax.set_ylim(*ylim[name])
@@ -265,8 +301,7 @@ def _band_axis(ax, results: dict, dof: str, output: str) -> None:
         ax.plot(f, r.mean[:, k], color=f"C{j}", lw=1.4,
                 label=f"{label}: mean, {100 * r.confidence:.0f} % band")
         ax.plot(f, r.nominal[:, k], color=f"C{j}", ls="--", lw=0.9)
-    ax.set_xscale("log")
-    ax.set_yscale("log")
+    log_axes(ax)
     ax.set_xlabel("frequency (Hz)")
     ax.set_ylabel(f"|H| of {dof} ({unit})")
     ax.set_title(f"{DOF_WORDS[dof]} ({dof})", fontsize=10)
@@ -281,8 +316,9 @@ def linearity_sweep(panels: Sequence[dict], level: float = 0.01):
     plt = _pyplot()
     fig, axes = plt.subplots(1, len(panels), figsize=(6 * len(panels), 4.2), squeeze=False)
     for ax, panel in zip(axes[0], panels):
+        log_axes(ax)
         for j, (label, (a, d)) in enumerate(panel["curves"].items()):
-            ax.loglog(a, 100 * np.asarray(d), "o-", color=f"C{j}", label=label)
+            ax.plot(a, 100 * np.asarray(d), "o-", color=f"C{j}", label=label)
             thr = panel["thresholds"].get(label)
             if thr is not None:
                 ax.axvline(thr, color=f"C{j}", ls=":", lw=1)
@@ -429,7 +465,7 @@ def sobol_vs_frequency(result, curves: Sequence[str], top: int = 5):
             v = result.variables[j]
             ax.plot(f, ix.ST[j], color=colours[v], lw=1.5, label=f"{v} ST")
             ax.plot(f, ix.S1[j], color=colours[v], lw=1.0, ls="--", label=f"{v} S1")
-        ax.set_xscale("log")
+        log_axes(ax, y=False)
         ax.set_ylim(-0.05, 1.05)
         ax.set_xlabel("frequency (Hz)")
         ax.set_ylabel("Sobol' index of |H|")
@@ -531,9 +567,11 @@ def frf_curves(r, units: Sequence[str] | None = None):
     fig, (ax_t, ax_r) = plt.subplots(1, 2, figsize=(11, 4.2))
     mag = np.abs(r.H)
     labels: dict = {ax_t: [], ax_r: []}
+    log_axes(ax_t)
+    log_axes(ax_r)
     for k, name in enumerate(r.dof_names):
         ax = ax_r if DOF_UNITS[name] == "rad" else ax_t
-        ax.loglog(r.freqs_hz, mag[:, k], label=DOF_WORDS[name])
+        ax.plot(r.freqs_hz, mag[:, k], label=DOF_WORDS[name])
         if units[k] not in labels[ax]:
             labels[ax].append(units[k])
     for ax, found in labels.items():

@@ -213,3 +213,26 @@ def test_modal_histograms_draw_every_mode_even_one_that_does_not_scatter():
     assert len(fig.axes) == 8
     assert sum(bool(ax.patches) for ax in fig.axes) == 8  # each mode drawn
     plots._pyplot().close(fig)
+
+
+def test_log_axes_label_their_ticks_as_plain_text_with_the_same_values():
+    """No tick label of a log axis goes through mathtext ('$'), and each says what
+    matplotlib's own label says (10^k as 10 with a superscript k)."""
+    import matplotlib.ticker as mticker
+
+    plt = plots._pyplot()
+    fig, (ours, theirs) = plt.subplots(1, 2)
+    for ax in (ours, theirs):
+        ax.plot([0.1, 30.0], [1e-9, 2e-6])
+    plots.log_axes(ours)
+    theirs.set_xscale("log")
+    theirs.set_yscale("log")
+    fig.canvas.draw()
+    for axis in ("xaxis", "yaxis"):
+        a = [t.get_text() for t in getattr(ours, axis).get_ticklabels(which="both")]
+        b = [t.get_text() for t in getattr(theirs, axis).get_ticklabels(which="both")]
+        assert a and not any("$" in t for t in a)
+        assert a == [plots.plain_power(t) for t in b]
+        assert any(t for t in b if t.startswith("$"))  # matplotlib's are mathtext
+    assert "10⁻⁷" in [t.get_text() for t in ours.yaxis.get_ticklabels()]
+    plt.close(fig)
