@@ -208,14 +208,18 @@ def frf(
 
 
 def _check_dofs(dofs: Any, names: tuple[str, ...]) -> tuple[str, ...]:
-    if isinstance(dofs, str) or not all(isinstance(d, str) for d in dofs) or not len(dofs):
+    try:  # a sequence (or any iterable, taken once) of names; not one name, not a number
+        given = None if isinstance(dofs, (str, bytes)) else tuple(dofs)
+    except TypeError:
+        given = None
+    if given is None or not given or not all(isinstance(d, str) for d in given):
         raise InputError(f"dofs is {show(dofs)}; it must be a non-empty sequence of DOF names "
                          f"({', '.join(names)})")
-    unknown = [d for d in dofs if d not in names]
+    unknown = [d for d in given if d not in names]
     if unknown:
         raise InputError(f"dofs names {', '.join(map(repr, unknown))}, not a DOF of this "
                          f"model ({', '.join(names)})")
-    return tuple(dofs)
+    return tuple(str(d) for d in given)
 
 
 def _compiled_modal_sum() -> bool:

@@ -33,7 +33,7 @@ class MonteCarloResult:
         The uncertain parameters, in the paper's order V1..V16 first.
     samples : ndarray (N, d) or None
         The sampled parameter values; None for a run with ``keep_samples=False``
-        (``ProbabilisticModel.sample_values(0, N, seed, sampler)`` regenerates
+        (``ProbabilisticModel.sample_values(0, N, seed, sampler, N)`` regenerates
         them bit for bit, from the seed and sampler in ``attrs``).
     mean, std, min, max : ndarray (P, C)
         Sample mean, unbiased standard deviation and envelope of the response

@@ -151,7 +151,8 @@ def monte_carlo(
         its file holds none: a statistics-only run then grows by 16 bytes per
         sample (the energies and conv(N)). The values are not lost: sample ``i``
         depends only on the seed, the sampler and ``i``, so
-        ``model.sample_values(0, result.n_samples, seed, sampler)`` gives them
+        ``model.sample_values(0, N, seed, sampler, N)`` (``N = result.n_samples``;
+        the last argument, the design's size, matters to a Latin hypercube) gives them
         back bit for bit.
     confidence : float
         Level of the central band, in (0, 1); default 0.95.
@@ -557,7 +558,7 @@ def _finish(spec, state, levels, confidence, t_start, run, resumed_from) -> Mont
         "stopped_early": "yes" if state.n_done < spec.n_total else "no",
         "resumed_from": int(resumed_from), "model_variant": model.mean.variant,
         **({} if spec.keep_samples else {
-            "samples_kept": "no: ProbabilisticModel.sample_values(0, N, seed, sampler) "
+            "samples_kept": "no: ProbabilisticModel.sample_values(0, N, seed, sampler, N) "
                             "regenerates them"}),
         **model.attrs(), **{f"analysis_{k}": v for k, v in analysis.describe().items()},
     })

@@ -596,6 +596,11 @@ def _use_kernel(kernel: bool | None, params: Parameters) -> bool:
     return bool(kernel if kernel is not None else nonlinear_kernel.available() and supported)
 
 
+#: Samples per call of the compiled kernel (the samples of a call are integrated in
+#: parallel; between calls a Ctrl-C is seen).
+KERNEL_CHUNK = 256
+
+
 def _integrate_compiled(model: _Model, inputs: _Inputs, t, x0, x_ref, G, rtol, atol,
                         derivatives, max_steps):
     """:func:`integrate` by :mod:`suspension.nonlinear_kernel` (same arguments, same
@@ -629,13 +634,21 @@ def _integrate_compiled(model: _Model, inputs: _Inputs, t, x0, x_ref, G, rtol, a
     def c(a):  # C-ordered and writable, copied: one signature for the kernel
         return np.array(a, dtype=float, order="C")
 
-    nonlinear_kernel.run(
-        nonlinear_kernel.MODULES[VARIANTS[model.params.variant].numpy_nonlinear_module],
-        (c(_C), A, c(_B), c(_E), c(_P)), t, c(x0), c(x_ref), d, c(np.stack(model.p, axis=1)),
-        c(model.I_zz), c(inputs.loads), c(inputs.Z), c(inputs.dZ), law, c(model.K),
-        c(model.R), c(model.Kn), c(model.Rn), c(model.K_arb), c(seat), c(model.static_strut),
-        table, rtol, atol, h_max, math.isfinite(inputs.max_step), max_steps, derivatives, Y,
-        airborne, peak_stop, travel, steps, status)
+    variant = nonlinear_kernel.MODULES[VARIANTS[model.params.variant].numpy_nonlinear_module]
+    tableau = (c(_C), A, c(_B), c(_E), c(_P))
+    per_sample = [c(x0), c(x_ref), c(np.stack(model.p, axis=1)), c(model.I_zz),
+                  c(inputs.loads), c(inputs.Z), c(inputs.dZ), c(model.K), c(model.R),
+                  c(model.Kn), c(model.Rn), c(model.K_arb), c(seat), c(model.static_strut),
+                  Y, airborne, peak_stop, travel, steps, status]
+    # Samples are independent: the kernel runs on chunks of them (the same bits), so
+    # that a Ctrl-C is seen between chunks, not only after the whole batch.
+    for s0 in range(0, n, KERNEL_CHUNK):
+        (x0_, xr_, P_, I_, L_, Z_, dZ_, K_, R_, Kn_, Rn_, Ka_, seat_, ss_,
+         Y_, air_, peak_, trav_, steps_, status_) = (a[s0:s0 + KERNEL_CHUNK] for a in per_sample)
+        nonlinear_kernel.run(
+            variant, tableau, t, x0_, xr_, d, P_, I_, L_, Z_, dZ_, law, K_, R_, Kn_, Rn_, Ka_,
+            seat_, ss_, table, rtol, atol, h_max, math.isfinite(inputs.max_step), max_steps,
+            derivatives, Y_, air_, peak_, trav_, steps_, status_)
     failed = np.flatnonzero(status[:, 0] >= 0)
     if failed.size:  # the failure the NumPy loop meets first: earliest attempt, check, sample
         i = int(min(failed, key=lambda k: (status[k, 0], status[k, 1], k)))

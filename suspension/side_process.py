@@ -92,12 +92,17 @@ class SideCall:
 def worker_streams():
     """A worker's side of the pipes: Ctrl-C ignored (the caller's to handle), and
     stdin and stdout as binary streams, with ``sys.stdout`` sent to stderr so that a
-    stray print cannot corrupt a reply. Shared with
-    :mod:`suspension.figure_process`."""
+    stray print cannot corrupt a reply; file descriptor 1 too (the replies go out on
+    a duplicate of it), so that neither can a C or Fortran library's, or a
+    subprocess's, output. Shared with :mod:`suspension.figure_process`."""
+    import os
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    stdin, stdout = sys.stdin.buffer, sys.stdout.buffer
+    sys.stdout.flush()
+    stdin = sys.stdin.buffer
+    stdout = os.fdopen(os.dup(1), "wb")
+    os.dup2(2, 1)
     sys.stdout = sys.stderr
     return stdin, stdout
 
@@ -117,7 +122,13 @@ def _serve() -> None:
     stdin, stdout = worker_streams()
     try:
         fn, args, kwargs = pickle.load(stdin)
-    except Exception:  # the caller ended before sending the call: nothing to do
+    except EOFError:  # the caller ended before sending the call: nothing to do
+        return
+    except Exception as exc:  # e.g. a function of the caller's __main__, unknown here
+        send(stdout, pickle.dumps(("lost", f"the call cannot be unpickled in the worker "
+                                           f"({type(exc).__name__}: {exc}); its function "
+                                           "and arguments must be importable there (a "
+                                           "module's, not the caller's __main__'s)")))
         return
     try:
         reply = ("ok", fn(*args, **kwargs))

@@ -400,6 +400,9 @@ def _wait_for_warming(ctx: _Study) -> None:
             call.result(timeout=600.0)
         except Exception:  # not needed for the results: only for the time they take
             pass
+        except BaseException:  # interrupted while waiting: the process goes too
+            call.cancel()
+            raise
 
 
 def _exudyn_release(ctx: _Study, rp: Parameters, t: np.ndarray):

@@ -1,0 +1,126 @@
+"""Problems found by attacking the changes since 395159f (keep_samples, side processes,
+frf dofs, the compiled nonlinear route), each a test."""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+import types
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+import suspension as s
+from suspension.errors import InputError
+from suspension.frf import PAPER_LOAD, frf
+from suspension.side_process import SideCall, SideCallLost
+
+
+# -- frf(dofs=...) ------------------------------------------------------------------
+
+@pytest.mark.parametrize("dofs", [5, 2.5, object()])
+def test_frf_dofs_not_a_sequence_is_an_input_error(dofs):
+    with pytest.raises(InputError, match="dofs is .*non-empty sequence of DOF names"):
+        frf(s.Parameters.paper(), [1.0], load=PAPER_LOAD, dofs=dofs)
+
+
+def test_frf_dofs_any_iterable_of_names():
+    p = s.Parameters.paper()
+    full = frf(p, [0.5, 3.0], load=PAPER_LOAD)
+    r = frf(p, [0.5, 3.0], load=PAPER_LOAD, dofs=iter(["u_ss", "u_dd"]))
+    assert r.dof_names == ("u_ss", "u_dd")
+    np.testing.assert_array_equal(r.H, full.H[:, [4, 0]])
+    r = frf(p, [0.5, 3.0], load=PAPER_LOAD, dofs=np.array(["phi_xx"]))
+    assert r.dof_names == ("phi_xx",) and type(r.dof_names[0]) is str
+
+
+# -- keep_samples ---------------------------------------------------------------------
+
+def test_keep_samples_recipe_regenerates_a_latin_hypercube():
+    m = s.ProbabilisticModel.paper(0.05)
+    a = s.FrequencyAnalysis(np.geomspace(0.5, 20.0, 12))
+    kept = s.monte_carlo(m, a, 300, 3, sampler="lhs")
+    lean = s.monte_carlo(m, a, 300, 3, sampler="lhs", keep_samples=False)
+    assert lean.samples is None
+    # the recipe the result itself gives (and the docstring and README give)
+    assert "sample_values(0, N, seed, sampler, N)" in lean.attrs["samples_kept"]
+    n, seed, sampler = lean.n_samples, int(lean.attrs["seed"]), str(lean.attrs["sampler"])
+    np.testing.assert_array_equal(m.sample_values(0, n, seed, sampler, n), kept.samples)
+
+
+# -- side processes ---------------------------------------------------------------------
+
+def _noise_then_value():
+    os.write(1, b"a C library writes here\n")
+    return 42
+
+
+def test_side_call_survives_output_on_file_descriptor_1():
+    assert SideCall(os.write, 1, b"noise\n").result(timeout=60) == 6
+    assert SideCall(_noise_then_value).result(timeout=60) == 42
+
+
+def test_side_call_names_a_function_the_worker_cannot_import(monkeypatch):
+    mod = types.ModuleType("attack2_only_here")
+    exec("def f():\n    return 1\n", mod.__dict__)
+    monkeypatch.setitem(sys.modules, "attack2_only_here", mod)
+    call = SideCall(mod.f)
+    with pytest.raises(SideCallLost, match="cannot be unpickled in the worker.*"
+                                           "attack2_only_here"):
+        call.result(timeout=60)
+
+
+def test_waiting_for_warm_up_interrupted_stops_its_process():
+    from suspension import study
+
+    call = SideCall(time.sleep, 60)
+    try:
+        def interrupted(timeout=None):
+            raise KeyboardInterrupt
+        call.result = interrupted
+        ctx = SimpleNamespace(results={"warm": call})
+        with pytest.raises(KeyboardInterrupt):
+            study._wait_for_warming(ctx)
+        # the study's handler can no longer reach it (results["warm"] is None): it
+        # must be stopped here, not left running after the study has gone
+        assert call.proc.poll() is not None
+    finally:
+        call.cancel()
+
+
+# -- the compiled nonlinear route ------------------------------------------------------
+
+def test_compiled_route_sees_a_ctrl_c_between_chunks_of_samples(monkeypatch):
+    from suspension import nonlinear, nonlinear_kernel
+    from suspension.nonlinear import NonlinearElements, integrate, static_state
+
+    if not nonlinear_kernel.available():
+        pytest.skip("needs Numba")
+    ps = s.ProbabilisticModel.paper(0.1).sample(600, 1)
+    t = np.linspace(0.0, 0.05, 6)
+    el = NonlinearElements()
+    st = static_state(ps, el)
+    x0 = np.concatenate([st + 1e-3, np.zeros_like(st)], axis=1)
+    whole, _ = integrate(ps, t, x0, el, static=st, kernel=True)
+    run, seen = nonlinear_kernel.run, []
+
+    def counting(variant, *args):
+        run(variant, *args)
+        seen.append(args[2].shape[0])  # x0's samples in this call
+
+    monkeypatch.setattr(nonlinear_kernel, "run", counting)
+    Y, _ = integrate(ps, t, x0, el, static=st, kernel=True)
+    np.testing.assert_array_equal(Y, whole)  # chunks: the same bits
+    assert sum(seen) == 600 and max(seen) < 600  # a Ctrl-C waits for a chunk, not all
+
+    def interrupted(variant, *args):  # a Ctrl-C arriving during the first call
+        counting(variant, *args)
+        raise KeyboardInterrupt
+
+    seen.clear()
+    monkeypatch.setattr(nonlinear_kernel, "run", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        integrate(ps, t, x0, el, static=st, kernel=True)
+    assert seen[0] < 600
