@@ -34,9 +34,9 @@ class SideCallLost(RuntimeError):
 class SideCall:
     """``fn(*args, **kwargs)`` computed in a worker process started now.
 
-    ``fn`` and its arguments must be picklable (a module-level function); a
-    ``pickle.PicklingError`` (or ``TypeError``) is raised here, before any process is
-    started, when they are not.
+    ``fn`` and its arguments must be picklable (a module-level function); pickle's
+    error (``PicklingError``, ``TypeError`` or ``AttributeError``, as pickle raises
+    them) comes here, before any process is started, when they are not.
     """
 
     def __init__(self, fn: Callable[..., Any], *args: Any, **kwargs: Any) -> None:

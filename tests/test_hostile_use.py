@@ -1,5 +1,5 @@
-"""Problems found by attacking the changes since 395159f (keep_samples, side processes,
-frf dofs, the compiled nonlinear route), each a test."""
+"""Hostile use of keep_samples, the side processes, frf(dofs=...) and the compiled
+nonlinear route: each test is a problem an attack review found (and that was fixed)."""
 
 from __future__ import annotations
 
@@ -63,12 +63,12 @@ def test_side_call_survives_output_on_file_descriptor_1():
 
 
 def test_side_call_names_a_function_the_worker_cannot_import(monkeypatch):
-    mod = types.ModuleType("attack2_only_here")
+    mod = types.ModuleType("only_in_this_process")
     exec("def f():\n    return 1\n", mod.__dict__)
-    monkeypatch.setitem(sys.modules, "attack2_only_here", mod)
+    monkeypatch.setitem(sys.modules, "only_in_this_process", mod)
     call = SideCall(mod.f)
     with pytest.raises(SideCallLost, match="cannot be unpickled in the worker.*"
-                                           "attack2_only_here"):
+                                           "only_in_this_process"):
         call.result(timeout=60)
 
 
