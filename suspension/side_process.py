@@ -117,8 +117,26 @@ def send(stdout, data: bytes) -> bool:
     return True
 
 
+def _exit_with_parent(interval_s: float = 0.5) -> None:
+    """End this worker soon after its caller is gone, however it went (a SIGKILL
+    closes no pipe this worker still reads): a thread watches the parent's pid."""
+    import os
+    import time
+
+    parent = os.getppid()
+
+    def watch() -> None:
+        while True:
+            time.sleep(interval_s)
+            if os.getppid() != parent:  # re-parented: the caller died
+                os._exit(1)
+
+    threading.Thread(target=watch, daemon=True, name="suspension-parent-watch").start()
+
+
 def _serve() -> None:
     """The worker: one call from stdin, its value or exception to stdout."""
+    _exit_with_parent()
     stdin, stdout = worker_streams()
     try:
         fn, args, kwargs = pickle.load(stdin)

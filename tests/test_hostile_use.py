@@ -124,3 +124,32 @@ def test_compiled_route_sees_a_ctrl_c_between_chunks_of_samples(monkeypatch):
     with pytest.raises(KeyboardInterrupt):
         integrate(ps, t, x0, el, static=st, kernel=True)
     assert seen[0] < 600
+
+
+def test_a_side_call_ends_soon_after_its_caller_is_killed(tmp_path):
+    """A SIGKILLed caller closes no pipe the worker still reads (the call was sent):
+    the worker must notice by itself, not compute on as an orphan."""
+    import signal
+    import subprocess
+
+    script = tmp_path / "caller.py"
+    script.write_text(
+        "import os, signal, time\n"
+        "from suspension.side_process import SideCall\n"
+        "call = SideCall(time.sleep, 120)\n"
+        "print(call.proc.pid, flush=True)\n"
+        "time.sleep(1.0)\n"
+        "os.kill(os.getpid(), signal.SIGKILL)\n")
+    caller = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                            timeout=60)
+    assert caller.returncode == -signal.SIGKILL
+    worker = int(caller.stdout.split()[0])
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline:
+        try:
+            os.kill(worker, 0)
+        except ProcessLookupError:
+            return
+        time.sleep(0.2)
+    os.kill(worker, signal.SIGKILL)
+    pytest.fail(f"worker {worker} still ran 10 s after its caller was killed")
