@@ -431,6 +431,12 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
         ``[q, dq]`` (and ``ddq`` with ``derivatives``) at every time of ``t``.
     NonlinearHistory
     """
+    from suspension.validate import integer, real
+
+    rtol = real("rtol", rtol, "> 0 (a relative tolerance)", lambda v: v > 0)
+    atol = real("atol", atol, "> 0 (an absolute tolerance: m, rad, m/s, rad/s)",
+                lambda v: v > 0)
+    max_steps = integer("max_steps", max_steps, 1)
     model = _Model(params, elements)
     inputs = _Inputs(params, t, loads, z0, dz0)
     n, d = model.n, model.d
@@ -439,7 +445,6 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
     zero = np.zeros((n, d))
     _, _, G0, defl0, _ = model.terms(static, zero, inputs.at(t[0]))
     model.static_strut = _columns(defl0[:4], n)
-    rtol, atol = float(rtol), float(atol)
     x_ref = np.concatenate([static, zero], axis=1)
     _check_start_outside_stops(model, x0, inputs)
     if _use_kernel(kernel, params):

@@ -153,3 +153,18 @@ def test_a_side_call_ends_soon_after_its_caller_is_killed(tmp_path):
         time.sleep(0.2)
     os.kill(worker, signal.SIGKILL)
     pytest.fail(f"worker {worker} still ran 10 s after its caller was killed")
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"rtol": float("nan")}, r"rtol is nan; it must be > 0"),
+    ({"rtol": 0.0}, r"rtol is 0.0; it must be > 0"),
+    ({"atol": -1e-9}, r"atol is -1e-09; it must be > 0"),
+    ({"max_steps": -5}, r"max_steps is -5; it must be an integer >= 1"),
+    ({"max_steps": 2.5}, r"max_steps is 2.5; it must be an integer"),
+])
+def test_the_nonlinear_integrator_refuses_bad_tolerances_by_name(kwargs, message):
+    from suspension.nonlinear import integrate
+
+    p = s.Parameters.paper()
+    with pytest.raises(InputError, match=message):
+        integrate(p, np.linspace(0.0, 0.01, 3), np.zeros((1, 14)), **kwargs)
