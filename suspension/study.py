@@ -302,9 +302,9 @@ def _study(target: OutputDirectory, n: int, seed: int, progress, log, t_start: f
     except BaseException:
         if saver is not None:
             saver.close(wait=False)
-        for side in ("exudyn", "warm"):
-            if ctx.results[side] is not None:
-                ctx.results[side].cancel()
+        for side in [ctx.results["exudyn"], *ctx.results["warm"].values()]:
+            if side is not None:
+                side.cancel()
         raise
     finally:
         _SAVERS.pop(id(target), None)
@@ -374,28 +374,38 @@ def _one_core() -> bool:
     return configured_threads() == 1
 
 
-def _start_warming():
-    """:func:`_warm_kernels` started in a second process, or None without Numba (or
-    with one thread)."""
+def _start_warming() -> dict:
+    """:func:`_warm_kernels` of each kernel started in a second process (``{kind:
+    SideCall}``); none without Numba, or with one thread."""
     import importlib.util
 
     if _one_core() or importlib.util.find_spec("numba") is None:
-        return None
+        return {}
     from suspension.side_process import SideCall
 
-    return SideCall(_warm_kernels)
+    return {kind: SideCall(_warm_kernels, kind) for kind in WARMED}
 
 
-def _warm_kernels() -> None:
-    """Compile the nonlinear model's kernel (:mod:`suspension.nonlinear_kernel`) for
-    the calls the study makes, or load it from Numba's cache. The study runs this in a
-    second process from its start: a first run (nothing cached yet) compiles it there,
-    beside the Monte Carlo studies, and the nonlinear step, after waiting for it
-    (:func:`_wait_for_warming`), loads it from the cache."""
+#: The compiled kernels the study warms up from its start, in the order it needs them.
+WARMED = ("ride", "nonlinear")
+
+
+def _warm_kernels(kind: str) -> None:
+    """Compile a kernel the study's later steps run, for the calls they make, or load
+    it from Numba's cache: ``"ride"`` (:mod:`suspension.ride_kernel`) or
+    ``"nonlinear"`` (:mod:`suspension.nonlinear_kernel`). The study runs this in second
+    processes from its start: a first run (nothing cached yet) compiles them there,
+    beside the Monte Carlo studies, and the step, after waiting for it
+    (:func:`_wait_for_warming`), loads its kernel from the cache."""
     from suspension.nonlinear import NonlinearElements
+    from suspension.ride import RideAnalysis
 
     p = Parameters.paper()
     ps = p.replace(M_s=np.full(2, p.M_s))
+    if kind == "ride":
+        RideAnalysis(RIDE_ROAD, RIDE_SPEED_MPS, freqs_hz=np.geomspace(0.3, 80.0, 8),
+                     rattle_space_m=0.08).evaluate(ps)
+        return
     t = np.linspace(0.0, 0.02, 11)
     static = transient(ps, t[:2], U0="static", model="nonlinear").U_static
     transient(ps, t, U0=static + 1e-3, model="nonlinear", rtol=1e-9)
@@ -405,12 +415,12 @@ def _warm_kernels() -> None:
               elements=elements, rtol=1e-8)
 
 
-def _wait_for_warming(ctx: _Study) -> None:
-    """Wait for :func:`_warm_kernels`' process; whatever became of it (lost, failed,
-    a cache that cannot be written), the study's own calls compile what they need."""
-    call = ctx.results.get("warm")
+def _wait_for_warming(ctx: _Study, kind: str) -> None:
+    """Wait for :func:`_warm_kernels`' process of ``kind``; whatever became of it (lost,
+    failed, a cache that cannot be written), the study's own calls compile what they
+    need."""
+    call = ctx.results.get("warm", {}).pop(kind, None)
     if call is not None:
-        ctx.results["warm"] = None
         try:
             call.result(timeout=600.0)
         except Exception:  # not needed for the results: only for the time they take
@@ -606,6 +616,7 @@ def _sensitivity_step(ctx: _Study) -> list[str]:
 
 
 def _ride_step(ctx: _Study) -> list[str]:
+    _wait_for_warming(ctx, "ride")
     ctx.log(f"ride: comfort, road holding and travel on an ISO 8608 road, {ctx.n} samples "
             "per design")
     return _ride_section(ctx.target, ctx.n, ctx.seed, ctx.progress)
@@ -963,7 +974,7 @@ def _nonlinear_section(ctx: _Study) -> list[str]:
     from suspension.nonlinear import NonlinearElements
 
     target = ctx.target
-    _wait_for_warming(ctx)
+    _wait_for_warming(ctx, "nonlinear")
     t = np.linspace(0.0, 3.0, 1501)
     angles = np.array(RELEASE_ANGLES)
     direction = np.array([0, 0, 0, 0, 0, 1.0, 0.5])  # roll A, pitch A / 2

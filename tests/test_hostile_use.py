@@ -80,10 +80,10 @@ def test_waiting_for_warm_up_interrupted_stops_its_process():
         def interrupted(timeout=None):
             raise KeyboardInterrupt
         call.result = interrupted
-        ctx = SimpleNamespace(results={"warm": call})
+        ctx = SimpleNamespace(results={"warm": {"nonlinear": call}})
         with pytest.raises(KeyboardInterrupt):
-            study._wait_for_warming(ctx)
-        # the study's handler can no longer reach it (results["warm"] is None): it
+            study._wait_for_warming(ctx, "nonlinear")
+        # the study's handler can no longer reach it (taken out of results["warm"]): it
         # must be stopped here, not left running after the study has gone
         assert call.proc.poll() is not None
     finally:

@@ -76,22 +76,26 @@ def test_a_value_that_cannot_be_pickled_is_a_lost_call_that_says_why():
         SideCall(threading.Lock).result(timeout=60)
 
 
-def test_the_studys_warm_up_compiles_what_its_nonlinear_step_runs(monkeypatch):
-    """The second process's warm-up (study._warm_kernels) must compile the kernel for
-    the very signatures the nonlinear step calls it with: otherwise a first run
-    compiles them again, in the study's own process. Here both run in this process,
-    and the step adds no signature to the ones the warm-up made."""
+def test_the_studys_warm_up_compiles_what_its_steps_run(monkeypatch):
+    """The second processes' warm-up (study._warm_kernels) must compile each kernel
+    for the very signatures its step calls it with: otherwise a first run compiles
+    them again, in the study's own process. Here both run in this process, and the
+    steps add no signature to the ones the warm-up made."""
     pytest.importorskip("numba")
-    from suspension import nonlinear_kernel, study
+    from suspension import nonlinear_kernel, ride_kernel, study
 
-    study._warm_kernels()
-    made = set(nonlinear_kernel._kernel.signatures)
-    assert made
+    assert set(study.WARMED) == {"ride", "nonlinear"}
+    for kind in study.WARMED:
+        study._warm_kernels(kind)
+    kernels = {"ride": ride_kernel._kernel, "nonlinear": nonlinear_kernel._kernel}
+    made = {kind: set(k.signatures) for kind, k in kernels.items()}
+    assert all(made.values())
     monkeypatch.setattr(study, "_figure", lambda *a, **k: None)
     monkeypatch.setattr(study, "_netcdf", lambda *a, **k: None)
     ctx = study._Study(target=None, n=1, seed=1, progress=False, log=print)
     study._nonlinear_section(ctx)
-    assert set(nonlinear_kernel._kernel.signatures) == made
+    study._ride_section(None, 20, 1, False)
+    assert {kind: set(k.signatures) for kind, k in kernels.items()} == made
 
 
 def test_told_to_use_one_thread_the_study_starts_no_second_process(monkeypatch):
@@ -101,9 +105,9 @@ def test_told_to_use_one_thread_the_study_starts_no_second_process(monkeypatch):
 
     monkeypatch.setenv("SUSPENSION_THREADS", "1")
     rp, t = study.release_parameters(), study._release_times()[:11]
-    assert study._start_exudyn(rp, t) is None and study._start_warming() is None
+    assert study._start_exudyn(rp, t) is None and study._start_warming() == {}
     monkeypatch.setenv("SUSPENSION_THREADS", "2")
-    calls = [study._start_exudyn(rp, t), study._start_warming()]
+    calls = [study._start_exudyn(rp, t), *study._start_warming().values()]
     try:
         assert all(c is not None for c in calls) or pytest.importorskip("exudyn")
     finally:
