@@ -114,3 +114,51 @@ def test_told_to_use_one_thread_the_study_starts_no_second_process(monkeypatch):
         for c in calls:
             if c is not None:
                 c.cancel()
+
+
+def test_told_to_use_one_thread_the_study_draws_its_figures_in_its_own_process(
+        monkeypatch, tmp_path):
+    """_study with SUSPENSION_THREADS=1 never starts the figure process: every step
+    (stand-ins here, each drawing one figure) has its figure drawn and written inline."""
+    import subprocess
+
+    from suspension import study
+
+    monkeypatch.setenv("SUSPENSION_THREADS", "1")
+
+    class NoProcess:
+        def __init__(self, *a, **k):
+            raise AssertionError("a second process was started")
+
+    monkeypatch.setattr(study, "_FigureSaver", NoProcess)
+    monkeypatch.setattr(subprocess, "Popen", NoProcess)
+    names = ["_model_section", "_fig2_section", "_frf_studies", "_transient_study",
+             "_convergence_section", "_frf_sections", "_sensitivity_step", "_ride_step",
+             "_bar_and_seat_section", "_nonlinear_section", "_nonparametric_section"]
+
+    def stand_in(name):
+        def step(ctx):
+            study._figure(ctx.target, name.strip("_"), study.plots.convergence,
+                          {"run": np.array([1.0, 0.9])}, {"run": "conv(N) (m)"})
+            ctx.results["verdict"] = "stand-in"
+            return [f"## {name}"]
+        return step
+
+    for name in names:
+        monkeypatch.setattr(study, name, stand_in(name))
+    monkeypatch.setattr(study, "_render_report", lambda ctx, lines, timings, t: "\n".join(lines))
+
+    class Target:
+        written: dict = {}
+
+        def write(self, rel, writer):
+            path = tmp_path / rel.replace("/", "_")
+            writer(path)
+            self.written[rel] = path.read_bytes()
+
+    target = Target()
+    assert study._study(target, 1, 1, False, print, 0.0) == "stand-in"
+    figures = {rel for rel in target.written if rel.startswith("figures/")}
+    assert figures == {f"figures/{n.strip('_')}.{ext}" for n in names for ext in ("png", "pdf")}
+    assert target.written["report.md"].decode().split("\n") == [f"## {n}" for n in names]
+    assert target.written["figures/model_section.png"].startswith(b"\x89PNG")
