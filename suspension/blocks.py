@@ -31,7 +31,7 @@ class BlockResult:
     index: int
     stats: StreamingStats
     energies: np.ndarray
-    values: np.ndarray
+    values: np.ndarray | None  # None when the run does not keep its samples
     responses: np.ndarray | None = None
     raw: np.ndarray | None = None
 
@@ -88,7 +88,7 @@ def split(spec: RunSpec, first: int, last: int, evaluated) -> list[BlockResult]:
         x = response[lo_i:hi_i]
         out.append(BlockResult(
             index=b, stats=stats_b, energies=energies[lo_i:hi_i].copy(),
-            values=values[lo_i:hi_i].copy(),
+            values=values[lo_i:hi_i].copy() if spec.keep_samples else None,
             # Views, not copies: the engine copies them into its state before it
             # evaluates the next batch, a spool writes them, and a Dask worker's
             # pickle holds only the view's rows.

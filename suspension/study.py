@@ -279,7 +279,8 @@ def _study(target: OutputDirectory, n: int, seed: int, progress, log, t_start: f
     order = [k for k, (_, step) in enumerate(steps) if step not in last] + \
         [k for k, (_, step) in enumerate(steps) if step in last]
     parts: dict[int, list[str]] = {}
-    timings: dict[str, float] = {}
+    seconds: dict[int, float] = {}
+    tail = {}  # the figures still being drawn when the steps are done
     # Second processes (figures, Exudyn, the kernel's warm-up) use a second core: none
     # when the package is told to use one thread (SUSPENSION_THREADS=1).
     saver = None if _one_core() else _FigureSaver(target)
@@ -293,12 +294,11 @@ def _study(target: OutputDirectory, n: int, seed: int, progress, log, t_start: f
             label, step = steps[k]
             t0 = time.perf_counter()
             parts[k] = step(ctx)
-            if label is not None:
-                timings[label] = time.perf_counter() - t0
+            seconds[k] = time.perf_counter() - t0
         if saver is not None:
             t0 = time.perf_counter()
             saver.close(wait=True)
-            timings["figures not drawn yet at the end"] = time.perf_counter() - t0
+            tail["figures not drawn yet at the end"] = time.perf_counter() - t0
     except BaseException:
         if saver is not None:
             saver.close(wait=False)
@@ -309,8 +309,8 @@ def _study(target: OutputDirectory, n: int, seed: int, progress, log, t_start: f
     finally:
         _SAVERS.pop(id(target), None)
     lines = [line for k in range(len(steps)) for line in parts[k]]
-    timings = {label: timings[label] for label, _ in steps if label in timings} | {
-        k: v for k, v in timings.items() if k.startswith("figures")}
+    timings = {label: seconds[k] for k, (label, _) in enumerate(steps) if label is not None}
+    timings.update(tail)
     text = _render_report(ctx, lines, timings, time.perf_counter() - t_start)
     target.write("report.md", lambda tmp: Path(tmp).write_text(text))
     return ctx.results["verdict"]
@@ -397,22 +397,31 @@ def _warm_kernels(kind: str) -> None:
     processes from its start: a first run (nothing cached yet) compiles them there,
     beside the Monte Carlo studies, and the step, after waiting for it
     (:func:`_wait_for_warming`), loads its kernel from the cache."""
-    from suspension.nonlinear import NonlinearElements
-    from suspension.ride import RideAnalysis
-
     p = Parameters.paper()
     ps = p.replace(M_s=np.full(2, p.M_s))
     if kind == "ride":
-        RideAnalysis(RIDE_ROAD, RIDE_SPEED_MPS, freqs_hz=np.geomspace(0.3, 80.0, 8),
-                     rattle_space_m=0.08).evaluate(ps)
+        _ride_analysis(np.geomspace(0.3, 80.0, 8)).evaluate(ps)
         return
     t = np.linspace(0.0, 0.02, 11)
     static = transient(ps, t[:2], U0="static", model="nonlinear").U_static
     transient(ps, t, U0=static + 1e-3, model="nonlinear", rtol=1e-9)
-    elements = NonlinearElements(tire_lift_off=True, bump_clearance_m=0.06,
-                                 stop_stiffness_N_per_m=2e5, stop_cubic_N_per_m3=5e7)
     transient(ps, t, U0="static", z0=np.zeros((2, t.size, 4)), model="nonlinear",
-              elements=elements, rtol=1e-8)
+              elements=_bump_elements(), rtol=1e-8)
+
+
+def _ride_analysis(freqs_hz: np.ndarray):
+    """The ride section's drive (road, speed, rattle space) on the grid ``freqs_hz``."""
+    from suspension.ride import RideAnalysis
+
+    return RideAnalysis(RIDE_ROAD, RIDE_SPEED_MPS, freqs_hz=freqs_hz, rattle_space_m=0.08)
+
+
+def _bump_elements():
+    """The nonlinear section's road bumps: tire lift-off and bump stops 6 cm from static."""
+    from suspension.nonlinear import NonlinearElements
+
+    return NonlinearElements(tire_lift_off=True, bump_clearance_m=0.06,
+                             stop_stiffness_N_per_m=2e5, stop_cubic_N_per_m3=5e7)
 
 
 def _wait_for_warming(ctx: _Study, kind: str) -> None:
@@ -703,11 +712,9 @@ def _ride_section(target: OutputDirectory, n: int, seed: int, progress) -> list[
     import xarray as xr
 
     from suspension.comfort import reaction
-    from suspension.ride import RideAnalysis
     from suspension.sensitivity import sobol_indices
 
-    grid = np.geomspace(0.3, 80.0, 400)
-    ride = RideAnalysis(RIDE_ROAD, RIDE_SPEED_MPS, freqs_hz=grid, rattle_space_m=0.08)
+    ride = _ride_analysis(np.geomspace(0.3, 80.0, 400))
     base = ProbabilisticModel.paper(0.05)
     r = monte_carlo(base, ride, n, seed, keep_responses=True, progress=progress)
     _netcdf(target, r.to_xarray(), "ride_delta_0.05.nc")
@@ -971,8 +978,6 @@ def _nonlinear_section(ctx: _Study) -> list[str]:
     the linear and the nonlinear model."""
     import xarray as xr
 
-    from suspension.nonlinear import NonlinearElements
-
     target = ctx.target
     _wait_for_warming(ctx, "nonlinear")
     t = np.linspace(0.0, 3.0, 1501)
@@ -993,8 +998,7 @@ def _nonlinear_section(ctx: _Study) -> list[str]:
         thresholds[label] = _crossing(angles, release[label])
     # a half-cosine bump under the left wheels (the rear one a wheelbase later)
     p = Parameters.paper()
-    elements = NonlinearElements(tire_lift_off=True, bump_clearance_m=0.06,
-                                 stop_stiffness_N_per_m=2e5, stop_cubic_N_per_m3=5e7)
+    elements = _bump_elements()
 
     def bumps(heights: np.ndarray):
         ps = p.replace(M_s=np.full(heights.size, p.M_s))

@@ -107,11 +107,14 @@ def test_told_to_use_one_thread_the_study_starts_no_second_process(monkeypatch):
     rp, t = study.release_parameters(), study._release_times()[:11]
     assert study._start_exudyn(rp, t) is None and study._start_warming() == {}
     monkeypatch.setenv("SUSPENSION_THREADS", "2")
-    calls = [study._start_exudyn(rp, t), *study._start_warming().values()]
-    try:
-        assert all(c is not None for c in calls) or pytest.importorskip("exudyn")
+    import importlib.util
+
+    exudyn, warm = study._start_exudyn(rp, t), study._start_warming()
+    try:  # with two threads they do start (where Exudyn and Numba are installed)
+        assert (exudyn is not None) == (importlib.util.find_spec("exudyn") is not None)
+        assert bool(warm) == (importlib.util.find_spec("numba") is not None)
     finally:
-        for c in calls:
+        for c in [exudyn, *warm.values()]:
             if c is not None:
                 c.cancel()
 
