@@ -376,14 +376,27 @@ def _one_core() -> bool:
 
 def _start_warming() -> dict:
     """:func:`_warm_kernels` of each kernel started in a second process (``{kind:
-    SideCall}``); none without Numba, or with one thread."""
+    SideCall}``); none without Numba, or with one thread, and none for a kernel that
+    Numba's cache already holds (:func:`_kernel_cached`: every run after the first)."""
     import importlib.util
 
     if _one_core() or importlib.util.find_spec("numba") is None:
         return {}
     from suspension.side_process import SideCall
 
-    return {kind: SideCall(_warm_kernels, kind) for kind in WARMED}
+    return {kind: SideCall(_warm_kernels, kind) for kind in WARMED if not _kernel_cached(kind)}
+
+
+def _kernel_cached(kind: str) -> bool:
+    """Whether Numba's cache holds the kernel that :func:`_warm_kernels` compiles for
+    ``kind`` (then a second process would only load it, for nothing)."""
+    from suspension._numba_cache import holds
+
+    if kind == "ride":
+        from suspension.ride_kernel import _kernel
+    else:
+        from suspension.nonlinear_kernel import _kernel
+    return _kernel is not None and holds(_kernel)
 
 
 #: The compiled kernels the study warms up from its start, in the order it needs them.

@@ -109,6 +109,7 @@ def test_told_to_use_one_thread_the_study_starts_no_second_process(monkeypatch):
     monkeypatch.setenv("SUSPENSION_THREADS", "2")
     import importlib.util
 
+    monkeypatch.setattr(study, "_kernel_cached", lambda kind: False)  # a first run
     exudyn, warm = study._start_exudyn(rp, t), study._start_warming()
     try:  # with two threads they do start (where Exudyn and Numba are installed)
         assert (exudyn is not None) == (importlib.util.find_spec("exudyn") is not None)
@@ -165,3 +166,46 @@ def test_told_to_use_one_thread_the_study_draws_its_figures_in_its_own_process(
     assert figures == {f"figures/{n.strip('_')}.{ext}" for n in names for ext in ("png", "pdf")}
     assert target.written["report.md"].decode().split("\n") == [f"## {n}" for n in names]
     assert target.written["figures/model_section.png"].startswith(b"\x89PNG")
+
+
+def test_numba_cache_holds_a_kernel_once_compiled_and_not_after_its_source_changes(
+        tmp_path, monkeypatch):
+    """_numba_cache.holds reads Numba's own index: False before the first call, True
+    after it (a new process would load it), False again once the source changes."""
+    pytest.importorskip("numba")
+    import importlib
+    import sys
+
+    from suspension._numba_cache import holds
+
+    src = tmp_path / "cached_kernel_mod.py"
+    src.write_text("import numba\n@numba.njit(cache=True)\ndef f(x):\n    return x + 1\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    mod = importlib.import_module("cached_kernel_mod")
+    try:
+        assert not holds(mod.f)
+        assert mod.f(1) == 2
+        assert holds(mod.f)
+        # a fresh dispatcher of the same source (another process) finds it too
+        mod = importlib.reload(mod)
+        assert holds(mod.f)
+        src.write_text("import numba\n@numba.njit(cache=True)\ndef f(x):\n    return x + 22\n")
+        mod = importlib.reload(mod)
+        assert not holds(mod.f)
+    finally:
+        sys.modules.pop("cached_kernel_mod", None)
+    assert not holds(object())  # not a dispatcher: not known to be cached
+    assert not holds(mod.f.py_func)
+
+
+def test_the_study_starts_no_warm_up_for_a_kernel_numba_has_cached(monkeypatch):
+    """Once the warm-up has compiled a kernel (a first run), later studies start no
+    process for it."""
+    pytest.importorskip("numba")
+    from suspension import study
+
+    monkeypatch.setenv("SUSPENSION_THREADS", "2")
+    for kind in study.WARMED:
+        study._warm_kernels(kind)  # compiles, or loads from the cache: cached either way
+        assert study._kernel_cached(kind)
+    assert study._start_warming() == {}

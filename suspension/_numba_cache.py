@@ -1,0 +1,49 @@
+"""Whether Numba's on-disk cache already holds a compiled kernel.
+
+The study starts a second process to compile each of its kernels (a first run) so
+that the compiling overlaps its Monte Carlo studies. Once a kernel is in Numba's
+cache (``cache=True``: index files ``*.nbi`` beside the module, or under
+``NUMBA_CACHE_DIR``) that process would only start Python, import Numba and load
+the kernel: about a second of a core for nothing. :func:`holds` reads the cache
+index the way Numba does when it looks up an overload, without compiling or
+loading anything.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+def holds(dispatcher: Any) -> bool:
+    """Whether Numba's cache index holds ``dispatcher`` compiled for this source and
+    this machine (any signature).
+
+    Parameters
+    ----------
+    dispatcher : numba.core.registry.CPUDispatcher
+        A function compiled with ``numba.njit(cache=True)``.
+
+    Returns
+    -------
+    bool
+        True when the index lists an overload with the function's current bytecode
+        (and closure), for this CPU and target (Numba's "magic tuple"), from a
+        source file with the stamp it has now. False when it does not, and on
+        anything unexpected (no cache, Numba's internals changed): the caller then
+        compiles, which is only slower.
+
+    Notes
+    -----
+    This uses Numba's cache internals (``Cache._index_key`` and
+    ``IndexDataCacheFile._load_index``, the calls that ``Cache.load_overload``
+    makes); any exception from them means "not known to be cached".
+    """
+    try:
+        cache = dispatcher._cache
+        index = cache._cache_file._load_index()
+        if not index:
+            return False
+        _, magic, hashes = cache._index_key(None, dispatcher.targetctx.codegen())
+        return any(key[1] == magic and key[2] == hashes for key in index)
+    except Exception:
+        return False
