@@ -53,6 +53,9 @@ class RunSpec:
     #: Whether the run keeps the sampled values (a statistics-only run need not:
     #: they are regenerated exactly by ``model.sample_values``).
     keep_samples: bool = True
+    #: Whether kept responses of an FRF study come with their complex ``H`` (``raw``,
+    #: twice the memory of the magnitudes); only read when ``keep`` is True.
+    keep_complex: bool = True
 
 
 def evaluate(spec: RunSpec, first: int, last: int):
@@ -60,7 +63,7 @@ def evaluate(spec: RunSpec, first: int, last: int):
     values = spec.model.sample_values(start, stop, spec.seed, spec.sampler, spec.n_total)
     samples = realise(spec.model, values, start, stop, spec.seed)
     response, raw = response_of(spec.analysis, samples, spec.backend)
-    if not spec.keep:
+    if not (spec.keep and spec.keep_complex):
         raw = None  # the complex FRFs (twice the responses) are not needed: free them now
     return start, values, response, raw, spec.analysis.energy(response)
 

@@ -23,12 +23,12 @@ import numpy as np
 
 from suspension.parameters import DEFAULTS
 
-from suspension.analyses import points_digest
+from suspension.analyses import has_raw, points_digest
 from suspension.blocks import BlockResult, RunSpec
 from suspension.errors import CheckpointError
 from suspension.mcresult import MonteCarloResult, complex_from_parts
 from suspension.netcdf import write_netcdf
-from suspension.statistics import StreamingStats, conv_curve
+from suspension.statistics import StreamingStats, conv_curve, exact_percentiles
 from suspension.stochastic import BLOCK
 
 CHECKPOINT_FORMAT = 3
@@ -57,6 +57,9 @@ def fingerprint(spec: RunSpec, stop_rtol: float | None = None) -> str:
         "stop_rtol": None if stop_rtol is None else float(stop_rtol),
         # absent when the samples are kept (the default), so earlier fingerprints match
         **({} if spec.keep_samples else {"keep_samples": False}),
+        # likewise: absent unless kept responses leave out the complex FRFs
+        **({"keep_complex": False}
+           if spec.keep and not spec.keep_complex and has_raw(spec.analysis) else {}),
         # the matrices' dispersions of a nonparametric model (absent otherwise, so the
         # parametric checkpoints keep their fingerprints)
         **({"nonparametric": spec.model.settings()} if hasattr(spec.model, "settings") else {}),
@@ -235,7 +238,7 @@ class RunState:
             method = "exact"
         elif spec.keep:
             responses = self.responses.array()
-            pct = np.percentile(responses, levels, axis=0)
+            pct = exact_percentiles(responses, levels)
             method = "exact"
         else:
             responses = None
@@ -497,7 +500,7 @@ class ResponseSpool:
             for s0 in range(0, n, BLOCK):
                 s1 = min(s0 + BLOCK, n)
                 cols[s0:s1] = self.read(0, s0, s1)[:, p0:p1]
-            out[:, p0:p1] = np.percentile(cols, levels, axis=0)
+            out[:, p0:p1] = exact_percentiles(cols, levels)
         return out
 
     def copy_into(self, path: Path, n: int, dims: tuple[str, str, str],

@@ -299,6 +299,7 @@ def _cmd_mc(args: argparse.Namespace) -> int:
     r = suspension.monte_carlo(
         model, analysis, sc.samples, sc.seed, sampler=sc.sampler, batch_size=sc.batch_size,
         backend=sc.backend, keep_responses=sc.keep_responses, keep_samples=sc.keep_samples,
+        keep_complex=sc.keep_complex,
         confidence=sc.confidence, stop_rtol=sc.stop_rtol, output=out, resume=args.resume,
         progress=False if args.no_progress else None, scheduler=args.scheduler,
         address=args.address, n_workers=args.workers, overwrite=args.overwrite,

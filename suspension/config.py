@@ -91,6 +91,7 @@ Every table and key is optional; anything not given takes the paper's value::
     batch_size = 500    # samples per solver call (the result does not depend on it)
     keep_responses = false
     keep_samples = true # false: statistics only (the samples regenerate from the seed)
+    keep_complex = true # with keep_responses: an FRF study's complex H too (false: |H| only)
     confidence = 0.95
     stop_rtol = 0.001
     backend = "numpy"
@@ -136,7 +137,7 @@ _SCHEMA: dict[str, dict[str, tuple]] = {
                   "spacing": (str,), "output": (str,), "conv_band_hz": (list,)},
     "monte_carlo": {"analysis": (str,), "samples": (int,), "seed": (int,), "sampler": (str,),
                     "batch_size": (int,), "keep_responses": (bool,), "keep_samples": (bool,),
-                    "confidence": (_NUMBER,),
+                    "keep_complex": (bool,), "confidence": (_NUMBER,),
                     "stop_rtol": (_NUMBER,), "backend": (str,)},
     "initial": {"U0": (str, list), "dU0": (list,)},
     "comfort": {"road_class": (str,), "speed_mps": (_NUMBER,), "seat_xy_m": (list,),
@@ -181,6 +182,7 @@ class Scenario:
     batch_size: int = DEFAULT_BATCH
     keep_responses: bool = False
     keep_samples: bool = True
+    keep_complex: bool = True
     confidence: float = 0.95
     stop_rtol: float | None = None
     backend: str = "numpy"

@@ -107,6 +107,7 @@ def monte_carlo(
     backend: str = "numpy",
     keep_responses: bool = False,
     keep_samples: bool = True,
+    keep_complex: bool = True,
     confidence: float = 0.95,
     percentiles: Sequence[float] = DEFAULT_PERCENTILES,
     bins: int = 256,
@@ -154,6 +155,11 @@ def monte_carlo(
         ``model.sample_values(0, N, seed, sampler, N)`` (``N = result.n_samples``;
         the last argument, the design's size, matters to a Latin hypercube) gives them
         back bit for bit.
+    keep_complex : bool
+        With ``keep_responses``, keep an FRF study's complex ``H`` too
+        (``result.raw``; ``H_real`` and ``H_imag`` in its file): twice the memory and
+        the disk of the magnitudes. False keeps the magnitudes alone (all that the
+        exact percentiles need). Analyses without a complex part ignore it.
     confidence : float
         Level of the central band, in (0, 1); default 0.95.
     percentiles : sequence of float
@@ -225,12 +231,13 @@ def monte_carlo(
     spec, levels, confidence, per_batch = _check_run(
         model, analysis, n_samples, seed, sampler, batch_size, backend, keep_responses,
         confidence, percentiles, bins, stop_rtol, resume, output, checkpoint_s, scheduler,
-        address, n_workers, keep_samples)
+        address, n_workers, keep_samples, keep_complex)
     n_total = spec.n_total
     if memory_limit_bytes is not None:
         integer("memory_limit_bytes", memory_limit_bytes, 1)
     check_memory(model, analysis, n_total, batch_size, spec.keep, to_disk=output is not None,
-                 memory_limit_bytes=memory_limit_bytes, keep_samples=spec.keep_samples)
+                 memory_limit_bytes=memory_limit_bytes, keep_samples=spec.keep_samples,
+                 keep_complex=spec.keep_complex)
     run = dict(stop_rtol=stop_rtol, checkpoint_s=float(checkpoint_s), progress=progress,
                scheduler=scheduler, address=address, n_workers=n_workers,
                per_batch=per_batch, say=say)
@@ -260,7 +267,8 @@ def monte_carlo(
         P, C = len(analysis.points), len(analysis.components)
         spool = None
         if spec.keep:  # responses go to disk block by block, not to memory
-            spool = ResponseSpool(output, n_total, P, C, complex_raw=has_raw(analysis),
+            spool = ResponseSpool(output, n_total, P, C,
+                                  complex_raw=has_raw(analysis) and spec.keep_complex,
                                   fresh=state.n_done == 0)
             state.attach_spool(spool, output)
         state = _execute(spec, state, checkpoint, fingerprint, **run)
@@ -291,7 +299,7 @@ def monte_carlo(
 
 def _check_run(model, analysis, n_samples, seed, sampler, batch_size, backend, keep_responses,
                confidence, percentiles, bins, stop_rtol, resume, output, checkpoint_s,
-               scheduler, address, n_workers, keep_samples=True):
+               scheduler, address, n_workers, keep_samples=True, keep_complex=True):
     """Validate every argument of :func:`monte_carlo`; nothing is computed here."""
     if not isinstance(model, ProbabilisticModel):
         raise TypeError(f"model is a {type(model).__name__}; it must be a ProbabilisticModel")
@@ -307,6 +315,8 @@ def _check_run(model, analysis, n_samples, seed, sampler, batch_size, backend, k
         raise InputError(f"keep_responses is {keep_responses!r}; it must be True or False")
     if not isinstance(keep_samples, (bool, np.bool_)):
         raise InputError(f"keep_samples is {keep_samples!r}; it must be True or False")
+    if not isinstance(keep_complex, (bool, np.bool_)):
+        raise InputError(f"keep_complex is {keep_complex!r}; it must be True or False")
     confidence = real("confidence", confidence, "in (0, 1)", lambda v: 0.0 < v < 1.0)
     levels = _levels(percentiles, confidence)
     if stop_rtol is not None:
@@ -329,7 +339,7 @@ def _check_run(model, analysis, n_samples, seed, sampler, batch_size, backend, k
     if resume and output is None:
         raise InputError("resume=True needs output, the file whose checkpoint to resume")
     spec = RunSpec(model, analysis, seed, sampler, n_total, backend, bins, bool(keep_responses),
-                   keep_samples=bool(keep_samples))
+                   keep_samples=bool(keep_samples), keep_complex=bool(keep_complex))
     return spec, levels, confidence, max(1, batch_size // BLOCK)
 
 
@@ -348,19 +358,19 @@ def _memory_estimate(spec: RunSpec, per_batch: int, to_disk: bool) -> int:
     if spec.keep and not to_disk:
         # Measured (FRF, 800 x 7, 20000 samples: 9.8 GB): the kept blocks, their
         # concatenation and np.percentile's copy, and the complex FRFs twice over.
-        total += 4 * n * pc + (7 * n * pc if has_raw(a) else 0)
+        total += 4 * n * pc + (7 * n * pc if _keeps_raw(spec) else 0)
     return int(total)
 
 
 def check_memory(model: ProbabilisticModel, analysis: Analysis, n_samples: int,
                  batch_size: int = DEFAULT_BATCH, keep_responses: bool = False,
                  to_disk: bool = False, memory_limit_bytes: int | None = None,
-                 keep_samples: bool = True) -> int:
+                 keep_samples: bool = True, keep_complex: bool = True) -> int:
     """Refuse (:class:`ResourceError`) a run that would not fit in memory; return
     its estimated peak in bytes. :func:`monte_carlo` calls it before anything is
     allocated; callers that run several studies call it up front."""
     spec = RunSpec(model, analysis, 0, "mc", int(n_samples), "numpy", 256, bool(keep_responses),
-                   keep_samples=bool(keep_samples))
+                   keep_samples=bool(keep_samples), keep_complex=bool(keep_complex))
     need = _memory_estimate(spec, max(1, int(batch_size) // BLOCK), to_disk)
     disk = " (or give an output: kept responses then go to disk)"
     require_memory(
@@ -380,8 +390,13 @@ def _file_estimate(spec: RunSpec) -> int:
     d = len(spec.model.variables) if spec.keep_samples else 0
     total = n * (d + 2) * 8 + pc * (20 + spec.bins + 2) + (1 << 20)
     if spec.keep:
-        total += n * pc * (3 if has_raw(a) else 1)
+        total += n * pc * (3 if _keeps_raw(spec) else 1)
     return int(total)
+
+
+def _keeps_raw(spec: RunSpec) -> bool:
+    """Whether the run keeps complex FRFs (``raw``) beside its responses."""
+    return spec.keep and spec.keep_complex and has_raw(spec.analysis)
 
 
 def _starting_state(spec, fingerprint, output, checkpoint, resume, overwrite, say,

@@ -32,6 +32,59 @@ from dataclasses import dataclass
 import numpy as np
 
 
+def exact_percentiles(x: np.ndarray, levels: np.ndarray) -> np.ndarray:
+    """``np.percentile(x, levels, axis=0)`` (its default, linear method), the same bits,
+    from one sort of each point's samples instead of a partition per call.
+
+    ``np.percentile`` partitions a copy of ``x`` around every order statistic the
+    levels need, point by point along the strided sample axis, which costs about
+    three sorts. Here the samples are sorted once, the two order statistics of each
+    level are read off, and they are interpolated with NumPy's own formula
+    (``numpy.lib._function_base_impl._lerp``): the result depends only on those
+    order statistics, so the bits are the same (but for the sign of a zero: a sort
+    and a partition may leave either of -0.0 and 0.0, which compare equal, at an
+    order statistic). A point with a NaN sample gets NaN, as in NumPy.
+
+    Parameters
+    ----------
+    x : ndarray (N, ...)
+        Samples along the first axis; floating point.
+    levels : ndarray (Q,)
+        Percentile levels in [0, 100].
+
+    Returns
+    -------
+    ndarray (Q, ...)
+
+    >>> x = np.random.default_rng(0).standard_normal((101, 3, 2))
+    >>> levels = np.array([0.0, 2.5, 50.0, 97.5, 100.0])
+    >>> bool(np.array_equal(exact_percentiles(x, levels), np.percentile(x, levels, axis=0)))
+    True
+    """
+    x = np.asarray(x)
+    levels = np.asarray(levels, dtype=float)
+    if x.dtype != np.float64 or levels.ndim != 1 or x.ndim < 1 or x.shape[0] == 0:
+        return np.percentile(x, levels, axis=0)
+    n = x.shape[0]
+    # NumPy's indices and weights for the linear method (Hyndman and Fan's 7th)
+    virtual = (n - 1) * np.true_divide(levels, 100)
+    prev = np.floor(virtual)
+    nxt = prev + 1
+    for where, to in ((virtual >= n - 1, -1), (virtual < 0, 0), (np.isnan(virtual), -1)):
+        prev[where] = to
+        nxt[where] = to
+    prev, nxt = prev.astype(np.intp), nxt.astype(np.intp)
+    gamma = np.asarray(virtual - prev, dtype=virtual.dtype).reshape(
+        (-1,) + (1,) * (x.ndim - 1))
+    s = np.sort(x, axis=0)  # NaNs last, as after NumPy's partition
+    a, b = s[prev], s[nxt]
+    diff = b - a
+    out = np.add(a, diff * gamma)
+    np.subtract(b, diff * (1 - gamma), out=out, where=gamma >= 0.5, casting="unsafe")
+    np.copyto(out, s[-1], where=np.isnan(s[-1]))
+    return out
+
+
 def histogram_edges(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Edges ``lo, hi`` per point from a pilot block ``x`` of shape (b, ...)."""
     lo, hi = x.min(axis=0), x.max(axis=0)

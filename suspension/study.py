@@ -147,7 +147,7 @@ def run_paper_study(out: str | os.PathLike = "paper-study", n_samples: int = 100
     seed = check_seed(seed)
     # The largest study keeps every FRF response in memory: refuse it now if it cannot.
     check_memory(ProbabilisticModel.paper(0.05), FrequencyAnalysis(FREQS_HZ), n_samples,
-                 keep_responses=True)
+                 keep_responses=True, keep_complex=False)
     t_start = time.perf_counter()
     target = OutputDirectory(out, STUDY_FILES, {"n_samples": n_samples, "seed": seed},
                              overwrite=overwrite)
@@ -505,13 +505,16 @@ def _frf_studies(ctx: _Study) -> list[str]:
     freq = FrequencyAnalysis(FREQS_HZ, load=dict(PAPER_LOAD))
     base = ProbabilisticModel.paper(0.05)
     log(f"FRF study, delta = 0.05, {n} samples")
-    r5 = monte_carlo(base, freq, n, seed, keep_responses=True, progress=progress)
+    # The magnitudes are kept for the exact bands; no figure or file uses the complex H.
+    r5 = monte_carlo(base, freq, n, seed, keep_responses=True, keep_complex=False,
+                     progress=progress)
     _netcdf(target, r5.to_xarray(responses=False), "frf_delta_0.05.nc")
     readings = damping_readings(0.05)
     high = {}
     for k, (label, model) in enumerate(readings.items()):
         log(f"FRF study, {label}, {n} samples")
-        high[label] = monte_carlo(model, freq, n, seed, keep_responses=True, progress=progress)
+        high[label] = monte_carlo(model, freq, n, seed, keep_responses=True,
+                                  keep_complex=False, progress=progress)
         _netcdf(target, high[label].to_xarray(responses=False),
                 f"frf_high_damping_uncertainty_{'ab'[k]}.nc")
     ctx.results.update(r5=r5, high=high, base=base)

@@ -335,6 +335,64 @@ def test_keep_samples_must_be_a_bool(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_kept_responses_without_the_complex_frfs_are_the_same_run_in_memory_and_on_disk(
+        tmp_path, monkeypatch):
+    """keep_complex=False: the same magnitudes, statistics and exact percentiles; no raw
+    H in the result or in its file; its checkpoint resumes only with that setting; and
+    an analysis without a complex part is the same run either way."""
+    import xarray as xr
+
+    from suspension.checkpoint import fingerprint as run_fingerprint
+
+    model = ProbabilisticModel.paper(0.1)
+    a = FrequencyAnalysis(FREQS)
+    n = 4 * BLOCK
+    full = monte_carlo(model, a, n, seed=8, keep_responses=True)
+    bare = monte_carlo(model, a, n, seed=8, keep_responses=True, keep_complex=False)
+    assert full.raw is not None and bare.raw is None
+    assert np.array_equal(bare.responses, full.responses)
+    for name in (*STATS, "percentiles"):
+        assert np.array_equal(getattr(bare, name), getattr(full, name)), name
+    path = tmp_path / "run.nc"
+    real = mc_module.evaluate_blocks
+    dying, _ = _dying_at_the_third_batch()
+    monkeypatch.setattr(mc_module, "evaluate_blocks", dying)
+    with pytest.raises(KeyboardInterrupt):
+        monte_carlo(model, a, n, seed=8, keep_responses=True, keep_complex=False,
+                    batch_size=BLOCK, output=path, checkpoint_s=0.0)
+    monkeypatch.setattr(mc_module, "evaluate_blocks", real)
+    with pytest.raises(suspension.errors.CheckpointError, match="keep_complex differ"):
+        monte_carlo(model, a, n, seed=8, keep_responses=True, batch_size=BLOCK, output=path,
+                    resume=True)
+    resumed = monte_carlo(model, a, n, seed=8, keep_responses=True, keep_complex=False,
+                          batch_size=BLOCK, output=path, resume=True)
+    assert resumed.raw is None
+    assert np.array_equal(np.asarray(resumed.responses), full.responses)
+    for name in (*STATS, "percentiles"):
+        assert np.array_equal(getattr(resumed, name), getattr(full, name)), name
+    with xr.open_dataset(path, engine="h5netcdf") as ds:
+        assert "response" in ds and "H_real" not in ds and "H_imag" not in ds
+    # the estimates: the complex FRFs are 2/3 of what the kept responses take
+    from suspension.montecarlo import check_memory
+
+    with_h = check_memory(model, a, 10_000, keep_responses=True)
+    without = check_memory(model, a, 10_000, keep_responses=True, keep_complex=False)
+    assert without < with_h
+    # no complex part (a transient): keep_complex changes nothing, not even the fingerprint
+    t = TransientAnalysis(np.linspace(0.0, 0.1, 11))
+    specs = [mc_module._check_run(model, t, n, 1, "mc", BLOCK, "numpy", True, 0.95, (50.0,),
+                                  256, None, False, None, 30.0, "local", None, None,
+                                  keep_complex=k)[0] for k in (True, False)]
+    assert run_fingerprint(specs[0], None) == run_fingerprint(specs[1], None)
+
+
+def test_keep_complex_must_be_a_bool(tmp_path):
+    with pytest.raises(InputError, match="keep_complex is 1; it must be True or False"):
+        monte_carlo(ProbabilisticModel.paper(0.05), FrequencyAnalysis(FREQS), 10, seed=1,
+                    keep_responses=True, keep_complex=1, output=tmp_path / "out.nc")
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_kept_rows_are_the_blocks_concatenated_even_beyond_the_planned_size():
     from suspension.checkpoint import KeptRows
 

@@ -6,11 +6,14 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from suspension.statistics import (
     StreamingStats,
     _histogram,
     conv_curve,
+    exact_percentiles,
     histogram_edges,
     reference_block,
 )
@@ -139,3 +142,35 @@ def test_conv_curve_is_eq_12_computed_directly(n):
     direct = np.sqrt(np.cumsum(e) / np.arange(1, n + 1))
     np.testing.assert_array_equal(conv_curve(e, chunk=7), direct)
     np.testing.assert_array_equal(conv_curve(e), direct)
+
+
+@given(st.integers(1, 60), st.integers(0, 2), st.integers(0, 2**32 - 1),
+       st.lists(st.floats(0.0, 100.0), min_size=1, max_size=9), st.booleans())
+@settings(max_examples=150, deadline=None)
+def test_exact_percentiles_are_numpys_bits(n, ties, seed, levels, specials):
+    """exact_percentiles against np.percentile (axis 0, linear): the same bits for any
+    sample count, levels (0 and 100 included), ties, infinities and NaNs."""
+    rng = np.random.default_rng(seed)
+    x = rng.standard_normal((n, 5, 3)) * 10.0 ** rng.integers(-8, 8, (1, 5, 3))
+    if ties:
+        x = np.round(x, ties)  # many equal values
+    if specials and n > 1:
+        x[rng.integers(0, n), 0, 0] = np.nan
+        x[rng.integers(0, n), 1, 1] = np.inf
+        x[rng.integers(0, n), 2, 2] = -np.inf
+    q = np.asarray(sorted({0.0, 100.0, *levels}))
+    with np.errstate(invalid="ignore"):  # inf - inf in NumPy's interpolation, and here
+        want = np.percentile(x, q, axis=0)
+        got = exact_percentiles(x, q)
+    assert got.shape == want.shape
+    np.testing.assert_array_equal(got, want)  # NaN where NumPy has NaN
+    # the same bits, but for the sign of a zero: -0.0 and 0.0 compare equal, so a sort
+    # and a partition may leave either one at an order statistic
+    same_bits = got.view(np.int64) == want.view(np.int64)
+    assert np.all(same_bits | np.isnan(want) | (want == 0))
+
+
+def test_exact_percentiles_fall_back_to_numpy_for_other_inputs():
+    x = np.arange(12, dtype=np.float32).reshape(6, 2)
+    np.testing.assert_array_equal(exact_percentiles(x, [10.0, 90.0]),
+                                  np.percentile(x, [10.0, 90.0], axis=0))
