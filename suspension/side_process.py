@@ -82,6 +82,10 @@ class SideCall:
         raise SideCallLost(f"the worker (pid {self.proc.pid}) ended with exit status "
                            f"{self.proc.returncode} and no reply ({value})")
 
+    def done(self) -> bool:
+        """Whether the worker has replied (or is gone): :meth:`result` returns now."""
+        return not self._reader.is_alive()
+
     def cancel(self) -> None:
         """Stop the worker (its value, if any, is dropped)."""
         if self.proc.poll() is None:

@@ -260,8 +260,10 @@ def _study(target: OutputDirectory, n: int, seed: int, progress, log, t_start: f
     """The study as a table of contents: each step computes, saves its figures and
     results, and returns its part of the report; the report is rendered last."""
     ctx = _Study(target, n, seed, progress, log)
-    # In the report's order; Fig. 2 is computed last, so that Exudyn's release
-    # (started first, in a second process: it holds the GIL) runs beside the others.
+    # In the report's order, but Fig. 2's step waits for Exudyn's release (started
+    # first, in a second process: it holds the GIL): it runs after the first step that
+    # ends with the release back (its figure then joins the others early, rather than
+    # at the end), or last.
     steps = [
         (None, _model_section),
         ("Fig. 2 (release, two engines; Exudyn in a second process, waited for)", _fig2_section),
@@ -275,9 +277,7 @@ def _study(target: OutputDirectory, n: int, seed: int, progress, log, t_start: f
         ("nonlinear platform (amplitude sweeps)", _nonlinear_section),
         ("nonparametric (calibration and Monte Carlo)", _nonparametric_section),
     ]
-    last = [_fig2_section]
-    order = [k for k, (_, step) in enumerate(steps) if step not in last] + \
-        [k for k, (_, step) in enumerate(steps) if step in last]
+    deferred = {k for k, (_, step) in enumerate(steps) if step is _fig2_section}
     parts: dict[int, list[str]] = {}
     seconds: dict[int, float] = {}
     tail = {}  # the figures still being drawn when the steps are done
@@ -290,11 +290,19 @@ def _study(target: OutputDirectory, n: int, seed: int, progress, log, t_start: f
     ctx.results["exudyn"] = _start_exudyn(*ctx.results["release"])
     ctx.results["warm"] = _start_warming()
     try:
-        for k in order:
-            label, step = steps[k]
+        def run(k: int) -> None:
             t0 = time.perf_counter()
-            parts[k] = step(ctx)
+            parts[k] = steps[k][1](ctx)
             seconds[k] = time.perf_counter() - t0
+
+        for k in range(len(steps)):
+            if k not in deferred:
+                run(k)
+                for j in sorted(deferred - parts.keys()):
+                    if _release_back(ctx):
+                        run(j)
+        for j in sorted(deferred - parts.keys()):
+            run(j)
         if saver is not None:
             t0 = time.perf_counter()
             saver.close(wait=True)
@@ -343,6 +351,13 @@ def _model_section(ctx: _Study) -> list[str]:
     lines += ["", "Damped modes are paired with the undamped ones by shape (modal assurance "
               f"criterion >= {m.mode_mac.min():.3f}).", ""]
     return lines
+
+
+def _release_back(ctx: _Study) -> bool:
+    """Whether Exudyn's release for Fig. 2 is back from its second process (False
+    when there is none: Fig. 2's step then comes last, and computes it)."""
+    call = ctx.results.get("exudyn")
+    return call is not None and call.done()
 
 
 def _release_times() -> np.ndarray:

@@ -168,6 +168,55 @@ def test_told_to_use_one_thread_the_study_draws_its_figures_in_its_own_process(
     assert target.written["figures/model_section.png"].startswith(b"\x89PNG")
 
 
+def test_fig2s_step_runs_once_the_release_is_back_and_the_report_keeps_its_order(
+        monkeypatch, tmp_path):
+    """Fig. 2's step waits for Exudyn's release: it runs right after the first step at
+    whose end the release is back (here: the transient study's), or last without one;
+    either way the report is in the paper's order."""
+    from suspension import study
+
+    names = ["_model_section", "_fig2_section", "_frf_studies", "_transient_study",
+             "_convergence_section", "_frf_sections", "_sensitivity_step", "_ride_step",
+             "_bar_and_seat_section", "_nonlinear_section", "_nonparametric_section"]
+    ran = []
+
+    def stand_in(name):
+        def step(ctx):
+            ran.append(name)
+            ctx.results["verdict"] = "stand-in"
+            return [f"## {name}"]
+        return step
+
+    class Release:  # a SideCall whose reply comes once the transient study has run
+        def done(self):
+            return "_transient_study" in ran
+
+        def cancel(self):
+            pass
+
+    for name in names:
+        monkeypatch.setattr(study, name, stand_in(name))
+    monkeypatch.setattr(study, "_render_report", lambda ctx, lines, timings, t: "\n".join(lines))
+    monkeypatch.setattr(study, "_start_warming", lambda: {})
+    monkeypatch.setenv("SUSPENSION_THREADS", "1")  # no figure process
+
+    class Target:
+        def write(self, rel, writer):
+            writer(tmp_path / "report.md")
+
+    for release, where in ((Release(), names.index("_transient_study") + 1), (None, None)):
+        ran.clear()
+        monkeypatch.setattr(study, "_start_exudyn", lambda rp, t, r=release: r)
+        study._study(Target(), 1, 1, False, print, 0.0)
+        report = (tmp_path / "report.md").read_text()
+        assert report.split("\n") == [f"## {n}" for n in names]
+        rest = [n for n in names if n != "_fig2_section"]
+        if where is None:
+            assert ran == [*rest, "_fig2_section"]
+        else:
+            assert ran == rest[:where - 1] + ["_fig2_section"] + rest[where - 1:]
+
+
 def test_numba_cache_holds_a_kernel_once_compiled_and_not_after_its_source_changes(
         tmp_path, monkeypatch):
     """_numba_cache.holds reads Numba's own index: False before the first call, True
