@@ -166,6 +166,20 @@ def draw(data: bytes, options: dict[str, Any]) -> dict[str, bytes]:
     return files
 
 
+def _warm_up() -> None:
+    """What every first figure pays (pyplot, the package's plots, the font and its
+    text layout), paid before the first request: the worker starts with the study,
+    long before the study has a figure to send."""
+    import matplotlib.pyplot as plt
+
+    import suspension.plots  # noqa: F401  (recipes call its functions)
+
+    fig = plt.figure(figsize=(1, 1))
+    fig.text(0.5, 0.5, "warm-up 10⁻³")
+    fig.savefig(io.BytesIO(), format="png")
+    plt.close(fig)
+
+
 def _serve() -> None:
     """The worker: draw each request until stdin closes (the parent exiting, however
     it ends, closes it)."""
@@ -175,6 +189,7 @@ def _serve() -> None:
 
     stdin, stdout = worker_streams()
     matplotlib.use("Agg")
+    _warm_up()
     while True:
         try:
             stem, data, options = pickle.load(stdin)

@@ -24,7 +24,6 @@ import warnings
 from typing import Any
 from dataclasses import dataclass, field
 import numpy as np
-from scipy.stats import norm
 
 from suspension.analyses import Analysis, check_analysis, response_of
 from suspension.errors import InputError
@@ -210,6 +209,8 @@ def estimate(A: np.ndarray, B: np.ndarray, AB: np.ndarray, bootstrap: int = 200,
     s1 = sums[:, 2 * p:2 * p + d * p].reshape(-1, d, p) / var[:, None, :]
     st = sums[:, 2 * p + d * p:].reshape(-1, d, p) / var[:, None, :]
     s1, st = np.where(ok[:, None, :], s1, 0.0), np.where(ok[:, None, :], st, 0.0)
+    from scipy.stats import norm  # here: unpickling a result (to plot it) needs no SciPy stats
+
     z = norm.ppf(0.5 + confidence / 2)
     shape = (d,) + trailing
     return Indices(S1=s1[0].reshape(shape), S1_conf=(z * s1[1:].std(axis=0, ddof=1)).reshape(shape),
