@@ -431,15 +431,21 @@ class ResponseSpool:
 
     def __init__(self, base: Path, n_total: int, P: int, C: int, complex_raw: bool,
                  fresh: bool = False) -> None:
-        self.paths = [base.with_name(f".{base.name}.responses.bin")]
-        if complex_raw:
-            self.paths.append(base.with_name(f".{base.name}.H.bin"))
+        self.base = base
+        self.paths = self.files(base)[:2 if complex_raw else 1]
         self.shape = (P, C)
         self.complex_raw = complex_raw
         self.dtypes = [np.dtype("<f8")] + ([np.dtype("<c16")] if complex_raw else [])
         if fresh:  # a new run: nothing of an earlier one's files survives
             self.remove()
         self.resize(n_total)
+
+    @staticmethod
+    def files(base: Path) -> list[Path]:
+        """Every file a spool for ``base`` may have: the responses', and the complex
+        FRFs' (only where they are kept)."""
+        return [base.with_name(f".{base.name}.responses.bin"),
+                base.with_name(f".{base.name}.H.bin")]
 
     def _row(self, dt: np.dtype) -> int:
         return int(np.prod(self.shape)) * dt.itemsize
@@ -532,7 +538,14 @@ class ResponseSpool:
                     out["H_imag"][s0:s1] = h.imag
 
     def remove(self) -> None:
-        for p in self.paths:
+        self.discard(self.base)
+
+    @classmethod
+    def discard(cls, base: Path) -> None:
+        """Remove the spool files for ``base``, whatever the run that left them kept (an
+        earlier run at that output may have kept the complex FRFs where this one
+        does not, or kept responses where this one keeps none)."""
+        for p in cls.files(base):
             with contextlib.suppress(FileNotFoundError):
                 p.unlink()
 

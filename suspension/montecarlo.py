@@ -271,6 +271,8 @@ def monte_carlo(
                                   complex_raw=has_raw(analysis) and spec.keep_complex,
                                   fresh=state.n_done == 0)
             state.attach_spool(spool, output)
+        elif state.n_done == 0:  # a fresh run keeps none: an earlier run's go
+            ResponseSpool.discard(output)
         state = _execute(spec, state, checkpoint, fingerprint, **run)
         # Every block is merged: checkpoint it, so that an interruption or a failure
         # from here on (the nominal model, exact percentiles, the final write) costs

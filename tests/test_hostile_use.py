@@ -168,3 +168,39 @@ def test_the_nonlinear_integrator_refuses_bad_tolerances_by_name(kwargs, message
     p = s.Parameters.paper()
     with pytest.raises(InputError, match=message):
         integrate(p, np.linspace(0.0, 0.01, 3), np.zeros((1, 14)), **kwargs)
+
+
+# -- keep_complex and the response spool ----------------------------------------------
+
+@pytest.mark.parametrize("second", [{"keep_responses": True, "keep_complex": False},
+                                    {"keep_responses": False}])
+def test_a_run_over_an_interrupted_one_leaves_none_of_its_spool_files(
+        tmp_path, monkeypatch, second):
+    """An interrupted FRF run that kept its responses leaves its spool (the magnitudes
+    and the complex H, 2/3 of it); a run started over at that output (overwrite) that
+    keeps less (keep_complex=False, or no responses) must not leave those files behind."""
+    import importlib
+
+    from suspension.stochastic import BLOCK
+
+    mc = importlib.import_module("suspension.montecarlo")
+    model = s.ProbabilisticModel.paper(0.1)
+    a = s.FrequencyAnalysis(np.linspace(0.2, 25.0, 30))
+    real, calls = mc.evaluate_blocks, []
+
+    def dying(spec, first, last):
+        calls.append(first)
+        if len(calls) == 3:
+            raise KeyboardInterrupt("simulated interruption")
+        return real(spec, first, last)
+
+    path = tmp_path / "run.nc"
+    monkeypatch.setattr(mc, "evaluate_blocks", dying)
+    with pytest.raises(KeyboardInterrupt):
+        s.monte_carlo(model, a, 4 * BLOCK, seed=3, keep_responses=True, batch_size=BLOCK,
+                      output=path, checkpoint_s=0.0)
+    monkeypatch.setattr(mc, "evaluate_blocks", real)
+    assert (tmp_path / ".run.nc.H.bin").exists()
+    s.monte_carlo(model, a, 4 * BLOCK, seed=3, batch_size=BLOCK, output=path,
+                  overwrite=True, **second)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.nc"]
