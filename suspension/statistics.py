@@ -63,11 +63,13 @@ def exact_percentiles(x: np.ndarray, levels: np.ndarray) -> np.ndarray:
     """
     x = np.asarray(x)
     levels = np.asarray(levels, dtype=float)
-    if x.dtype != np.float64 or levels.ndim != 1 or x.ndim < 1 or x.shape[0] == 0:
+    q = np.true_divide(levels, 100)
+    if (x.dtype != np.float64 or levels.ndim != 1 or x.ndim < 1 or x.shape[0] == 0
+            or not np.all((q >= 0) & (q <= 1))):  # NumPy's (and its refusal of such levels)
         return np.percentile(x, levels, axis=0)
     n = x.shape[0]
     # NumPy's indices and weights for the linear method (Hyndman and Fan's 7th)
-    virtual = (n - 1) * np.true_divide(levels, 100)
+    virtual = (n - 1) * q
     prev = np.floor(virtual)
     nxt = prev + 1
     for where, to in ((virtual >= n - 1, -1), (virtual < 0, 0), (np.isnan(virtual), -1)):

@@ -204,3 +204,18 @@ def test_a_run_over_an_interrupted_one_leaves_none_of_its_spool_files(
     s.monte_carlo(model, a, 4 * BLOCK, seed=3, batch_size=BLOCK, output=path,
                   overwrite=True, **second)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.nc"]
+
+
+# -- exact_percentiles ------------------------------------------------------------------
+
+@pytest.mark.parametrize("levels", [[101.0], [-1.0], [float("nan")], [50.0, 100.0 + 1e-13]])
+def test_exact_percentiles_refuse_the_levels_numpy_refuses(levels):
+    """np.percentile refuses a level outside [0, 100] (or NaN); exact_percentiles,
+    which claims its numbers, must not answer it with the maximum or the minimum."""
+    from suspension.statistics import exact_percentiles
+
+    x = np.random.default_rng(0).standard_normal((50, 3))
+    with pytest.raises(ValueError, match=r"Percentiles must be in the range \[0, 100\]"):
+        np.percentile(x, levels, axis=0)
+    with pytest.raises(ValueError, match=r"Percentiles must be in the range \[0, 100\]"):
+        exact_percentiles(x, np.asarray(levels))
