@@ -62,9 +62,10 @@ def exact_percentiles(x: np.ndarray, levels: np.ndarray) -> np.ndarray:
     True
     """
     x = np.asarray(x)
-    levels = np.asarray(levels, dtype=float)
-    q = np.true_divide(levels, 100)
-    if (x.dtype != np.float64 or levels.ndim != 1 or x.ndim < 1 or x.shape[0] == 0
+    levels = np.asarray(levels)
+    q = np.true_divide(levels, 100)  # as NumPy divides them (float32 levels: in float32)
+    if (x.dtype != np.float64 or q.dtype != np.float64 or levels.ndim != 1 or x.ndim < 1
+            or x.shape[0] == 0
             or not np.all((q >= 0) & (q <= 1))):  # NumPy's (and its refusal of such levels)
         return np.percentile(x, levels, axis=0)
     n = x.shape[0]

@@ -219,3 +219,15 @@ def test_exact_percentiles_refuse_the_levels_numpy_refuses(levels):
         np.percentile(x, levels, axis=0)
     with pytest.raises(ValueError, match=r"Percentiles must be in the range \[0, 100\]"):
         exact_percentiles(x, np.asarray(levels))
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.float16, np.int64])
+def test_exact_percentiles_are_numpys_for_levels_of_any_dtype(dtype):
+    """np.percentile divides the levels by 100 in their own dtype (float32 levels: in
+    float32); the same levels must give its numbers here too."""
+    from suspension.statistics import exact_percentiles
+
+    x = np.random.default_rng(1).standard_normal((1001, 40))
+    levels = np.array([2.5, 33.3, 97.5] if dtype is not np.int64 else [3, 33, 97], dtype=dtype)
+    np.testing.assert_array_equal(exact_percentiles(x, levels),
+                                  np.percentile(x, levels, axis=0))
