@@ -651,9 +651,9 @@ def _integrate_compiled(model: _Model, inputs: _Inputs, t, x0, x_ref, G, rtol, a
         (x0_, xr_, P_, I_, L_, Z_, dZ_, K_, R_, Kn_, Rn_, Ka_, seat_, ss_,
          Y_, air_, peak_, trav_, steps_, status_) = (a[s0:s0 + KERNEL_CHUNK] for a in per_sample)
         nonlinear_kernel.run(
-            variant, tableau, t, x0_, xr_, d, P_, I_, L_, Z_, dZ_, law, K_, R_, Kn_, Rn_, Ka_,
-            seat_, ss_, table, rtol, atol, h_max, math.isfinite(inputs.max_step), max_steps,
-            derivatives, Y_, air_, peak_, trav_, steps_, status_)
+            variant, tableau, t, x0_, xr_, d, model.n_e, P_, I_, L_, Z_, dZ_, law, K_, R_, Kn_,
+            Rn_, Ka_, seat_, ss_, table, rtol, atol, h_max, math.isfinite(inputs.max_step),
+            max_steps, derivatives, Y_, air_, peak_, trav_, steps_, status_)
     failed = np.flatnonzero(status[:, 0] >= 0)
     if failed.size:  # the failure the NumPy loop meets first: earliest attempt, check, sample
         i = int(min(failed, key=lambda k: (status[k, 0], status[k, 1], k)))

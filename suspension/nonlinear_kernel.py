@@ -121,12 +121,13 @@ def _rhs_py(variant, time, x, d, p, I_zz, t, loads, Z, dZ, law, K, R, Kn, Rn, K_
         dx[d + i] = total / mass[i]
 
 
-def _integrate_py(variant, tableau, t, x0, x_ref, d, P, I_zz, loads, Z, dZ, law, K, R, Kn,
-                  Rn, K_arb, seat, static_strut, plan, rtol, atol, h_max, grid_steps,
+def _integrate_py(variant, tableau, t, x0, x_ref, d, n_e, P, I_zz, loads, Z, dZ, law, K, R,
+                  Kn, Rn, K_arb, seat, static_strut, plan, rtol, atol, h_max, grid_steps,
                   max_steps, derivatives, Y, airborne, peak_stop, travel, steps_out, status):
     """Integrate every sample ``i`` (in parallel) into ``Y[i]`` and the histories;
     ``status[i] = (attempt, code, value, time)`` of a failure (attempt -1: none).
-    ``tableau`` = (C, A (6, 5), B, E, P) of suspension.nonlinear."""
+    ``tableau`` = (C, A (6, 5), B, E, P) of suspension.nonlinear; ``n_e`` the model's
+    elements (the length of its forces and deflections)."""
     _C, _A, _B, _E, _P = tableau
     n = x0.shape[0]
     n_x = 2 * d
@@ -135,7 +136,7 @@ def _integrate_py(variant, tableau, t, x0, x_ref, d, P, I_zz, loads, Z, dZ, law,
     dt_out = (t_end - t0) / (T - 1)
     eps = 1e-12 * max(1.0, abs(t_end))
     tiny = 1e-12 * max(1.0, t_end)
-    e = plan.shape[1]
+    e = n_e  # one force and one deflection per element (not per entry of a plan row)
     for i in prange(n):
         u = np.empty(loads.shape[1] + 8)
         f = np.empty(e)

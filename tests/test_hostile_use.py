@@ -231,3 +231,31 @@ def test_exact_percentiles_are_numpys_for_levels_of_any_dtype(dtype):
     levels = np.array([2.5, 33.3, 97.5] if dtype is not np.int64 else [3, 33, 97], dtype=dtype)
     np.testing.assert_array_equal(exact_percentiles(x, levels),
                                   np.percentile(x, levels, axis=0))
+
+
+# -- the compiled nonlinear route's arrays ---------------------------------------------
+
+@pytest.mark.parametrize("seat", [False, True])
+def test_the_nonlinear_kernel_stays_inside_its_arrays(monkeypatch, seat):
+    """The kernel run as plain Python (what NUMBA_DISABLE_JIT=1 runs; NumPy checks every
+    index, which compiled code does not): its element forces and deflections need one
+    entry per element (10, 11 with a seat), not one per entry of the widest row of the
+    equations' plan (6), which made the compiled loops write and read past their arrays."""
+    from suspension import nonlinear_kernel as nk
+    from suspension.nonlinear import NonlinearElements, integrate, static_state
+
+    if not nk.available():
+        pytest.skip("needs Numba")
+    for name in ("_kernel", "_rhs", "_inputs", "_terms_platform", "_terms_seat"):
+        monkeypatch.setattr(nk, name, getattr(nk, name).py_func)
+    monkeypatch.setattr(nk, "prange", range)
+    p = s.Parameters.paper().with_seat() if seat else s.Parameters.paper()
+    ps = p.replace(M_s=np.full(2, p.M_s))
+    t = np.linspace(0.0, 0.02, 5)
+    el = NonlinearElements(tire_lift_off=True, bump_clearance_m=0.06,
+                           stop_stiffness_N_per_m=2e5, stop_cubic_N_per_m3=5e7)
+    st = static_state(ps, el)
+    x0 = np.concatenate([st + 1e-3, np.zeros_like(st)], axis=1)
+    Y, _ = integrate(ps, t, x0, el, static=st, kernel=True)
+    ref, _ = integrate(ps, t, x0, el, static=st, kernel=False)
+    np.testing.assert_allclose(Y, ref, rtol=1e-9, atol=1e-12)
