@@ -11,6 +11,9 @@ loading anything.
 
 from __future__ import annotations
 
+import contextlib
+import functools
+import os
 from typing import Any
 
 
@@ -47,3 +50,39 @@ def holds(dispatcher: Any) -> bool:
         return any(key[1] == magic and key[2] == hashes for key in index)
     except Exception:
         return False
+
+
+def guarded(dispatcher: Any) -> Any:
+    """``dispatcher``, its on-disk cache made to treat a file it cannot read as a miss.
+
+    Numba raises when a cache index or data file is there but cannot be unpickled
+    (truncated by a full disk or a power cut, overwritten: ``EOFError``,
+    ``UnpicklingError``; numba/numba#10434), on every call, in every later process,
+    until someone deletes it. Guarded, such a load is a miss: the index is removed
+    (so that saving does not read it again) and the function compiles and writes
+    its cache anew, as it does when there is none.
+
+    Parameters
+    ----------
+    dispatcher : numba.core.registry.CPUDispatcher
+        A function compiled with ``numba.njit(cache=True)``; anything else (no
+        on-disk cache, ``NUMBA_DISABLE_JIT=1``'s plain function) is returned as it is.
+    """
+    try:
+        cache = dispatcher._cache
+        load = cache.load_overload
+        index = cache._cache_file._index_path
+    except Exception:
+        return dispatcher
+
+    @functools.wraps(load)
+    def load_overload(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return load(*args, **kwargs)
+        except Exception:  # unreadable: a miss; compiled again, and its files rewritten
+            with contextlib.suppress(OSError):
+                os.unlink(index)
+            return None
+
+    cache.load_overload = load_overload
+    return dispatcher

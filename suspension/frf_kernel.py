@@ -30,6 +30,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from suspension._numba_cache import guarded
+
 try:  # an optional accelerator: the NumPy route gives the same numbers
     import numba
 except ImportError:  # pragma: no cover - exercised where numba is absent
@@ -144,8 +146,8 @@ def _modal_sum_py(alpha, mag2, A, P, keep, w, rows, out):
 # error_model="numpy": a zero denominator (an undamped mode hit exactly) gives inf
 # like the NumPy route instead of raising, and keeps the loops vectorisable.
 # fastmath "contract" only: multiply-adds may fuse (FMA), nothing is reordered.
-_kernel = (numba.njit(nogil=True, cache=True, error_model="numpy",
-                      fastmath={"contract"})(_modal_sum_py)
+_kernel = (guarded(numba.njit(nogil=True, cache=True, error_model="numpy",
+                              fastmath={"contract"})(_modal_sum_py))
            if numba is not None else None)
 
 

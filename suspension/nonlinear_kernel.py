@@ -24,6 +24,7 @@ import numpy as np
 
 from suspension._generated import numpy_nonlinear_model as _platform
 from suspension._generated import numpy_seat_nonlinear_model as _seat
+from suspension._numba_cache import guarded
 
 try:  # an optional accelerator: the NumPy route computes the same to round-off
     import numba
@@ -263,12 +264,14 @@ def _integrate_py(variant, tableau, t, x0, x_ref, d, n_e, P, I_zz, loads, Z, dZ,
 
 
 if numba is not None:
-    _jit = numba.njit(cache=True, error_model="numpy")
+    def _jit(fn):
+        return guarded(numba.njit(cache=True, error_model="numpy")(fn))
+
     _terms_platform = _jit(_platform.terms)
     _terms_seat = _jit(_seat.terms)
     _inputs = _jit(_inputs_py)
     _rhs = _jit(_rhs_py)
-    _kernel = numba.njit(cache=True, error_model="numpy", parallel=True)(_integrate_py)
+    _kernel = guarded(numba.njit(cache=True, error_model="numpy", parallel=True)(_integrate_py))
 else:  # pragma: no cover - exercised where numba is absent
     _kernel = None
 

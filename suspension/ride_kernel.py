@@ -16,6 +16,7 @@ import math
 import numpy as np
 
 from suspension.comfort import TRACK_WHEELS, ride_outputs
+from suspension._numba_cache import guarded
 from suspension._parallel import for_chunks, numba_threads
 from suspension.frf import modal_basis, road_input_matrices
 from suspension.model import check_conditioning, matrices
@@ -172,7 +173,7 @@ def _integrals_py(lam, coef, lag_tau, Kn, Rn, front, rear, w, weight, wk2, out):
 
 # error_model="numpy": no zero check per float division, so the loops vectorise (the
 # kernel raises ZeroDivisionError itself where the complex division would).
-_kernel = (numba.njit(parallel=True, cache=True, error_model="numpy")(_integrals_py)
+_kernel = (guarded(numba.njit(parallel=True, cache=True, error_model="numpy")(_integrals_py))
            if numba is not None else None)
 
 

@@ -95,7 +95,9 @@ def _compiled():
     if _kernel is None:
         import numba
 
-        _kernel = numba.njit(cache=True, nogil=True)(_stats_py)
+        from suspension._numba_cache import guarded
+
+        _kernel = guarded(numba.njit(cache=True, nogil=True)(_stats_py))
     return _kernel
 
 

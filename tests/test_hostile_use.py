@@ -259,3 +259,54 @@ def test_the_nonlinear_kernel_stays_inside_its_arrays(monkeypatch, seat):
     Y, _ = integrate(ps, t, x0, el, static=st, kernel=True)
     ref, _ = integrate(ps, t, x0, el, static=st, kernel=False)
     np.testing.assert_allclose(Y, ref, rtol=1e-9, atol=1e-12)
+
+
+# -- a damaged Numba cache --------------------------------------------------------------
+
+@pytest.mark.parametrize("damage", ["empty index", "garbage index", "truncated data"])
+def test_a_damaged_numba_cache_file_is_compiled_again_not_raised(tmp_path, monkeypatch,
+                                                                  damage):
+    """Numba raises (EOFError, UnpicklingError) on a cache index or data file it cannot
+    unpickle, on every call from then on (numba/numba#10434): one truncated .nbi made
+    the paper study fail at its first FRF or ride step. A guarded kernel compiles again
+    instead, and rewrites its cache."""
+    pytest.importorskip("numba")
+    import importlib
+    from pathlib import Path
+
+    from suspension._numba_cache import holds
+
+    src = tmp_path / "damaged_cache_mod.py"
+    src.write_text("import numba\nfrom suspension._numba_cache import guarded\n"
+                   "f = guarded(numba.njit(cache=True)(lambda x: x + 1))\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    mod = importlib.import_module("damaged_cache_mod")
+    try:
+        assert mod.f(1) == 2  # compiled and cached
+        index = Path(mod.f._cache._cache_file._index_path)
+        (data,) = index.parent.glob(index.name.split(".py")[0] + "*.nbc")
+        if damage == "empty index":
+            index.write_bytes(b"")
+        elif damage == "garbage index":
+            index.write_bytes(b"garbage\n" * 10)
+        else:
+            data.write_bytes(data.read_bytes()[:40])
+        mod = importlib.reload(mod)  # as a later process: a new dispatcher, the same files
+        assert not holds(mod.f) or damage == "truncated data"  # holds itself never raises
+        assert mod.f(1) == 2
+        assert holds(mod.f)  # the cache is whole again
+        mod = importlib.reload(mod)
+        assert mod.f(2) == 3
+    finally:
+        sys.modules.pop("damaged_cache_mod", None)
+
+
+def test_every_cached_kernel_of_the_package_is_guarded():
+    pytest.importorskip("numba")
+    from suspension import frf_kernel, nonlinear_kernel, ride_kernel, stats_kernel
+
+    kernels = [frf_kernel._kernel, ride_kernel._kernel, stats_kernel._compiled(),
+               *(getattr(nonlinear_kernel, k) for k in ("_kernel", "_rhs", "_inputs",
+                                                        "_terms_platform", "_terms_seat"))]
+    for k in kernels:
+        assert hasattr(k._cache.load_overload, "__wrapped__"), k
