@@ -59,12 +59,12 @@ def test_two_variable_optimum_matches_a_brute_force_grid():
     point, and is no worse than it."""
     prob = DesignProblem({"R_front": (2e3, 4e4), "R_rear": (2e3, 4e4)}, n_samples=16,
                          seed=2, travel_limit_m=0.014, tire_load_limit=0.25)
-    F = functions(prob)
+    F = functions(prob, derivatives=False)  # values only: a tenth of the time
     grid = np.linspace(2e3, 4e4, 25)
     best, best_x = np.inf, None
     for a in grid:
         for b in grid:
-            o, g, _, _ = F(np.array([a, b]))
+            o, g = F(np.array([a, b]))
             ok = np.all(np.array(g).ravel() <= np.array([0.25] * 4 + [0.014] * 4))
             if ok and float(o) < best:
                 best, best_x = float(o), np.array([a, b])
