@@ -41,23 +41,29 @@ def test_generation_is_deterministic(tmp_path):
 
 
 def test_check_command_reports_stale_file(tmp_path):
-    """On a copy of generated/ (the checked-in files are never edited by tests)."""
+    """On a copy of generated/ (the checked-in files are never edited by tests): one
+    ``--check`` names a hand-edited file and a missing one (each derivation is a
+    process of about 9 s); once the files are written again (what ``python -m derive
+    --generated`` writes: test_generation_is_deterministic runs that), it passes."""
     import shutil
 
     copy = tmp_path / "generated"
     shutil.copytree(codegen.GENERATED, copy)
     target = copy / "numpy_model.py"
     target.write_text(target.read_text() + "\n# hand edit\n")
+    missing = copy / "casadi_model.py"
+    assert missing.exists()
+    missing.unlink()
     out = subprocess.run([sys.executable, "-m", "derive", "--check", "--generated", str(copy)],
                          cwd=codegen.ROOT, capture_output=True, text=True)
-    assert out.returncode == 1
-    assert "numpy_model.py" in out.stderr and "stale" in out.stderr
-    target.unlink()
-    out = subprocess.run([sys.executable, "-m", "derive", "--check", "--generated", str(copy)],
-                         cwd=codegen.ROOT, capture_output=True, text=True)
-    assert out.returncode == 1 and "numpy_model.py" in out.stderr  # missing is stale too
-    subprocess.run([sys.executable, "-m", "derive", "--generated", str(copy)],
-                   cwd=codegen.ROOT, capture_output=True, text=True, check=True)
+    assert out.returncode == 1 and "stale" in out.stderr
+    assert "numpy_model.py" in out.stderr  # edited
+    assert "casadi_model.py" in out.stderr  # missing is stale too
+    others = [p.name for p in codegen.render() if p.name not in ("numpy_model.py",
+                                                                  "casadi_model.py")]
+    assert others and not any(name in out.stderr for name in others)  # only those two
+    for path, text in codegen.render().items():
+        (copy / path.name).write_text(text)
     ok = subprocess.run([sys.executable, "-m", "derive", "--check", "--generated", str(copy)],
                         cwd=codegen.ROOT, capture_output=True, text=True)
     assert ok.returncode == 0, ok.stderr
