@@ -18,7 +18,7 @@ import numpy as np
 
 from suspension import stats_kernel
 from suspension._parallel import for_chunks
-from suspension.analyses import Analysis, response_of
+from suspension.analyses import Analysis, has_raw, response_of
 from suspension.nonparametric import realise
 from suspension.statistics import StreamingStats
 from suspension.stochastic import BLOCK, ProbabilisticModel
@@ -57,13 +57,18 @@ class RunSpec:
     #: twice the memory of the magnitudes); only read when ``keep`` is True.
     keep_complex: bool = True
 
+    @property
+    def keeps_raw(self) -> bool:
+        """Whether the run keeps complex FRFs (``raw``) beside its responses."""
+        return self.keep and self.keep_complex and has_raw(self.analysis)
+
 
 def evaluate(spec: RunSpec, first: int, last: int):
     start, stop = first * BLOCK, min(last * BLOCK, spec.n_total)
     values = spec.model.sample_values(start, stop, spec.seed, spec.sampler, spec.n_total)
     samples = realise(spec.model, values, start, stop, spec.seed)
     response, raw = response_of(spec.analysis, samples, spec.backend)
-    if not (spec.keep and spec.keep_complex):
+    if not spec.keeps_raw:
         raw = None  # the complex FRFs (twice the responses) are not needed: free them now
     return start, values, response, raw, spec.analysis.energy(response)
 

@@ -59,7 +59,7 @@ def fingerprint(spec: RunSpec, stop_rtol: float | None = None) -> str:
         **({} if spec.keep_samples else {"keep_samples": False}),
         # likewise: absent unless kept responses leave out the complex FRFs
         **({"keep_complex": False}
-           if spec.keep and not spec.keep_complex and has_raw(spec.analysis) else {}),
+           if spec.keep and has_raw(spec.analysis) and not spec.keeps_raw else {}),
         # the matrices' dispersions of a nonparametric model (absent otherwise, so the
         # parametric checkpoints keep their fingerprints)
         **({"nonparametric": spec.model.settings()} if hasattr(spec.model, "settings") else {}),

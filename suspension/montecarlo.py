@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from suspension.analyses import Analysis, check_analysis, check_same_variant, has_raw, response_of
+from suspension.analyses import Analysis, check_analysis, check_same_variant, response_of
 from suspension.blocks import BlockResult, RunSpec, evaluate, evaluate_blocks, split
 from suspension.checkpoint import (
     STATE_GROUP,
@@ -268,7 +268,7 @@ def monte_carlo(
         spool = None
         if spec.keep:  # responses go to disk block by block, not to memory
             spool = ResponseSpool(output, n_total, P, C,
-                                  complex_raw=has_raw(analysis) and spec.keep_complex,
+                                  complex_raw=spec.keeps_raw,
                                   fresh=state.n_done == 0)
             state.attach_spool(spool, output)
         elif state.n_done == 0:  # a fresh run keeps none: an earlier run's go
@@ -360,7 +360,7 @@ def _memory_estimate(spec: RunSpec, per_batch: int, to_disk: bool) -> int:
     if spec.keep and not to_disk:
         # Measured (FRF, 800 x 7, 20000 samples: 9.8 GB): the kept blocks, their
         # concatenation and np.percentile's copy, and the complex FRFs twice over.
-        total += 4 * n * pc + (7 * n * pc if _keeps_raw(spec) else 0)
+        total += 4 * n * pc + (7 * n * pc if spec.keeps_raw else 0)
     return int(total)
 
 
@@ -392,13 +392,9 @@ def _file_estimate(spec: RunSpec) -> int:
     d = len(spec.model.variables) if spec.keep_samples else 0
     total = n * (d + 2) * 8 + pc * (20 + spec.bins + 2) + (1 << 20)
     if spec.keep:
-        total += n * pc * (3 if _keeps_raw(spec) else 1)
+        total += n * pc * (3 if spec.keeps_raw else 1)
     return int(total)
 
-
-def _keeps_raw(spec: RunSpec) -> bool:
-    """Whether the run keeps complex FRFs (``raw``) beside its responses."""
-    return spec.keep and spec.keep_complex and has_raw(spec.analysis)
 
 
 def _starting_state(spec, fingerprint, output, checkpoint, resume, overwrite, say,

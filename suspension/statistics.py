@@ -73,9 +73,9 @@ def exact_percentiles(x: np.ndarray, levels: np.ndarray) -> np.ndarray:
     virtual = (n - 1) * q
     prev = np.floor(virtual)
     nxt = prev + 1
-    for where, to in ((virtual >= n - 1, -1), (virtual < 0, 0), (np.isnan(virtual), -1)):
-        prev[where] = to
-        nxt[where] = to
+    top = virtual >= n - 1  # NumPy takes the last one twice (levels in [0, 100] here)
+    prev[top] = -1
+    nxt[top] = -1
     prev, nxt = prev.astype(np.intp), nxt.astype(np.intp)
     gamma = np.asarray(virtual - prev, dtype=virtual.dtype).reshape(
         (-1,) + (1,) * (x.ndim - 1))
