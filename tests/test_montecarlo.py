@@ -89,15 +89,23 @@ def test_same_seed_same_bits_whatever_the_batch_size(sampler):
     assert not np.array_equal(big.mean, other.mean)
 
 
-def test_zero_dispersion_gives_the_deterministic_response_exactly():
+def test_zero_dispersion_gives_the_deterministic_response_to_round_off():
+    """Without scatter every sample is the mean platform, and the statistics are its
+    response. Not bit for bit: the engine solves batches of samples, the deterministic
+    call one platform, and BLAS picks its kernel by the shape (a matrix-vector product
+    for one row, a matrix product with edge kernels for many), which changes the last
+    bit of each of the solver's chained products; the response is a chain of one
+    product per time step, so the round-off is bounded by the steps times eps of the
+    response's scale (1e-17 rad seen in the roll, which is 0 up to round-off)."""
     model = ProbabilisticModel.paper(0.0)
     t = np.linspace(0.0, 1.0, 201)
     r = monte_carlo(model, TransientAnalysis(t), 300, seed=1)
     det = transient(model.mean, t).U
-    np.testing.assert_array_equal(r.mean, det)
-    np.testing.assert_array_equal(r.min, det)
-    np.testing.assert_array_equal(r.max, det)
-    assert np.all(r.std == 0)
+    tol = t.size * np.finfo(float).eps * np.abs(det).max()
+    for stat in (r.mean, r.min, r.max):
+        np.testing.assert_allclose(stat, det, rtol=0, atol=tol)
+    assert np.all(r.std <= tol)
+    assert np.all(r.max - r.min <= tol)
 
 
 def test_modal_study_distribution_of_natural_frequencies():

@@ -356,14 +356,20 @@ def _bump_case(n: int = 4):
     return ps, t, x0, el, z, static
 
 
-def test_compiled_route_equals_the_numpy_loop_to_round_off(route):
+def test_compiled_route_agrees_with_the_numpy_loop(route):
     """The two routes differ only in how the stage sums are added (BLAS in the NumPy
     loop): a smooth release agrees within 1e-12 of each sample's peak motion (also the
-    seat variant, and the derivatives); with lift-off a tire's force jumps at touchdown
+    seat variant, and the derivatives). With lift-off a tire's force jumps at touchdown
     (its damping), and so does an asymmetric damper's as its strut turns, which turns
-    round-off into a slightly different step sequence there: the routes then agree to
-    the integration's accuracy (2 rtol of each sample's peak; 0.9 rtol seen), the
-    histories to 1e-8 s and 1e-6 of the peak stop force."""
+    round-off into a slightly different step sequence there; from then on the two runs
+    are two integrations of the same problem at the same tolerance, and how far apart
+    they land depends on the machine's round-off (0.9 rtol of the peak here, 2.2 rtol
+    on another machine), not on a bound of rtol's. The bound that holds is the
+    integration's own accuracy: each route is within its global error of a reference
+    at rtol 1e-12 (40-170 rtol of the peak for this drive), and the routes, the same
+    method on nearby step sequences, differ by a fraction of that error (at most 6 %
+    seen, on the machine of 2.2 rtol; 25 % allowed); the histories agree to 1e-8 s and
+    1e-6 of the peak stop force."""
     if route != "compiled":
         pytest.skip("compares the two routes once")
     rng = np.random.default_rng(5)
@@ -388,8 +394,13 @@ def test_compiled_route_equals_the_numpy_loop_to_round_off(route):
     a, ha = integrate(ps, t, x0, el, z0=z, rtol=rtol, static=static, kernel=True)
     b, hb = integrate(ps, t, x0, el, z0=z, rtol=rtol, static=static, kernel=False)
     assert hb.airborne_s.max() > 0.02 and hb.peak_stop_force_N.max() > 1e3  # it does fly
-    peak = np.abs(b[..., :7] - b[:, :1, :7]).max(axis=(1, 2))
-    assert np.all(np.abs(a[..., :7] - b[..., :7]).max(axis=(1, 2)) < 2 * rtol * peak)
+    ref, _ = integrate(ps, t, x0, el, z0=z, rtol=1e-12, atol=1e-14, static=static,
+                       kernel=False)
+    peak = np.abs(ref[..., :7] - ref[:, :1, :7]).max(axis=(1, 2))
+    err_b = np.abs(b[..., :7] - ref[..., :7]).max(axis=(1, 2))
+    assert np.all(err_b < 1e3 * rtol * peak), err_b / (rtol * peak)  # the method's accuracy
+    # the same method on a nearby step sequence: apart by a fraction of the error both make
+    assert np.all(np.abs(a[..., :7] - b[..., :7]).max(axis=(1, 2)) <= 0.25 * err_b)
     np.testing.assert_allclose(ha.airborne_s, hb.airborne_s, rtol=0, atol=1e-8)
     np.testing.assert_allclose(ha.peak_stop_force_N, hb.peak_stop_force_N, rtol=1e-6,
                                atol=1e-6 * hb.peak_stop_force_N.max())
