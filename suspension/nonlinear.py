@@ -24,6 +24,24 @@ right-hand side (:func:`casadi_rhs`), meant for algorithmic differentiation, use
 smooth forms of the same laws (``max(0, x)`` becomes ``w log(1 + exp(x / w))``, a switch
 becomes a logistic ramp), with widths given in :class:`NonlinearElements`.
 
+**Random matrices** (Soize's SE+, :mod:`suspension.nonparametric`): given a
+:class:`~suspension.model.MatrixSample` (what a
+:class:`~suspension.nonparametric.NonparametricModel` hands the solvers), the random
+``M~, R~, K~`` replace the linear part of the motion about the static state while the
+nonlinear model keeps its deviation from it. With ``M, R, K`` the mean (Eq. 1) matrices
+of the sample's parameters, ``q_s`` their nonlinear static state and ``M(q) ddq =
+phi(q, dq, u)`` the nonlinear model::
+
+    (M(q) + M~ - M) ddq = phi(q, dq, u) - (K~ - K) (q - q_s) - (R~ - R) dq
+
+so that the static state stays the parameters' (as for Eq. 1, where the random K acts
+about ``U_S``), zero dispersions give the nonlinear model back exactly, and at small
+amplitude the motion is that of the linear model with the random matrices, to the
+order of the linearisation (checked in ``tests/test_composition.py``). The finite
+rotations, gyroscopic terms and the force elements (lift-off, stops, asymmetric
+dampers) act as in the mean model. These samples take the NumPy loop (the compiled
+route does not carry the matrices).
+
 The integrator is the Dormand-Prince 5(4) pair with its continuous extension (the
 coefficients of SciPy's ``RK45``, checked against it in the tests) over the whole batch
 at once, each sample with its own time and step size, accepted or rejected on its own
@@ -131,6 +149,10 @@ class NonlinearElements:
         if stops and self.stop_stiffness_N_per_m == 0 and self.stop_cubic_N_per_m3 == 0:
             raise InputError("a bump or rebound clearance needs stop_stiffness_N_per_m or "
                              "stop_cubic_N_per_m3 > 0 (the stops' rates)")
+        if not stops and (self.stop_stiffness_N_per_m or self.stop_cubic_N_per_m3):
+            raise InputError("stop_stiffness_N_per_m and stop_cubic_N_per_m3 are the stops' "
+                             "rates, and there is no stop: give bump_clearance_m or "
+                             "rebound_clearance_m (a rate without a stop would act on nothing)")
 
     def describe(self) -> dict[str, str]:
         """The settings as text (for checkpoints and results)."""
@@ -165,10 +187,32 @@ def _columns(values: list, n: int) -> np.ndarray:
     return out
 
 
-class _Model:
-    """The nonlinear right-hand side of one batch of ``n`` samples."""
+def _random_parts(params) -> tuple[Parameters, tuple | None]:
+    """The parameters of a batch and, for a MatrixSample (random matrices), the
+    deviations ``(M~ - M, R~ - R, K~ - K)`` of its matrices from their parameters' (each
+    ``(n, d, d)``, or None where the matrix is not random)."""
+    from suspension.model import MatrixSample, matrices
 
-    def __init__(self, params: Parameters, elements: NonlinearElements) -> None:
+    if not isinstance(params, MatrixSample):
+        return params, None
+    n = params.n_samples
+    base = params.params
+    if base.n_samples is None:  # one platform under n random matrices
+        base = base.replace(M_s=np.full(n, base.M_s))
+    mean = matrices(base)
+    dev = tuple(None if A is A0 or np.array_equal(A, np.broadcast_to(A0, A.shape))
+                else A - A0 for A, A0 in zip((params.M, params.R, params.K), mean))
+    return base, dev
+
+
+class _Model:
+    """The nonlinear right-hand side of one batch of ``n`` samples (with random
+    matrices, see the module's docstring: ``random`` holds their deviations and
+    ``q_ref`` the static state they act about, set with ``static_strut``)."""
+
+    def __init__(self, params: Parameters, elements: NonlinearElements,
+                 random: tuple | None = None) -> None:
+        self.random, self.q_ref = random, None
         self.params, self.elements = params, elements
         self.n = params.n_samples or 1
         self.d = len(params.dof_names)
@@ -258,10 +302,30 @@ class _Model:
                     total += fT[j]
                 else:
                     total -= fT[j]
-            np.divide(total, mass[i], out=acc[i])
+            if self.random is None:
+                np.divide(total, mass[i], out=acc[i])
+            else:
+                acc[i] = total  # the forces: divided by the random mass below
+        out = acc.T if self.random is None else self._random_accelerations(acc.T, mass, q, dq)
         if with_details:
-            return acc.T, _columns(defl, self.n), stop
-        return acc.T
+            return out, _columns(defl, self.n), stop
+        return out
+
+    def _random_accelerations(self, phi: np.ndarray, mass: list, q: np.ndarray,
+                              dq: np.ndarray) -> np.ndarray:
+        """``(M(q) + M~ - M)^-1 (phi - (K~ - K)(q - q_s) - (R~ - R) dq)``, ``(n, d)``."""
+        dM, dR, dK = self.random
+        rhs = phi.copy()
+        if dK is not None:
+            rhs -= np.einsum("nij,nj->ni", dK, q - self.q_ref)
+        if dR is not None:
+            rhs -= np.einsum("nij,nj->ni", dR, dq)
+        m = _columns(mass, self.n)
+        if dM is None:
+            return rhs / m
+        A = dM.copy()
+        A[:, np.arange(self.d), np.arange(self.d)] += m
+        return np.linalg.solve(A, rhs[..., None])[..., 0]
 
 
 class _Inputs:
@@ -369,6 +433,8 @@ def static_state(params: Parameters, elements: NonlinearElements, loads=None,
     from suspension.model import force, matrices
     from suspension.statics import static_state as linear_static
 
+    # random matrices act about the parameters' static state, which they leave in place
+    params, _ = _random_parts(params)
     M, R, K = matrices(params)
     q = np.atleast_2d(linear_static(params, K, force(params, loads=loads)).U).copy()
     model = _Model(params, NonlinearElements(I_zz_kg_m2=elements.I_zz_kg_m2))
@@ -437,7 +503,9 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
     atol = real("atol", atol, "> 0 (an absolute tolerance: m, rad, m/s, rad/s)",
                 lambda v: v > 0)
     max_steps = integer("max_steps", max_steps, 1)
-    model = _Model(params, elements)
+    use_kernel = _use_kernel(kernel, params)
+    params, random = _random_parts(params)
+    model = _Model(params, elements, random)
     inputs = _Inputs(params, t, loads, z0, dz0)
     n, d = model.n, model.d
     if static is None:
@@ -445,9 +513,10 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
     zero = np.zeros((n, d))
     _, _, G0, defl0, _ = model.terms(static, zero, inputs.at(t[0]))
     model.static_strut = _columns(defl0[:4], n)
+    model.q_ref = np.broadcast_to(static, (n, d))
     x_ref = np.concatenate([static, zero], axis=1)
     _check_start_outside_stops(model, x0, inputs)
-    if _use_kernel(kernel, params):
+    if use_kernel:
         return _integrate_compiled(model, inputs, t, x0, x_ref, G0, rtol, atol,
                                    derivatives, max_steps)
 
@@ -591,9 +660,15 @@ def _too_many_steps(max_steps: int, i: int, t_now: float, t_end: float) -> Param
 def _use_kernel(kernel: bool | None, params: Parameters) -> bool:
     """Whether :func:`integrate` takes the compiled route (see its ``kernel``)."""
     from suspension import nonlinear_kernel
+    from suspension.model import MatrixSample
 
     if kernel is not None and not isinstance(kernel, (bool, np.bool_)):
         raise InputError(f"kernel is {show(kernel)}; it must be True, False or None")
+    if isinstance(params, MatrixSample):  # random matrices: the NumPy loop carries them
+        if kernel:
+            raise InputError("kernel=True: the compiled route does not take random matrices "
+                             "(a MatrixSample); give kernel=None or False")
+        return False
     supported = VARIANTS[params.variant].numpy_nonlinear_module in nonlinear_kernel.MODULES
     if kernel and not (nonlinear_kernel.available() and supported):
         raise InputError("kernel=True needs Numba (pip install \"suspension[fast]\") and a "
@@ -703,6 +778,12 @@ def casadi_rhs(params: Parameters, elements: NonlinearElements = NonlinearElemen
     in the variant's order, ``p`` the variant's parameters, ``s`` the four static strut
     compressions the stops count from). For gradients and optimisation; the NumPy
     integrator uses the exact forms."""
+    from suspension.model import MatrixSample
+
+    if isinstance(params, MatrixSample):
+        raise InputError("casadi_rhs is a function of the parameters p; random matrices (a "
+                         "MatrixSample) are not parameters: give the mean Parameters, or "
+                         "integrate the random matrices with integrate() or transient()")
     import casadi
 
     mod = importlib.import_module(

@@ -219,6 +219,9 @@ def transient(
     t, dt = check_time_grid(t)
     if not isinstance(model, str) or model not in ("linear", "nonlinear"):
         raise InputError(f"model is {show(model)}; it must be 'linear' or 'nonlinear'")
+    if model == "nonlinear" and backend != "numpy":
+        raise InputError(f"backend is {show(backend)}; the nonlinear model is integrated by "
+                         "its NumPy (or Numba) route: give backend='numpy'")
     n = params.n_samples
     M, R, K = matrices(params, backend=backend)
     check_conditioning(params, M, K, R)
