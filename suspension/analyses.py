@@ -88,6 +88,13 @@ class Analysis(Protocol):
     describe()
         ``dict`` of str to str: the settings a checkpoint must match and a result
         records.
+
+    An optional attribute ``random_matrices = True`` declares that ``evaluate`` honours
+    random matrices: given a :class:`~suspension.model.MatrixSample` (what a
+    :class:`~suspension.nonparametric.NonparametricModel` hands it), it computes with the
+    sample's M, R, K (``suspension.matrices(params)``, or any solver of the package),
+    not with the parameters alone. Without it, a nonparametric model is refused
+    (:func:`check_takes_model`): its random matrices would be ignored.
     """
 
     kind: str
@@ -163,6 +170,19 @@ def check_analysis(analysis: Any) -> Any:
     raise TypeError(f"analysis is a {type(analysis).__name__}, which lacks {', '.join(missing)}; "
                     "it must satisfy suspension.Analysis (e.g. FrequencyAnalysis, "
                     "TransientAnalysis, ModalAnalysis, RideAnalysis or a class of your own)")
+
+
+def check_takes_model(model: Any, analysis: Any, what: str = "analysis") -> None:
+    """Refuse a model whose samples ``analysis`` would not honour: random matrices (a
+    nonparametric model) for an analysis that does not declare ``random_matrices =
+    True`` (see :class:`Analysis`)."""
+    if any(getattr(model, "deltas", ())) and not getattr(analysis, "random_matrices", False):
+        raise InputError(
+            f"{what} {getattr(analysis, 'kind', type(analysis).__name__)!r} does not declare "
+            "that it takes random matrices (random_matrices = True), so the model's SE+ "
+            "matrices would be ignored; its evaluate() gets a MatrixSample whose M, R, K "
+            "are random (suspension.matrices(params) gives them): declare it once evaluate "
+            "uses them, or give a ProbabilisticModel")
 
 
 def response_of(analysis: Any, params: Parameters, backend: str) -> tuple[np.ndarray, Any]:
@@ -310,6 +330,8 @@ class TransientAnalysis:
 
     point_dim = "time"
     component_dim = "dof"
+    random_matrices = True  # linear: the exact discretisation of M~, R~, K~; nonlinear: see
+    # suspension.nonlinear (the random matrices replace its linear part)
 
     @property
     def units(self) -> tuple[str, ...]:
@@ -366,6 +388,7 @@ class FrequencyAnalysis:
     point_dim = "frequency"
     component_dim = "dof"
     complex_response = True
+    random_matrices = True
 
     @property
     def units(self) -> tuple[str, ...]:
@@ -433,6 +456,7 @@ class ModalAnalysis:
     kind: str = field(default="modal", init=False)
     point_dim = "quantity"
     component_dim = "mode"
+    random_matrices = True
 
     def __post_init__(self) -> None:
         check_variant(self.variant)

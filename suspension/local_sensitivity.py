@@ -148,6 +148,7 @@ def local_sensitivity(params: Parameters, quantities, load: Any = None,
     -------
     LocalSensitivity
     """
+    _check_one_parameter_set(params)
     params = _check_params(params)
     if params.n_samples is not None:
         raise InputError("local sensitivity takes one parameter set, not samples")
@@ -201,6 +202,24 @@ def local_sensitivity(params: Parameters, quantities, load: Any = None,
         elasticity = np.where(values[:, None] != 0, gradient * p0[None, :] / values[:, None], 0.0)
     return LocalSensitivity(quantities=tuple(q for q, _, _ in parsed), parameters=params.names,
                             values=values, gradient=gradient, elasticity=elasticity)
+
+
+def _check_one_parameter_set(params: Any) -> None:
+    """Refuse a model or random matrices: the derivatives are taken at one parameter set,
+    and neither a scatter nor a random matrix has one to give."""
+    from suspension.model import MatrixSample
+    from suspension.stochastic import ProbabilisticModel
+
+    if isinstance(params, ProbabilisticModel):
+        kind = type(params).__name__
+        raise TypeError(f"params is a {kind}; local sensitivities are derivatives at one "
+                        "parameter set: give its mean parameters (model.mean), whose "
+                        "elasticities are the mean model's (random matrices, if any, are "
+                        "centred there and have no parameter to differentiate)")
+    if isinstance(params, MatrixSample):
+        raise InputError("params holds random matrices (a MatrixSample); local sensitivities "
+                         "are derivatives with respect to the parameters, which random "
+                         "matrices do not have: give the mean Parameters")
 
 
 #: Relative step of the central differences (about the cube root of the round-off).

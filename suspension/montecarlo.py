@@ -32,7 +32,8 @@ from typing import Any
 
 import numpy as np
 
-from suspension.analyses import Analysis, check_analysis, check_same_variant, response_of
+from suspension.analyses import (Analysis, check_analysis, check_same_variant, check_takes_model,
+                                 response_of)
 from suspension.blocks import BlockResult, RunSpec, evaluate, evaluate_blocks, split
 from suspension.checkpoint import (
     STATE_GROUP,
@@ -307,6 +308,7 @@ def _check_run(model, analysis, n_samples, seed, sampler, batch_size, backend, k
         raise TypeError(f"model is a {type(model).__name__}; it must be a ProbabilisticModel")
     check_analysis(analysis)
     check_same_variant(analysis, model.mean)
+    check_takes_model(model, analysis)
     n_total = integer("n_samples", n_samples, 1)
     seed = check_seed(seed)
     check_sampler(sampler)

@@ -179,6 +179,12 @@ class Quantities:
     component_dim = "quantity"
 
     @property
+    def random_matrices(self) -> bool:
+        """The built-in quantities honour random matrices (their FRFs, modes and transients
+        do); a user's function of the parameters is not known to."""
+        return all(isinstance(spec, str) for spec in self.specs)
+
+    @property
     def points(self) -> np.ndarray:
         return np.array(["value"])
 

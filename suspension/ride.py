@@ -88,6 +88,7 @@ class RideAnalysis:
 
     point_dim = "case"
     component_dim = "measure"
+    random_matrices = True  # the spectra of M~, R~, K~; the static tire loads the parameters'
 
     def __post_init__(self) -> None:
         road, speed, seat, f, w = check_ride_inputs(self.road_class, self.speed_mps,
@@ -164,8 +165,7 @@ class RideAnalysis:
             I, good = ride_kernel.ride_integrals(params, f, S_z, np.abs(wk(f)) ** 2,
                                                  self.seat_xy_m, self.speed_mps, backend)
             if not good.all():  # ill-conditioned modal bases: the NumPy route, as frf() does
-                sub = params.replace(**{k: v[~good] for k, v in params.to_dict().items()
-                                        if np.ndim(v)})
+                sub = _rows(params, ~good)
                 a, t, r, fl = self._rms(sub, backend, kernel=False)
                 I[~good] = np.column_stack([a**2, r**2, t**2] + ([] if fl is None else [fl**2]))
             floor = np.sqrt(I[:, 9]) if params.has_seat else None
@@ -197,6 +197,16 @@ class RideAnalysis:
                 "freqs_sha": describe_value(f), "waviness": repr(self.waviness),
                 "rattle_space_m": repr(self.rattle_space_m),
                 **({"floor": "True"} if self.floor else {})}
+
+
+def _rows(params, keep: np.ndarray):
+    """The samples ``keep`` of a batch, random matrices (a MatrixSample) included."""
+    from suspension.model import MatrixSample
+
+    if isinstance(params, MatrixSample):
+        return MatrixSample(_rows(params.params, keep) if params.params.n_samples else
+                            params.params, params.M[keep], params.R[keep], params.K[keep])
+    return params.replace(**{k: v[keep] for k, v in params.to_dict().items() if np.ndim(v)})
 
 
 def static_tire_loads(params: Parameters) -> np.ndarray:

@@ -16,6 +16,19 @@ with ``V`` the variance of ``[f_A, f_B]``; confidence intervals by bootstrap
 over the base samples (``z * std`` of the resampled estimates, as SALib).
 ``tests/test_sensitivity.py`` checks them against SALib and the Ishigami
 function's analytic indices.
+
+Random matrices (a :class:`~suspension.nonparametric.NonparametricModel`) take part as
+input groups: each random matrix (``random_M``, ``random_R``, ``random_K``, those with
+a dispersion) is one more factor of the Saltelli design, whose value is a whole germ
+``G`` of SE+ (28 random numbers for the platform). Every base row ``k`` draws two
+germs of each matrix, ``G_A[k]`` and ``G_B[k]`` (their own stream of the seed), and the
+rows of the design take them as they take the columns of A and B: row ``A_B^i`` takes
+``G_B`` for group ``i`` and ``G_A`` for the others. The estimators above are those of
+groups of independent inputs (Saltelli et al. 2010, Sec. 3), so the indices of a
+group say how much of the variance that random matrix carries, alone (S1) and with
+its interactions (ST); ``tests/test_composition.py`` checks them against a brute-force
+double-loop estimate. The parameters' part of the design stays scrambled Sobol'
+points; the germs are plain Monte Carlo.
 """
 
 from __future__ import annotations
@@ -25,7 +38,7 @@ from typing import Any
 from dataclasses import dataclass, field
 import numpy as np
 
-from suspension.analyses import Analysis, check_analysis, response_of
+from suspension.analyses import Analysis, check_analysis, check_takes_model, response_of
 from suspension.errors import InputError
 from suspension.montecarlo import _progress
 from suspension.outputs import require_memory
@@ -218,8 +231,65 @@ def estimate(A: np.ndarray, B: np.ndarray, AB: np.ndarray, bootstrap: int = 200,
 
 
 def _evaluate_rows(model: ProbabilisticModel, quantities: Quantities, values: np.ndarray,
-                   backend: str) -> dict[str, np.ndarray]:
-    return quantities.values(model.parameters(values), backend=backend)
+                   backend: str, germs: dict[str, np.ndarray] | None = None
+                   ) -> dict[str, np.ndarray]:
+    """The quantities of design rows: parameters ``values``, and with ``germs`` (by
+    matrix name, ``(rows, d, d)``) those matrices drawn from SE+ around each row's."""
+    params = model.parameters(values)
+    if germs:
+        from suspension.model import MatrixSample, matrices
+        from suspension.nonparametric import MATRICES, randomise
+
+        mean = dict(zip(MATRICES, (np.broadcast_to(a, (values.shape[0],) + a.shape[-2:])
+                                   for a in matrices(params))))
+        random = {name: randomise(mean[name], G, name) if name in germs
+                  else np.ascontiguousarray(mean[name]) for name, G in
+                  ((n, germs.get(n)) for n in MATRICES)}
+        params = MatrixSample(params, random["M"], random["R"], random["K"],
+                              K_params=mean["K"])
+    return quantities.values(params, backend=backend)
+
+
+#: The name of each random matrix as a factor of the Sobol' indices.
+GROUP_NAMES = {"M": "random_M", "R": "random_R", "K": "random_K"}
+
+
+def _germ_design(model: ProbabilisticModel, n_base: int, seed: int) -> dict:
+    """For a nonparametric model, per random matrix its germs ``G_A``, ``G_B`` of every
+    base row, ``(2, N, d, d)``, from their own stream of ``seed`` (the Saltelli design's
+    points use it as SALib does; the bootstrap the spawn key (1,))."""
+    from suspension.nonparametric import MATRICES, germs
+
+    out = {}
+    d = len(model.mean.dof_names)
+    for j, (name, delta) in enumerate(zip(MATRICES, getattr(model, "deltas", ()))):
+        if delta > 0:
+            pair = [germs(n_base, d, delta, np.random.default_rng(
+                np.random.SeedSequence(seed, spawn_key=(2, j, ab)))) for ab in (0, 1)]
+            out[name] = np.stack(pair)
+    return out
+
+
+def _design_rows(values: np.ndarray | None, d: int, groups: list[str],
+                 n_base: int) -> tuple[np.ndarray, np.ndarray]:
+    """The Saltelli design with ``len(groups)`` germ groups after the ``d`` variables:
+    the parameter values of every row, ``(N (d + g + 2), d)``, and which germ (0: A,
+    1: B) each row takes per group, ``(rows, g)``. ``values`` are those of SALib's
+    design on the ``d`` variables (rows ``[A, A_B^1 .. A_B^d, B]`` per base row; the
+    group rows ``A_B^(d+j)`` take A's values), None without variables."""
+    g = len(groups)
+    step = d + g + 2
+    if d:
+        blocks = values.reshape(n_base, d + 2, d)
+        rows = np.concatenate([blocks[:, :d + 1], np.repeat(blocks[:, :1], g, axis=1),
+                               blocks[:, d + 1:]], axis=1).reshape(-1, d)
+    else:
+        rows = np.zeros((n_base * step, 0))
+    which = np.zeros((step, g), dtype=np.int64)
+    for j in range(g):
+        which[d + 1 + j, j] = 1
+    which[step - 1] = 1
+    return rows, np.tile(which, (n_base, 1))
 
 
 class AnalysisQuantities:
@@ -307,6 +377,8 @@ def sobol_indices(
     from suspension.analyses import check_same_variant
 
     check_same_variant(getattr(quantities, "analysis", quantities), model.mean)
+    check_takes_model(model, getattr(quantities, "analysis", quantities),
+                      "quantities" if isinstance(quantities, Quantities) else "analysis")
     if not isinstance(quantities, Quantities):
         quantities = AnalysisQuantities(quantities)
     n_base = integer("n_base", n_base, MIN_BASE)  # the estimators need this many
@@ -316,23 +388,36 @@ def sobol_indices(
     batch_size = integer("batch_size", batch_size, 1)
     if scheduler not in ("local", "dask"):
         raise InputError(f"scheduler is {scheduler!r}; it must be 'local' or 'dask'")
-    names = model.variables
-    d = len(names)
-    if d < 1:
+    groups = [name for name, delta in zip("MRK", getattr(model, "deltas", ())) if delta > 0]
+    d = len(model.variables)
+    names = model.variables + tuple(GROUP_NAMES[g] for g in groups)
+    D = len(names)  # the factors: the uncertain variables, then the random matrices
+    if D < 1:
         raise InputError("the model has no uncertain variable (every delta is 0)")
-    require_memory(_memory_estimate(quantities, int(n_base), d, int(bootstrap), int(batch_size)),
+    n_dof = len(model.mean.dof_names)
+    require_memory(_memory_estimate(quantities, int(n_base), D, int(bootstrap), int(batch_size))
+                   + 2 * int(n_base) * len(groups) * n_dof**2 * 8,
                    "these Sobol' indices need",
-                   f"n_base = {n_base}, {n_base * (d + 2)} runs, {len(quantities.freqs_hz)} "
+                   f"n_base = {n_base}, {n_base * (D + 2)} runs, {len(quantities.freqs_hz)} "
                    f"frequencies, bootstrap = {bootstrap}",
                    "lower n_base, the frequency grid or bootstrap", memory_limit_bytes)
-    values = model.quantile(saltelli_uniforms(d, int(n_base), seed))
-    rows = [values[s:s + batch_size] for s in range(0, values.shape[0], batch_size)]
+    values = model.quantile(saltelli_uniforms(d, int(n_base), seed)) if d else None
+    germs = None
+    if groups:  # random matrices: one more input group each (see the module's docstring)
+        values, which = _design_rows(values, d, groups, int(n_base))
+        pairs = _germ_design(model, int(n_base), seed)
+        base_row = np.repeat(np.arange(int(n_base)), D + 2)
+        germs = {g: pairs[g][which[:, j], base_row] for j, g in enumerate(groups)}
+    starts = range(0, values.shape[0], batch_size)
+    rows = [values[s:s + batch_size] for s in starts]
+    row_germs = [None if germs is None else {g: G[s:s + batch_size] for g, G in germs.items()}
+                 for s in starts]
     bar = _progress(progress, values.shape[0], 0, desc="Sobol'", unit="run")
     try:
         if scheduler == "local":
             parts = []
-            for r in rows:
-                parts.append(_evaluate_rows(model, quantities, r, backend))
+            for r, G in zip(rows, row_germs):
+                parts.append(_evaluate_rows(model, quantities, r, backend, G))
                 bar.update(r.shape[0])
         elif scheduler == "dask":
             from suspension.distributed import RETRIES, session
@@ -340,7 +425,7 @@ def sobol_indices(
             with session(address, n_workers) as client:
                 futures = client.map(_evaluate_rows, [model] * len(rows),
                                      [quantities] * len(rows), rows, [backend] * len(rows),
-                                     pure=False, retries=RETRIES)
+                                     row_germs, pure=False, retries=RETRIES)
                 parts = []
                 for r, future in zip(rows, futures):  # in design order
                     parts.append(future.result())
@@ -351,14 +436,18 @@ def sobol_indices(
     out = {}
     for name in quantities.names:
         Y = np.concatenate([p[name] for p in parts])
-        A, B, AB = split_design(Y, d)
+        A, B, AB = split_design(Y, D)
         ix = estimate(A, B, AB, bootstrap=bootstrap, confidence=confidence, rng=rng)
         out[name] = Indices(ix.S1, ix.S1_conf, ix.ST, ix.ST_conf, quantities.coords(name))
+    design = "Saltelli (SALib), scrambled Sobol' sequence"
+    if groups:
+        design += ("; " + ", ".join(GROUP_NAMES[g] for g in groups) + ": the germs of SE+ "
+                   "as input groups, two per base row (A, B), plain Monte Carlo")
     return SobolResult(variables=names, indices=out, n_base=int(n_base),
                        confidence=float(confidence), seed=seed,
                        attrs={**model.attrs(), "model_variant": model.mean.variant,
-                              "n_runs": int(n_base) * (d + 2), "bootstrap": int(bootstrap),
-                              "design": "Saltelli (SALib), scrambled Sobol' sequence"})
+                              "n_runs": int(n_base) * (D + 2), "bootstrap": int(bootstrap),
+                              "design": design})
 
 
 def _memory_estimate(q: Quantities, n: int, d: int, bootstrap: int, batch: int) -> int:
