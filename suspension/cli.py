@@ -63,14 +63,18 @@ def _positive_int(text: str) -> int:
 def _scenario(args: argparse.Namespace) -> cfg.Scenario:
     """The scenario file merged with the command-line overrides, then validated."""
     data: dict[str, Any] = cfg.read(args.config) if getattr(args, "config", None) else {}
+    origins: dict[str, str] = {}  # setting -> the option that gave it, for the messages
 
-    def put(table: str, key: str, value: Any) -> None:
+    def put(table: str, key: str, value: Any, option: str | None = None) -> None:
         if value is not None:
             data.setdefault(table, {})[key] = value
+            if option is not None:
+                free = table in ("parameters", "dispersions")
+                origins[f"[{table}]" if free else f"[{table}] {key}"] = option
 
-    put("model", "variant", getattr(args, "variant", None))
+    put("model", "variant", getattr(args, "variant", None), "--variant")
     for name, value in getattr(args, "param", None) or []:
-        put("parameters", name, value)
+        put("parameters", name, value, "--param")
     deltas = getattr(args, "delta", None) or []
     if deltas and not getattr(args, "replace_deltas", False):
         # --delta adds to the scenario's dispersions, or to the default (the paper's
@@ -81,7 +85,7 @@ def _scenario(args: argparse.Namespace) -> cfg.Scenario:
     elif deltas:
         data["dispersions"] = {}
     for name, value in deltas:
-        put("dispersions", name, value)
+        put("dispersions", name, value, "--delta")
     for attr, table, key in [("samples", "monte_carlo", "samples"), ("seed", "monte_carlo", "seed"),
                              ("sampler", "monte_carlo", "sampler"),
                              ("analysis", "monte_carlo", "analysis"),
@@ -93,8 +97,39 @@ def _scenario(args: argparse.Namespace) -> cfg.Scenario:
                              ("speed", "comfort", "speed_mps"),
                              ("sens_seed", "sensitivity", "seed"),
                              ("n_base", "sensitivity", "n_base")]:
-        put(table, key, getattr(args, attr, None))
-    return cfg.parse(data)
+        option = "--seed" if attr == "sens_seed" else "--" + attr.replace("_", "-")
+        put(table, key, getattr(args, attr, None), option)
+    sc = cfg.parse(data)
+    sc.origins = origins
+    return sc
+
+
+# -- what each command honours (the composition rule of suspension.config) -------
+
+#: Honoured by every command that takes a scenario.
+_EVERYWHERE = {"[model] variant", "[parameters]"}
+#: The keys of [monte_carlo] that configure a Monte Carlo run (mc, comfort).
+_RUN_KEYS = {f"[monte_carlo] {k}" for k in ("samples", "seed", "sampler", "batch_size",
+                                             "confidence", "stop_rtol", "keep_samples")}
+_TRANSIENT = {"[initial]", "[time] t_end_s", "[time] dt_s", "[time] part"}
+_FREQUENCY = {f"[frequency] {k}" for k in ("f_min_hz", "f_max_hz", "n", "spacing", "output")}
+_NONLINEAR_BACKEND = ("the nonlinear model is integrated by its NumPy (or Numba) route",
+                      "give backend = 'numpy'")
+
+
+def _dynamics(sc: cfg.Scenario, takes_nonlinear: bool) -> set[str]:
+    """``[model] dynamics`` and ``[nonlinear]`` when the command computes the model they
+    ask for (the linear one, or with ``takes_nonlinear`` the nonlinear one)."""
+    return {"[model] dynamics", "[nonlinear]"} if takes_nonlinear or sc.dynamics == "linear" \
+        else set()
+
+
+def _backend(sc: cfg.Scenario, why: dict[str, tuple[str, str]]) -> set[str]:
+    """``[monte_carlo] backend``, except "casadi" for the nonlinear model."""
+    if sc.dynamics == "nonlinear" and sc.backend == "casadi":
+        why["[monte_carlo] backend"] = _NONLINEAR_BACKEND
+        return set()
+    return {"[monte_carlo] backend"}
 
 
 def _outputs(args: argparse.Namespace) -> Path:
@@ -185,14 +220,18 @@ def _cmd_paper(args: argparse.Namespace) -> int:
 
 def _cmd_model(args: argparse.Namespace) -> int:
     sc = _scenario(args)
+    why: dict[str, tuple[str, str]] = {}
+    sc.compose("model", {"backend"}, _EVERYWHERE | _dynamics(sc, False) | _backend(sc, why),
+               "the linear model's M, R, K, static F and natural frequencies of one "
+               "platform", why)
     p = sc.params()
-    M, R, K = suspension.matrices(p)
+    M, R, K = suspension.matrices(p, backend=sc.backend)
     np.set_printoptions(linewidth=160, precision=5)
     print(f"{len(p.dof_names)}-DOF {p.variant}; DOFs:", ", ".join(p.dof_names))
     for name, mat in (("M", M), ("R", R), ("K", K)):
         print(f"\n{name} =\n{mat}")
-    print("\nF (static, Eq. 7) =", suspension.force(p))
-    m = suspension.modes(p)
+    print("\nF (static, Eq. 7) =", suspension.force(p, backend=sc.backend))
+    m = suspension.modes(p, backend=sc.backend)
     print("\nundamped natural frequencies (Hz):")
     for j in range(len(p.dof_names)):
         print(f"  {j + 1}  {m.freqs_hz[j]:9.4f}  {m.labels[j]}")
@@ -202,6 +241,9 @@ def _cmd_model(args: argparse.Namespace) -> int:
 def _cmd_modes(args: argparse.Namespace) -> int:
     sc = _scenario(args)
     _linear_only(sc, "the modal analysis")
+    sc.compose("modes", {"modal", "backend"},
+               _EVERYWHERE | _dynamics(sc, False) | {"[monte_carlo] backend"},
+               "the modes of one platform")
     out = _outputs(args)
     m = suspension.modes(sc.params(), backend=sc.backend)
     print(f"{'mode':>4}  {'f (Hz)':>9}  label")
@@ -219,6 +261,10 @@ def _cmd_modes(args: argparse.Namespace) -> int:
 
 def _cmd_transient(args: argparse.Namespace) -> int:
     sc = _scenario(args)
+    why: dict[str, tuple[str, str]] = {}
+    sc.compose("transient", {"transient", "backend"},
+               _EVERYWHERE | _dynamics(sc, True) | _backend(sc, why) | _TRANSIENT
+               | {"[loads]", "[road]"}, "the time response of one platform", why)
     out = _outputs(args)
     t = sc.times()
     r = suspension.transient(sc.params(), t, U0=sc.U0, dU0=sc.dU0, loads=sc.loads or None,
@@ -244,6 +290,10 @@ def _cmd_transient(args: argparse.Namespace) -> int:
 def _cmd_frf(args: argparse.Namespace) -> int:
     sc = _scenario(args)
     _linear_only(sc, "the FRF")
+    sc.compose("frf", {"frf", "backend"},
+               _EVERYWHERE | _dynamics(sc, False) | _FREQUENCY | {"[loads]", "[road]",
+                                                                 "[monte_carlo] backend"},
+               "the FRF of one platform")
     out = _outputs(args)
     load, road = sc.frf_inputs()
     r = suspension.frf(sc.params(), sc.freqs(), load=load or None, road=road, output=sc.output,
@@ -277,6 +327,23 @@ def _cmd_mc(args: argparse.Namespace) -> int:
     sc = _scenario(args)
     if sc.analysis != "transient":
         _linear_only(sc, f"[monte_carlo] analysis = {sc.analysis!r}")
+    why: dict[str, tuple[str, str]] = {}
+    honours = (_EVERYWHERE | _RUN_KEYS | _backend(sc, why)
+               | {"[dispersions]", "[nonparametric]", "[monte_carlo] analysis",
+                  "[monte_carlo] keep_responses"}
+               | {"frf": _FREQUENCY | {"[frequency] conv_band_hz", "[loads]", "[road]"},
+                  "transient": _TRANSIENT | {"[time] conv_window_s", "[loads]", "[road]"},
+                  "modal": set(), "ride": {"[comfort]"}}[sc.analysis]
+               | _dynamics(sc, sc.analysis == "transient"))
+    if sc.analysis == "frf" and sc.keep_responses:
+        honours.add("[monte_carlo] keep_complex")
+    else:
+        why["[monte_carlo] keep_complex"] = ("it chooses whether kept FRFs keep their complex "
+                                             "H, and this run keeps none",
+                                             "set keep_responses = true, or remove it")
+    sc.compose(f"mc --analysis {sc.analysis}",
+               {"mc", "montecarlo", "backend", sc.analysis, f"mc:{sc.analysis}"},
+               honours, f"a Monte Carlo study of the {sc.analysis} analysis", why)
     model = sc.model(default_paper_delta=0.05)  # nothing declared: the paper's first study
     if not model.variables and not sc.nonparametric:
         raise ConfigError("[dispersions] makes every variable deterministic (all delta = 0)")
@@ -330,6 +397,7 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
     from suspension.sensitivity import sobol_indices
 
     sc = _scenario(args)
+    local_q = _compose_sensitivity(sc)
     out = _outputs(args)
     model = sc.model(default_paper_delta=0.05)
     load, road = sc.frf_inputs()
@@ -347,10 +415,10 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
     for name in scalars:
         top = ", ".join(f"{v} ST={st:.3f}+-{c:.3f}" for v, _, _, st, c in r.ranking(name)[:4])
         print(f"  {name}: {top}")
-    local_kinds = ("frequency", "peak", "peak_frequency")
-    local_q = [n for n in scalars if n.split(":")[0] in local_kinds]
-    if sc.local and local_q:
-        loc = local_sensitivity(sc.params(), local_q, load=load or None)
+    if local_q:
+        f = sc.freqs()  # the peaks are sought where the Sobol' part's are: on [frequency]
+        loc = local_sensitivity(sc.params(), local_q, load=load or None,
+                                peak_range_hz=(float(f[0] if f[0] > 0 else f[1]), float(f[-1])))
         ds["elasticity"] = (("local_quantity", "parameter"), loc.elasticity,
                             {"long_name": "elasticity (p / y) dy/dp at the mean parameters",
                              "units": "1"})
@@ -382,6 +450,61 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
     return 0
 
 
+#: Quantity kinds of the sensitivity command by the analysis that computes them.
+_FRF_KINDS = ("peak", "rms", "frf", "peak_frequency")
+_TRANSIENT_KINDS = ("transient_peak", "airborne", "stop_force", "max_travel")
+#: The kinds that have local elasticities (suspension.local_sensitivity).
+_LOCAL_KINDS = ("frequency", "peak", "peak_frequency")
+
+
+def _compose_sensitivity(sc: cfg.Scenario) -> list[str]:
+    """Refuse what the sensitivity command would not honour; return the quantities of
+    the local elasticities (none when ``local`` is false or cannot be honoured)."""
+    kinds = [q.split(":")[0] for q in sc.quantities]
+    frf_q = any(k in _FRF_KINDS for k in kinds)
+    transient_q = any(k in _TRANSIENT_KINDS for k in kinds)
+    runs = {"sensitivity", "backend"} | ({"frf"} if frf_q else set()) \
+        | ({"transient"} if transient_q else set())
+    why: dict[str, tuple[str, str]] = {}
+    honours = (_EVERYWHERE | _backend(sc, why) | {"[dispersions]", "[nonparametric]"}
+               | {f"[sensitivity] {k}" for k in ("quantities", "n_base", "seed", "bootstrap")}
+               | (_FREQUENCY if frf_q else set())
+               | ({"[loads]", "[road]"} if frf_q or transient_q else set())
+               | (_TRANSIENT if transient_q else set()))
+    linear = [q for q, k in zip(sc.quantities, kinds) if k not in _TRANSIENT_KINDS]
+    if sc.dynamics == "linear" or not linear:
+        honours |= {"[model] dynamics", "[nonlinear]"}
+    else:
+        why["[model] dynamics"] = why["[nonlinear]"] = (
+            f"the quantity {linear[0]!r} is computed on the linear model (Eq. 1); only the "
+            "transient quantities (transient_peak, airborne, stop_force, max_travel) follow "
+            "dynamics = 'nonlinear'", "run the others in a linear scenario")
+    if "rms" in kinds:
+        honours.add("[sensitivity] band_hz")
+    else:
+        why["[sensitivity] band_hz"] = ("it is the band of the rms quantities, and none is "
+                                        "asked for", "add an rms quantity, or remove it")
+    local_q = [q for q, k in zip(sc.quantities, kinds) if k in _LOCAL_KINDS]
+    cannot = (None if local_q else "no quantity has local elasticities (frequency, peak, "
+              "peak_frequency have)")
+    peaks = any(k in ("peak", "peak_frequency") for k in kinds)
+    if cannot is None and peaks and sc.road:
+        cannot = ("the elasticities are those of a load pattern's |H|, and the scenario "
+                  "drives the FRFs by [road]")
+    if cannot is None and peaks and sc.output != "displacement":
+        cannot = (f"the elasticities are those of the displacement |H|, and [frequency] "
+                  f"output is {sc.output!r}")
+    if not sc.local or cannot is None:
+        honours.add("[sensitivity] local")
+    else:
+        why["[sensitivity] local"] = (cannot, "set local = false")
+    sc.compose("sensitivity", runs, honours,
+               "Sobol' indices and elasticities of " + ", ".join(sc.quantities), why)
+    if sc.local and local_q and cannot is not None:  # the default local = true
+        print(f"suspension sensitivity: no local elasticities: {cannot}", file=sys.stderr)
+    return local_q if sc.local and cannot is None else []
+
+
 def _cmd_comfort(args: argparse.Namespace) -> int:
     """Ride measures on an ISO 8608 road: nominal, and with dispersions their
     distribution from the Monte Carlo engine (convergence, bands, checkpoints, Dask)."""
@@ -392,11 +515,31 @@ def _cmd_comfort(args: argparse.Namespace) -> int:
 
     sc = _scenario(args)
     _linear_only(sc, "the ride measures")
+    # a distribution when the scenario gives a scatter: of the parameters, of the
+    # matrices (SE+), or both (the generalised model)
+    scatter = bool(sc.dispersions or sc.nonparametric)
+    why: dict[str, tuple[str, str]] = {}
+    honours = (_EVERYWHERE | _dynamics(sc, False) | {"[dispersions]", "[nonparametric]",
+                                                     "[comfort]", "[monte_carlo] backend"})
+    if scatter:
+        honours |= _RUN_KEYS
+    else:
+        why["[monte_carlo]"] = ("the measures are nominal: the scenario has no [dispersions] "
+                                "or [nonparametric] to give them a distribution",
+                                "add one of those, or remove it")
+    if scatter and sc.keep_responses:
+        honours.add("[monte_carlo] keep_responses")
+    elif scatter:
+        why["[monte_carlo] keep_responses"] = ("comfort keeps every sample's measures: its "
+                                               "probabilities of discomfort need them",
+                                               "remove it")
+    sc.compose("comfort", {"comfort", "ride", "montecarlo", "backend"}, honours,
+               "ride measures on an ISO 8608 road" + ("" if scatter else ", nominal"), why)
     out = _outputs(args)
     p = sc.params()
     ride = RideAnalysis(sc.road_class, sc.speed_mps, seat_xy_m=sc.seat_xy_m,
                         rattle_space_m=sc.rattle_space_m, floor=p.has_seat)
-    nominal = {k: float(v[0]) for k, v in ride.measures(p).items()}
+    nominal = {k: float(v[0]) for k, v in ride.measures(p, backend=sc.backend).items()}
     if p.has_seat:
         print(f"ISO 8608 class {sc.road_class} at {sc.speed_mps:g} m/s: the occupant's a_w = "
               f"{nominal['a_w']:.4f} m/s^2 ({reaction(nominal['a_w'])}); the plate's at "
@@ -413,16 +556,21 @@ def _cmd_comfort(args: argparse.Namespace) -> int:
                  if sc.rattle_space_m is not None else ""))
     written = [out]
     r = None
-    if sc.dispersions:  # a distribution only when dispersions are declared
+    if scatter:
         model = sc.model()
+        if not model.variables and not sc.nonparametric:
+            raise ConfigError("[dispersions] makes every variable deterministic (all delta = 0)")
         r = suspension.monte_carlo(
             model, ride, sc.samples, sc.seed, sampler=sc.sampler, batch_size=sc.batch_size,
-            keep_responses=True, confidence=sc.confidence, stop_rtol=sc.stop_rtol, output=out,
+            backend=sc.backend, keep_responses=True, keep_samples=sc.keep_samples,
+            confidence=sc.confidence, stop_rtol=sc.stop_rtol, output=out,
             resume=args.resume, progress=False if args.no_progress else None,
             scheduler=args.scheduler, address=args.address, n_workers=args.workers,
             overwrite=args.overwrite, checkpoint_s=args.checkpoint_s,
             log=lambda line: print(f"suspension comfort: {line}", file=sys.stderr))
-        print(f"{r.n_samples} samples ({', '.join(model.variables)} uncertain), "
+        uncertain = ", ".join([*model.variables,
+                               *(["random matrices (SE+)"] if sc.nonparametric else [])])
+        print(f"{r.n_samples} samples ({uncertain} uncertain), "
               f"conv(N) = {r.conv[-1]:.6g}; mean, std and {100 * r.confidence:g} % band:")
         for k, name in enumerate(r.components):
             print(f"  {name:18s} {r.mean[0, k]:.4g} +- {r.std[0, k]:.3g} "
@@ -431,7 +579,8 @@ def _cmd_comfort(args: argparse.Namespace) -> int:
         for bound, words in REACTIONS[:-1]:
             print(f"  P(a_w >= {bound:g} m/s^2, worse than '{words}') = {np.mean(a_w >= bound):.3f}")
     else:
-        sp = road_spectra(p, sc.road_class, sc.speed_mps, sc.seat_xy_m, responses=("seat",))
+        sp = road_spectra(p, sc.road_class, sc.speed_mps, sc.seat_xy_m, responses=("seat",),
+                          backend=sc.backend)
         ds = xr.Dataset(
             {**{f"{k}_nominal": ((), v) for k, v in nominal.items()},
              "psd_weighted_nominal": (("frequency",),
@@ -457,6 +606,16 @@ def _cmd_design(args: argparse.Namespace) -> int:
 
     sc = _scenario(args)
     _linear_only(sc, "the design")
+    why = {"[comfort]": ("the design's roads are its [design] cases, its a_w the plate's at "
+                         "the CG, its limits [design] tire_load_limit and travel_limit_m",
+                         "remove it")}
+    if sc.variant != "platform":
+        why["[model] variant"] = ("the design problem is the platform's (variant 'platform')",
+                                  "remove it")
+    sc.compose("design", {"design", "ride"},
+               {"[parameters]", "[dispersions]", "[design]"} | _dynamics(sc, False)
+               | ({"[model] variant"} if sc.variant == "platform" else set()),
+               "robust design of the springs and dampers", why)
     problem = sc.design_problem()
     out = _outputs(args)
     md = check_output_file(out.with_suffix(".md"), overwrite=args.overwrite)

@@ -98,6 +98,68 @@ Every table and key is optional; anything not given takes the paper's value::
 
 A misspelt table or key, a value of the wrong type or out of range gives a
 :class:`~suspension.errors.ConfigError` naming it.
+
+Which command takes which setting
+---------------------------------
+A setting is honoured or refused, never ignored. Every command declares the settings it
+honours (``suspension/cli.py``, each ``_cmd_*`` through :meth:`Scenario.compose`), and a
+setting that the scenario file or the command line gives and that bears on what the
+command computes, but that the command does not honour, is refused: one line naming the
+setting, the command and what to do, exit 2, before anything is computed or written.
+
+What a setting bears on decides whether a command must honour or refuse it:
+
+* **the platform, its scatter and its inputs** -- ``[model]``, ``[nonlinear]``,
+  ``[parameters]``, ``[dispersions]``, ``[nonparametric]``, ``[loads]``, ``[road]`` --
+  bear on every result: a result computed without one of them would be of another
+  system, another scatter or another excitation than the file describes. Every
+  command honours or refuses each of them (``suspension frf`` refuses
+  ``[dispersions]``: an FRF is one platform's; ``suspension mc --analysis frf`` gives
+  the distribution, and its ``nominal`` the mean platform's curve);
+* **the tables that configure one kind of analysis** -- ``[time]`` and ``[initial]``
+  (transient responses), ``[frequency]`` (FRFs), ``[comfort]`` (ride measures),
+  ``[sensitivity]``, ``[design]``, ``[monte_carlo]`` (the runs of ``mc`` and
+  ``comfort``) -- bear only on that analysis. A command that runs it honours or refuses
+  every key it gives; a command that does not run it leaves the table alone, so that
+  one scenario can drive several commands (``examples/transient.toml`` serves
+  ``suspension transient`` and ``suspension mc --analysis transient``; a ``[time]``
+  table configures no FRF and no modal analysis). Two keys belong to the Monte Carlo
+  alone: ``[time] conv_window_s`` and ``[frequency] conv_band_hz`` (the window of
+  conv(N), Eq. 12); ``[monte_carlo] backend`` bears on every command that evaluates
+  the model through a backend (all but ``design``, whose optimisation is CasADi's).
+
+A value equal to what a command does is honoured (``dynamics = "linear"`` by ``frf``,
+``keep_responses = true`` by ``comfort``); a value that asks for something the command
+does not do is refused (``keep_responses = false`` by ``comfort``, whose probabilities
+of discomfort need the responses). The matrix, honoured (H), refused (R), left alone
+(.)::
+
+    setting               model modes transient frf  mc            sensitivity    comfort design
+    [model] variant         H     H      H       H    H             H               H     platform
+    [model] dynamics = nl   R     R      H       R    transient     transient q.    R      R
+    [parameters]            H     H      H       H    H             H               H      H
+    [dispersions]           R     R      R       R    H             H               H      H
+    [nonparametric]         R     R      R       R    H             H (germ groups) H      R
+    [loads], [road]         R     R      H       H    frf, transient FRF, transient q. R   R
+    [initial], [time]       .     .      H (1)   .    transient     transient q.    .      .
+    [frequency]             .     .      .       H(1) frf           FRF q.          .      .
+    [comfort]               .     .      .       .    ride          .               H      R
+    [sensitivity]           .     .      .       .    .             H (2)           .      .
+    [design]                .     .      .       .    .             .               .      H
+    [monte_carlo] backend   H     H      H (3)   H    H (3)         H (3)           H      .
+    [monte_carlo] others    .     .      .       .    H (4)         .               H (5)  .
+
+    (1) conv_window_s, conv_band_hz: left alone (the Monte Carlo's).
+    (2) band_hz with an rms quantity; local = true with a frequency, peak or
+        peak_frequency quantity, a load pattern (no [road]) and displacement output.
+    (3) "casadi" is refused with dynamics = "nonlinear" (integrated by NumPy/Numba).
+    (4) keep_complex with analysis = "frf" and keep_responses = true.
+    (5) with [dispersions] or [nonparametric] (a distribution); keep_responses = true;
+        analysis and keep_complex are left alone.
+
+``tests/test_composition.py`` runs every command with every setting and checks that
+each one either changes the result or is refused (or, for a table left alone, that the
+result is the same bit for bit).
 """
 
 from __future__ import annotations
@@ -149,6 +211,74 @@ _ALL_PARAMETERS = PARAMETER_NAMES + SEAT_PARAMETER_NAMES
 _FREE_TABLES = {"parameters": _ALL_PARAMETERS, "dispersions": ("paper",) + _ALL_PARAMETERS,
                 "loads": VARIANTS["platform+seat"].load_names, "road": ROAD_NAMES}
 
+# -- the composition rule (see "Which command takes which setting") ----------------
+#: The settings a scenario can give, in the order messages take them: ``[table] key``,
+#: or ``[table]`` for the tables of free keys (parameters, dispersions, loads, road).
+SETTINGS: tuple[str, ...] = (
+    "[model] variant", "[model] dynamics",
+    *(f"[nonlinear] {k}" for k in _SCHEMA["nonlinear"]),
+    "[parameters]", "[dispersions]", *(f"[nonparametric] {k}" for k in _SCHEMA["nonparametric"]),
+    "[loads]", "[road]", *(f"[initial] {k}" for k in _SCHEMA["initial"]),
+    *(f"[{t}] {k}" for t in ("time", "frequency", "comfort", "sensitivity", "design",
+                             "monte_carlo") for k in _SCHEMA[t]),
+)
+
+#: What each setting bears on: ``"every"`` (the platform, its scatter, its inputs: every
+#: command honours or refuses them), else the kind of analysis whose result it
+#: configures (a command that runs no such analysis leaves it alone). The most
+#: specific entry wins: the key's, then its table's.
+BEARS_ON: dict[str, str] = {
+    "[model]": "every", "[nonlinear]": "every", "[parameters]": "every",
+    "[dispersions]": "every", "[nonparametric]": "every", "[loads]": "every",
+    "[road]": "every",
+    "[initial]": "transient", "[time]": "transient", "[time] conv_window_s": "mc:transient",
+    "[frequency]": "frf", "[frequency] conv_band_hz": "mc:frf", "[comfort]": "ride",
+    "[sensitivity]": "sensitivity", "[design]": "design", "[monte_carlo]": "montecarlo",
+    "[monte_carlo] analysis": "mc", "[monte_carlo] keep_complex": "mc:frf",
+    "[monte_carlo] backend": "backend",
+}
+
+#: The commands that can take each setting (for the messages' "what to do").
+TAKEN_BY: dict[str, str] = {
+    "[model] dynamics": "transient, mc --analysis transient and sensitivity with transient "
+                        "quantities",
+    "[nonlinear]": "transient, mc --analysis transient and sensitivity with transient "
+                   "quantities (with [model] dynamics = 'nonlinear')",
+    "[dispersions]": "mc, sensitivity, comfort and design",
+    "[nonparametric]": "mc, sensitivity and comfort",
+    "[loads]": "frf, transient, mc (frf, transient) and sensitivity with FRF or transient "
+               "quantities",
+    "[road]": "frf, transient, mc (frf, transient) and sensitivity with FRF or transient "
+              "quantities",
+    "[comfort]": "comfort and mc --analysis ride",
+    "[monte_carlo]": "mc and comfort (with [dispersions] or [nonparametric])",
+    "[monte_carlo] backend": "model, modes, transient, frf, mc, sensitivity and comfort (the "
+                             "nonlinear model takes 'numpy' only)",
+}
+
+
+def bears_on(setting: str) -> str:
+    """What ``setting`` (a name of :data:`SETTINGS`) bears on (:data:`BEARS_ON`)."""
+    return BEARS_ON.get(setting) or BEARS_ON[setting.split(" ")[0]]
+
+
+def _declared(setting: str, names) -> bool:
+    """Whether ``setting`` is among ``names``: itself, or its table (``[design]``)."""
+    return setting in names or setting.split(" ")[0] in names
+
+
+def _given(data: dict[str, Any]) -> tuple[str, ...]:
+    """The settings a parsed document gives, in the order of :data:`SETTINGS`."""
+    given = set()
+    for table, content in data.items():
+        if not content:
+            continue
+        if table in _FREE_TABLES:
+            given.add(f"[{table}]")
+        else:
+            given.update(f"[{table}] {k}" for k in content)
+    return tuple(s for s in SETTINGS if s in given)
+
 
 @dataclass
 class Scenario:
@@ -197,6 +327,45 @@ class Scenario:
     speed_mps: float = 20.0
     seat_xy_m: tuple[float, float] = (0.0, 0.0)
     rattle_space_m: float | None = None
+    #: The settings the file and the command line gave (names of :data:`SETTINGS`), and
+    #: for those from the command line the option that gave them (for the messages).
+    given: tuple[str, ...] = ()
+    origins: dict[str, str] = field(default_factory=dict)
+
+    # -- the composition rule --------------------------------------------------
+    def compose(self, command: str, runs: set[str], honours: set[str], what: str,
+                why: dict[str, tuple[str, str]] | None = None) -> None:
+        """Refuse the first given setting that bears on what ``command`` computes and
+        that it does not honour (see "Which command takes which setting").
+
+        Parameters
+        ----------
+        command : str
+            The command's name, for the message (``"frf"``, ``"mc --analysis ride"``).
+        runs : set of str
+            What the command computes: tags of :data:`BEARS_ON` (``"frf"``,
+            ``"transient"``, ``"mc"``, ...); ``"every"`` is implied.
+        honours : set of str
+            The settings it honours: names of :data:`SETTINGS`, or whole tables.
+        what : str
+            What the command computes, in a few words (for the message).
+        why : dict, optional
+            For settings refused for their value (or a whole table), ``(why, what to
+            do)`` for the message.
+        """
+        why = why or {}
+        for setting in self.given:
+            if bears_on(setting) not in runs | {"every"} or _declared(setting, honours):
+                continue
+            origin = self.origins.get(setting)
+            label = setting + (f" ({origin})" if origin else "")
+            reason, todo = next((why[k] for k in (setting, setting.split(" ")[0]) if k in why),
+                                (None, None))
+            if reason is None:
+                taken = TAKEN_BY.get(setting) or TAKEN_BY.get(setting.split(" ")[0])
+                todo = "remove it" + (f" (it is taken by {taken})" if taken else "")
+            raise ConfigError(f"{label} is not taken by suspension {command} ({what})"
+                              f"{': ' + reason if reason else ''}; {todo}")
 
     # -- building blocks of the analyses --------------------------------------
     def params(self) -> Parameters:
@@ -380,6 +549,7 @@ def parse(data: dict[str, Any]) -> Scenario:
             _check_type(where, value, schema[key])
             _assign(sc, table, key, value, where)
     _validate(sc)
+    sc.given = _given(data)
     return sc
 
 

@@ -310,3 +310,176 @@ def test_every_cached_kernel_of_the_package_is_guarded():
                                                         "_terms_platform", "_terms_seat"))]
     for k in kernels:
         assert hasattr(k._cache.load_overload, "__wrapped__"), k
+
+
+# -- composition (attack 118471e) --------------------------------------------------------
+#
+# A setting one command honours was accepted by another and silently ignored (exit 0,
+# the result file recording the setting). Each case of the attack about such a setting,
+# by its name; the whole commands x settings matrix is tests/test_composition.py.
+
+def _cli(tmp_path, capsys, command, toml, *extra):
+    from suspension import cli
+
+    cfg = tmp_path / f"{command}-{len(list(tmp_path.iterdir()))}.toml"
+    cfg.write_text(toml)
+    out = cfg.with_suffix(".nc")
+    capsys.readouterr()
+    rc = cli.main([command, "--config", str(cfg), "--out", str(out), *extra])
+    return rc, out, capsys.readouterr()
+
+
+def _data(path):
+    import xarray as xr
+
+    with xr.open_dataset(path, engine="h5netcdf") as ds:
+        return {k: np.asarray(ds[k].values) for k in [*ds.data_vars, *ds.coords]}
+
+
+_NL_NP = """
+[model]
+dynamics = "nonlinear"
+[nonparametric]
+delta_K = 0.5
+[monte_carlo]
+analysis = "transient"
+samples = 20
+[initial]
+U0 = "static"
+dU0 = [0, 0, 0, 0, 0.3, 0.2, 0]
+[time]
+t_end_s = 1.0
+dt_s = 0.01
+"""
+
+
+def test_nl_nonparametric(tmp_path, capsys):
+    """The nonlinear transient Monte Carlo takes the random matrices: a spread, and the
+    engine's numbers (the random matrices replace the linear part, suspension.nonlinear)."""
+    from suspension.nonlinear import NonlinearElements
+    from suspension.nonparametric import NonparametricModel
+
+    rc, out, cap = _cli(tmp_path, capsys, "mc", _NL_NP, "--no-progress")
+    assert rc == 0, cap.err
+    r = s.MonteCarloResult.from_netcdf(out)
+    motion = np.abs(r.mean[1:] - r.mean[0]).max()
+    assert r.std[1:].max() > 0.05 * motion  # the attack saw std <= 1.3e-16
+    direct = s.monte_carlo(NonparametricModel(s.Parameters.paper(), delta_K=0.5),
+                           s.TransientAnalysis(np.linspace(0, 1, 101), U0="static",
+                                               dU0=[0, 0, 0, 0, 0.3, 0.2, 0], model="nonlinear",
+                                               elements=NonlinearElements()), 20, seed=1)
+    np.testing.assert_array_equal(r.std, direct.std)
+    np.testing.assert_array_equal(r.mean, direct.mean)
+
+
+def test_nl_nonparametric_with_the_casadi_backend_is_refused(tmp_path, capsys):
+    rc, out, cap = _cli(tmp_path, capsys, "mc", _NL_NP.replace(
+        'samples = 20', 'samples = 20\nbackend = "casadi"'), "--no-progress")
+    assert rc == 2 and not out.exists()
+    assert cap.err.count("\n") == 1 and "[monte_carlo] backend" in cap.err
+    with pytest.raises(InputError, match="backend is 'casadi'; the nonlinear model"):
+        s.transient(s.Parameters.paper(), np.linspace(0, 0.1, 11), model="nonlinear",
+                    backend="casadi")
+
+
+def test_np_comfort_ignored(tmp_path, capsys):
+    """comfort with [nonparametric] and no [dispersions]: the ride measures' distribution
+    under random matrices, bit for bit what mc --analysis ride gives."""
+    toml = "[nonparametric]\ndelta_K = 0.3\n[monte_carlo]\nsamples = 50\n"
+    rc, out, cap = _cli(tmp_path, capsys, "comfort", toml, "--no-progress")
+    assert rc == 0, cap.err
+    assert "50 samples (random matrices (SE+) uncertain)" in cap.out
+    rc, ride, cap = _cli(tmp_path, capsys, "mc", toml + 'analysis = "ride"\nkeep_responses = true\n',
+                         "--no-progress")
+    assert rc == 0, cap.err
+    a, b = _data(out), _data(ride)
+    assert a.keys() == b.keys() and "response" in a
+    for k in a:
+        assert a[k].tobytes() == b[k].tobytes(), k
+    r = s.MonteCarloResult.from_netcdf(out)
+    assert r.n_samples == 50 and r.std[0, 0] > 0.01 * r.mean[0, 0]  # a_w scatters
+
+
+def test_np_comfort_ignored_nominal_run_settings_are_refused(tmp_path, capsys):
+    """Without a scatter the measures are nominal: [monte_carlo] samples (or --samples)
+    has nothing to act on, and is refused by name."""
+    rc, out, cap = _cli(tmp_path, capsys, "comfort", "[monte_carlo]\nsamples = 50\n")
+    assert rc == 2 and not out.exists()
+    assert "[monte_carlo] samples is not taken by suspension comfort" in cap.err
+    rc, out, cap = _cli(tmp_path, capsys, "comfort", "", "--samples", "50")
+    assert rc == 2 and "[monte_carlo] samples (--samples)" in cap.err
+
+
+def test_np_sens_ignored(tmp_path, capsys):
+    """Sobol' indices with [nonparametric]: the random stiffness matrix is one more input
+    group (random_K), and the indices change."""
+    toml = ("[dispersions]\npaper = 0.05\n[sensitivity]\nquantities = [\"peak:u_dd\"]\n"
+            "n_base = 32\nbootstrap = 10\nlocal = false\n[frequency]\nn = 40\n")
+    rc, plain, cap = _cli(tmp_path, capsys, "sensitivity", toml, "--no-progress")
+    assert rc == 0, cap.err
+    rc, out, cap = _cli(tmp_path, capsys, "sensitivity", toml + "[nonparametric]\ndelta_K = 0.3\n",
+                        "--no-progress")
+    assert rc == 0, cap.err
+    a, b = _data(plain), _data(out)
+    assert list(b["variable"]) == list(a["variable"]) + ["random_K"]
+    ix = list(b["variable"]).index("random_K")
+    # SE+ with delta_K = 0.3 against the parts' 5 %: the matrix carries most of the variance
+    assert b["sobol_index"][1, 0, ix] > 0.5
+    assert b["sobol_index"][1, 0, ix] > 3 * b["sobol_index_conf"][1, 0, ix]
+
+
+def test_np_sens_ignored_local_sensitivity_refuses_models_and_random_matrices():
+    from suspension.local_sensitivity import local_sensitivity
+    from suspension.nonparametric import NonparametricModel
+
+    m = NonparametricModel(s.Parameters.paper(), delta_K=0.3)
+    with pytest.raises(TypeError, match="give its mean parameters"):
+        local_sensitivity(m, ["frequency:1"])
+    with pytest.raises(InputError, match="random matrices do not have"):
+        local_sensitivity(m.matrix_samples(1, seed=1), ["frequency:1"])
+
+
+def test_np_sens_ignored_a_user_function_is_refused_random_matrices():
+    """A quantity of the user's is a function of the parameters: it is not known to use
+    the random matrices, so a nonparametric model is refused rather than ignored."""
+    from suspension.nonparametric import NonparametricModel
+    from suspension.quantities import Quantities
+    from suspension.sensitivity import sobol_indices
+
+    m = NonparametricModel(s.Parameters.paper(), {"K_dd": 0.1}, delta_K=0.3)
+    q = Quantities([("k", lambda p: np.asarray(p.K_dd, dtype=float))])
+    with pytest.raises(InputError, match="does not declare that it takes random matrices"):
+        sobol_indices(m, q, n_base=32)
+    with pytest.raises(InputError, match="does not declare that it takes random matrices"):
+        s.monte_carlo(m, q, 10, seed=1)
+
+
+def _design_toml(extra: str) -> str:
+    return ("[design]\nvariables = { R_front = [2e3, 4e4] }\nsamples = 20\nstarts = 1\n"
+            + extra)
+
+
+def _refused_or_acts(tmp_path, capsys, with_np: str, without_np: str):
+    rc, out, cap = _cli(tmp_path, capsys, "design", with_np)
+    if rc == 2:  # refused: by name, before anything is written
+        assert cap.err.count("\n") == 1 and "[nonparametric] delta_K" in cap.err
+        assert not out.exists() and not out.with_suffix(".md").exists()
+        return
+    assert rc == 0, cap.err  # or acts: another robust design than without the matrices
+    rc, ref, cap2 = _cli(tmp_path, capsys, "design", without_np)
+    assert rc == 0, cap2.err
+    a, b = _data(out), _data(ref)
+    assert a.keys() != b.keys() or any(a[k].tobytes() != b[k].tobytes() for k in a)
+
+
+def test_de_nonparametric(tmp_path, capsys):
+    _refused_or_acts(tmp_path, capsys,
+                     _design_toml("[dispersions]\npaper = 0.05\n[nonparametric]\ndelta_K = 0.3\n"),
+                     _design_toml("[dispersions]\npaper = 0.05\n"))
+
+
+def test_de_np_only(tmp_path, capsys):
+    # without the matrices the scenario has no scatter: compare with the deterministic
+    # design's (dispersions all zero)
+    _refused_or_acts(tmp_path, capsys, _design_toml("[nonparametric]\ndelta_K = 0.3\n"),
+                     _design_toml("[dispersions]\npaper = 0.0\n"))
