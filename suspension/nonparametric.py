@@ -173,6 +173,26 @@ class NonparametricModel(ProbabilisticModel):
                 out.append(randomise(A, np.concatenate(parts[name], axis=0), name))
         return MatrixSample(params, *out, K_params=K)
 
+    def germ_samples(self, n: int, seed: int, start: int = 0) -> tuple:
+        """The germs ``G`` of samples ``start..start+n-1`` that :meth:`realise` draws,
+        ``(n, d, d)`` for each of M, R and K (None where that matrix is not random):
+        for computations that build the random matrices themselves (the robust
+        design's graph) on the engine's samples."""
+        d = len(self.mean.dof_names)
+        out = []
+        for k in range(len(MATRICES)):
+            if self.deltas[k] == 0:
+                out.append(None)
+                continue
+            parts = []
+            for b in range(start // BLOCK, -(-(start + n) // BLOCK)):
+                G = _germ_block(check_seed(seed), b, d, self.deltas)[k]
+                lo = max(start, b * BLOCK) - b * BLOCK
+                hi = min(start + n, (b + 1) * BLOCK) - b * BLOCK
+                parts.append(G[lo:hi])
+            out.append(np.concatenate(parts, axis=0))
+        return tuple(out)
+
     def matrix_samples(self, n: int, seed: int, start: int = 0) -> MatrixSample:
         """``n`` samples (from index ``start``) with their random matrices."""
         values = self.sample_values(start, start + n, seed)

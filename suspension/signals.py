@@ -36,8 +36,13 @@ def _handler(signum, frame):
 @contextlib.contextmanager
 def handling() -> Iterator[None]:
     """SIGINT and SIGTERM both stop the program as Ctrl-C does, and are recorded
-    (main thread only; elsewhere the handlers stay as they are)."""
+    (main thread only; elsewhere the handlers stay as they are). Nested use (a
+    library function that needs the record, called by a program that already
+    handles) keeps the outer handling and its record."""
     global _requested
+    if signal.getsignal(signal.SIGINT) is _handler:
+        yield
+        return
     _requested = False
     previous = {}
     for sig in (signal.SIGINT, signal.SIGTERM):
