@@ -154,11 +154,26 @@ def _check_figure_path(png: Path, overwrite: bool, out: Path | None = None) -> N
             "or pass --overwrite")
 
 
-def _write_figure(fig, out: Path) -> Path:
+def _write_figure(fig, out: Path, overwrite: bool | None = None) -> Path:
+    """The figure beside ``out``; with ``overwrite`` given, its path is checked again
+    first (a foreign file that appeared during the run is kept, the figure saved
+    elsewhere and the error says where)."""
+    from suspension.outputs import write_or_recover
+
     png = out.with_suffix(".png")
+
+    def writer(tmp: Path) -> None:
+        fig.savefig(tmp, dpi=150, bbox_inches="tight", format="png",
+                    metadata={_PNG_MARK: png.name})
+
     try:
-        return atomic_write(png, lambda tmp: fig.savefig(
-            tmp, dpi=150, bbox_inches="tight", format="png", metadata={_PNG_MARK: png.name}))
+        if overwrite is None:
+            return atomic_write(png, writer)
+        try:
+            _check_figure_path(png, overwrite, out)
+        except suspension.errors.OutputError as exc:
+            return write_or_recover(png, writer, "figure", first_error=exc)
+        return write_or_recover(png, writer, "figure")
     finally:
         from suspension import plots
 
@@ -452,38 +467,82 @@ def _cmd_comfort(args: argparse.Namespace) -> int:
 def _cmd_design(args: argparse.Namespace) -> int:
     """Robust design of the springs and dampers ([design]), with the deterministic
     design beside it, an out-of-sample rating and, optionally, the Pareto front."""
-    from suspension.design import VARIABLES, optimise, pareto, rate, report
-    from suspension.outputs import markdown_mark
+    import time
 
+    from suspension.design import check_memory, optimise, pareto, rate, report
+    from suspension.outputs import output_lock, remove_stale_temporaries
+
+    t0 = time.perf_counter()
     sc = _scenario(args)
     _linear_only(sc, "the design")
-    problem = sc.design_problem()
+    problem, starts, limits = sc.design_run()
+    if not problem.has_scatter:
+        raise ConfigError("[dispersions] makes every variable deterministic (all delta = 0) and "
+                          "there is no [nonparametric]: a robust design has no scatter to be "
+                          "robust against; give dispersions (e.g. paper = 0.05) or "
+                          "[nonparametric] delta_K")
+    if args.plot and limits is None:
+        raise ConfigError("--plot draws the comfort / road-holding front of [design] pareto; "
+                          "give pareto = [tire-load limits] or leave out --plot")
     out = _outputs(args)
-    md = check_output_file(out.with_suffix(".md"), overwrite=args.overwrite)
-    starts = sc.design.get("starts", 2)
+    md = out.with_suffix(".md")
+    if md.name == out.name:
+        raise suspension.errors.OutputError(
+            f"--out {out}: the design writes its NetCDF result at --out and its markdown "
+            "report beside it, with .md; give --out a NetCDF name such as design.nc")
+    md = check_output_file(md, overwrite=args.overwrite, what="report")
+    check_memory(problem)
+    progress = False if args.no_progress else None
+    log = None if args.no_progress else (
+        lambda line: print(f"suspension design: {line}", file=sys.stderr))
+    seat = "the occupant" if problem.model.mean.has_seat else "the plate's CG"
     print(f"robust design: {len(problem.names)} variables, {problem.n_samples} samples, "
-          f"{len(problem.cases)} road case(s), {starts} start(s)", file=sys.stderr)
-    robust = optimise(problem, robust=True, starts=starts)
-    deterministic = optimise(problem, robust=False, starts=starts)
-    p0 = problem.model.mean
-    paper = {v: float(getattr(p0, VARIABLES[v][0])) for v in problem.names}
-    ratings = rate(problem, {"robust": robust.design, "deterministic": deterministic.design,
-                             "paper": paper})
-    front = pareto(problem, sc.design["pareto"], starts=1) if sc.design.get("pareto") else None
-    text, ds = report(problem, robust, deterministic, ratings, front)
-    write_netcdf(ds, out, overwrite=args.overwrite, recover=True)
-    atomic_write(md, lambda tmp: Path(tmp).write_text(text + "\n" + markdown_mark(md.name)))
-    written = [out, md]
-    if args.plot and front is not None:
-        from suspension import plots
+          f"{len(problem.cases)} road case(s), {starts} start(s), a_w at {seat}, scatter: "
+          f"{problem.scatter_text(short=True)}", file=sys.stderr)
+    args.written = written = []
+    with output_lock(out):
+        remove_stale_temporaries(out.parent, [out.name, md.name, out.with_suffix(".png").name])
+        robust = optimise(problem, robust=True, starts=starts, progress=progress, log=log)
+        deterministic = optimise(problem, robust=False, starts=starts, progress=progress, log=log)
+        if log is not None:
+            log("rating the robust, deterministic and nominal designs out of sample (Monte "
+                "Carlo, 1000 fresh samples each)")
+        ratings = rate(problem, {"robust": robust.design, "deterministic": deterministic.design,
+                                 "nominal": {}}, progress=progress)
+        front = pareto(problem, limits, starts=1, progress=progress, log=log) if limits else None
+        text, ds = report(problem, robust, deterministic, ratings, front,
+                          nominal="the scenario's nominal parameters")
+        written.append(write_netcdf(ds, out, overwrite=args.overwrite, recover=True))
+        written.append(_write_report(md, text, args.overwrite))
+        if args.plot:
+            from suspension import plots
 
-        written.append(_write_figure(plots.design_front(front), out))
+            written.append(_write_figure(plots.design_front(front), out,
+                                         overwrite=args.overwrite))
     for name, r in (("robust", robust), ("deterministic", deterministic)):
         print(f"{name}: " + ", ".join(f"{k} = {v:.5g}" for k, v in r.design.items())
-              + f"; objective {r.objective:.4f} m/s^2, feasible {r.feasible}, "
-              f"active: {', '.join(r.active) or 'none'}")
-    _done(written, f"design done in {robust.elapsed_s + deterministic.elapsed_s:.1f} s")
+              + f"; objective {r.objective:.4f} m/s^2, "
+              + ("feasible, converged" if r.feasible and r.converged else
+                 f"feasible but NOT converged (IPOPT: {r.status}): the best point reached"
+                 if r.feasible else f"infeasible: the least-violating design (IPOPT: {r.status})")
+              + f"; active: {', '.join(r.active) or 'none'}")
+    _done(written, f"design done in {time.perf_counter() - t0:.1f} s")
     return 0
+
+
+def _write_report(md: Path, text: str, overwrite: bool) -> Path:
+    """The markdown report, checked again at the end of the run: a file that
+    appeared meanwhile and is not the package's is kept, the report saved elsewhere."""
+    from suspension.outputs import markdown_mark, write_or_recover
+
+    def writer(tmp: Path) -> None:
+        Path(tmp).write_text(text + "\n" + markdown_mark(md.name))
+
+    try:
+        check_output_file(md, overwrite=overwrite, what="report")
+    except suspension.errors.OutputError as exc:
+        return write_or_recover(md, writer, "report", first_error=exc)
+    return write_or_recover(md, writer, "report")
 
 
 def _cmd_derive(args: argparse.Namespace) -> int:
@@ -737,10 +796,13 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Choose the suspension stiffness and damping per axle (and "
                        "the anti-roll bars) that minimise the risk (mean + k std) of a_w over "
                        "the parts' scatter, with chance constraints on road holding and "
-                       "working space ([design], [dispersions]); IPOPT with CasADi's exact "
-                       "gradients; writes NetCDF, a markdown report beside it and, with "
-                       "--plot and [design] pareto, the trade-off figure.")
+                       "working space ([design], [dispersions], [nonparametric]; a_w at the "
+                       "occupant for the variant platform+seat); IPOPT with CasADi's exact "
+                       "gradients, a line per start on stderr; writes NetCDF, a markdown "
+                       "report beside it (its name with .md) and, with --plot and [design] "
+                       "pareto, the trade-off figure.")
     _common(p, "design.nc")
+    _progress_option(p)
     p.set_defaults(func=_cmd_design)
 
     p = sub.add_parser("derive", help="regenerate or check generated/ (source checkouts)",
@@ -759,6 +821,11 @@ def _interrupted(args: argparse.Namespace, argv: list[str], exc: KeyboardInterru
     if args.command == "paper":
         return (f"interrupted; the files finished so far stay in {args.out} (listed in its "
                 "manifest); run again to replace them")
+    if args.command == "design":
+        done = getattr(args, "written", None)
+        return ("interrupted; " + (f"{', '.join(map(str, done))} written before, the rest not"
+                                   if done else "nothing was written (the design writes its "
+                                   "files only when it has finished)"))
     if isinstance(exc, RunInterrupted):
         if exc.checkpoint is None:
             return f"interrupted after {exc.n_done} of {exc.n_total} samples; nothing was saved"

@@ -75,13 +75,14 @@ Every table and key is optional; anything not given takes the paper's value::
     [design]            # suspension design: robust design of springs and dampers
     variables = { K_front = [5e4, 4e5], R_front = [2e3, 4e4] }  # bounds, SI units
     cases = [["C", 20.0, 1.0]]   # [ISO 8608 class, speed m/s, weight], one or more
-    samples = 500       # common random samples ([dispersions]: the parts' scatter)
+    samples = 500       # common random samples ([dispersions], [nonparametric]: the scatter)
     seed = 1
     k = 1.645           # risk = mean + k std, for a_w and every constraint
     tire_load_limit = 0.3        # RMS dynamic / static tire load, every wheel
     travel_limit_m = 0.02        # RMS strut travel, every corner
-    starts = 2
+    starts = 2          # IPOPT runs per optimisation, 1 to 1000
     pareto = [0.22, 0.25, 0.3]   # optional: tire-load limits of an epsilon-constraint sweep
+                                 # (a_w is the occupant's with [model] variant = "platform+seat")
 
     [monte_carlo]
     analysis = "frf"    # "frf", "transient", "modal" or "ride" ([comfort] road)
@@ -233,6 +234,24 @@ class Scenario:
         except TypeError as exc:
             raise ConfigError(f"[design] cases: {exc}; each case is [class, speed_mps, "
                               "weight]") from None
+
+    def design_run(self):
+        """The ``[design]`` problem with its ``starts`` (default 2) and ``pareto``
+        tire-load limits (None without), every value checked before anything runs."""
+        from suspension.design import check_limits, check_starts
+
+        problem = self.design_problem()
+        try:
+            starts = check_starts(self.design.get("starts", 2))
+        except SuspensionError as exc:
+            raise ConfigError(f"[design] {exc}") from None
+        limits = None
+        if "pareto" in self.design:
+            try:
+                limits = check_limits(self.design["pareto"], "pareto")
+            except SuspensionError as exc:
+                raise ConfigError(f"[design] {exc}") from None
+        return problem, starts, limits
 
     @property
     def dof_names(self) -> tuple[str, ...]:

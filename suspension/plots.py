@@ -334,13 +334,21 @@ def linearity_sweep(panels: Sequence[dict], level: float = 0.01):
 
 def design_front(front: dict):
     """Comfort against road holding: the robust and deterministic designs of an
-    epsilon-constraint sweep, both read at the same risk (mean + k std)."""
+    epsilon-constraint sweep, both read at the same risk (mean + k std); each point
+    labelled with its tire-load limit, infeasible ones as open markers."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7, 5))
     for kind, style in (("robust", "o-"), ("deterministic", "s--")):
         ok = np.asarray(front[f"{kind}_feasible"], dtype=bool)
-        ax.plot(np.asarray(front[f"{kind}_tire"])[ok], np.asarray(front[f"{kind}_a_w"])[ok],
-                style, label=f"{kind} designs")
+        tire, a_w = np.asarray(front[f"{kind}_tire"]), np.asarray(front[f"{kind}_a_w"])
+        line, = ax.plot(tire[ok], a_w[ok], style, label=f"{kind} designs")
+        if np.any(~ok):  # shown, not dropped: the least-violating design at that limit
+            ax.plot(tire[~ok], a_w[~ok], style[0], mfc="none", color=line.get_color(),
+                    label=f"{kind}: infeasible at its limit (least violation)")
+        for lim, x, y in zip(front["limit"], tire, a_w):  # the limit of each point
+            ax.annotate(f"{lim:g}", (x, y), textcoords="offset points",
+                        xytext=(4, 4) if kind == "robust" else (4, -10), fontsize=7,
+                        color=line.get_color())
     ax.set_xlabel("road holding: worst RMS dynamic / static tire load (mean + k std)")
     ax.set_ylabel("comfort: a_w (mean + k std), m/s^2")
     ax.set_title("Comfort against road holding under the parts' scatter", fontsize=10)
