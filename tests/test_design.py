@@ -161,3 +161,190 @@ def test_scenario_design_table_is_checked():
                                   "cases": [["C", 20.0, 1.0], ["D", 10.0, 0.5]]}})
     prob = sc.design_problem()
     assert prob.names == ("K_front",) and len(prob.cases) == 2
+
+
+# -- random matrices, the seat variant, zero spread, IPOPT's failures (attack 118471e,
+#    the new user's trial) ----------------------------------------------------------------
+
+def _engine_risks(prob, design, robust=True):
+    """mean + k std (ddof 1) of a_w and of every constrained measure, from the Monte
+    Carlo engine on RideAnalysis with the problem's model about ``design``, on the
+    problem's own seed and number of samples: the design's samples, drawn by the
+    engine (parameters and germs)."""
+    from suspension.design import model_at
+
+    ride = RideAnalysis(prob.cases[0].road_class, prob.cases[0].speed_mps,
+                        freqs_hz=prob.freqs_hz)
+    r = s.monte_carlo(model_at(prob, design), ride, prob.n_samples, prob.seed,
+                      keep_responses=True, progress=False)
+    y = np.asarray(r.responses)[:, 0, :]
+    names = ["a_w"] + [n for n in prob.constraint_names()]
+    cols = y[:, [r.components.index(n) for n in names]]
+    return cols.mean(axis=0) + prob.k * cols.std(axis=0, ddof=1)
+
+
+@pytest.mark.parametrize("variant", ["platform", "platform+seat"])
+def test_de_nonparametric(variant):
+    """[nonparametric] acts in the design: at a fixed design the sample-average risks
+    (random M, R and K about each built platform, with parameter scatter) equal the
+    Monte Carlo engine's on NonparametricModel + RideAnalysis with the same seed (its
+    own parameters and germs), and differ from the parametric problem's."""
+    from suspension.nonparametric import NonparametricModel
+
+    mean = Parameters.paper() if variant == "platform" else Parameters.paper().with_seat()
+    disp = {v: 0.05 for v in ProbabilisticModel.paper(0.05).variables}
+    model = NonparametricModel(mean, disp, delta_M=0.1, delta_R=0.2, delta_K=0.3)
+    bounds = {"R_front": (2e3, 4e4), "K_rear": (5e4, 4e5)}
+    prob = DesignProblem(bounds, model=model, n_samples=120, seed=7)
+    design = {"R_front": 9e3, "K_rear": 1.5e5}
+    x = np.array([design[v] for v in prob.names])
+    obj, g = functions(prob, derivatives=False)(x)
+    expected = _engine_risks(prob, design)
+    np.testing.assert_allclose([obj, *g], expected, rtol=1e-9)
+    parametric = DesignProblem(bounds, model=ProbabilisticModel(mean, disp), n_samples=120,
+                               seed=7)
+    assert functions(parametric, derivatives=False)(x)[0] < obj / 1.05  # the matrices act
+
+
+def test_de_nonparametric_gradients_equal_central_differences():
+    """Through the symbolic Cholesky factors of the random matrices, on the seat variant."""
+    from suspension.nonparametric import NonparametricModel
+
+    model = NonparametricModel(Parameters.paper().with_seat(), {"K_dd": 0.05, "R_ti": 0.05},
+                               delta_K=0.3, delta_R=0.2)
+    prob = DesignProblem({"R_front": (2e3, 4e4), "K_rear": (5e4, 4e5)}, model=model,
+                         n_samples=12, seed=3)
+    F = functions(prob)
+    x = np.array([9e3, 1.5e5])
+    _, _, do, dg = F(x)
+    for i in range(2):
+        e = np.zeros(2)
+        e[i] = 1e-5 * x[i]
+        up, down = F(x + e), F(x - e)
+        assert do[i] == pytest.approx((up[0] - down[0]) / (2 * e[i]), rel=1e-6)
+        np.testing.assert_allclose(dg[:, i], (up[1] - down[1]) / (2 * e[i]), rtol=1e-6,
+                                   atol=1e-9 * np.abs(dg).max())
+
+
+def test_de_np_only(tmp_path):
+    """[nonparametric] and no [dispersions]: the scatter is SE+'s alone; the robust
+    design's objective is the engine's risk at that design on the same samples, above
+    the deterministic one's, and the report says where the scatter comes from."""
+    from suspension import cli, config
+
+    text = ("[design]\nvariables = { R_front = [2e3, 4e4] }\nsamples = 16\nstarts = 1\n"
+            "[nonparametric]\ndelta_K = 0.3\n")
+    (tmp_path / "s.toml").write_text(text)
+    assert cli.main(["design", "--config", str(tmp_path / "s.toml"), "--out",
+                     str(tmp_path / "d.nc"), "--no-progress"]) == 0
+    report = (tmp_path / "d.md").read_text()
+    assert "random matrices SE+ (delta_K = 0.3)" in report
+    import xarray as xr
+
+    with xr.open_dataset(tmp_path / "d.nc") as ds:
+        design = {"R_front": float(ds.robust_design.values[0])}
+        robust, deterministic = ds.attrs["robust_objective"], ds.attrs["deterministic_objective"]
+    prob = config.parse(config.read(tmp_path / "s.toml")).design_problem()
+    assert prob.has_scatter and not prob.model.variables
+    assert robust == pytest.approx(_engine_risks(prob, design)[0], rel=1e-9)
+    assert robust > deterministic
+
+
+def test_seat_variant_design_risks_are_ride_analysis_at_the_occupant(tmp_path):
+    """variant 'platform+seat': a_w is the occupant's (u_seat), as RideAnalysis on the
+    seat variant gives it through the engine; the CLI designs it."""
+    from suspension import cli
+
+    mean = Parameters.paper().with_seat()
+    prob = DesignProblem({"R_front": (2e3, 4e4), "R_rear": (2e3, 4e4)}, n_samples=40, seed=4,
+                         model=ProbabilisticModel.paper(0.05, mean=mean))
+    design = {"R_front": 1.2e4, "R_rear": 6e3}
+    x = np.array([design[v] for v in prob.names])
+    obj, g = functions(prob, derivatives=False)(x)
+    np.testing.assert_allclose([obj, *g], _engine_risks(prob, design), rtol=1e-9)
+    plate = DesignProblem(prob.bounds, n_samples=40, seed=4)  # the CG's a_w differs
+    assert abs(functions(plate, derivatives=False)(x)[0] / obj - 1) > 0.02
+    (tmp_path / "s.toml").write_text(
+        "[model]\nvariant = \"platform+seat\"\n[design]\nvariables = { R_front = [2e3, 4e4] }\n"
+        "samples = 4\nstarts = 1\n")
+    assert cli.main(["design", "--config", str(tmp_path / "s.toml"), "--out",
+                     str(tmp_path / "d.nc"), "--no-progress"]) == 0
+    assert "a_w at the occupant's seat" in (tmp_path / "d.md").read_text()
+
+
+def test_a_measure_without_spread_has_the_nominal_risk():
+    """Dispersion on a free length only: the dynamics do not scatter, so a_w has no
+    spread (std 0, its derivative 0: no NaN) and the robust optimum of an unconstrained
+    problem is the deterministic one."""
+    prob = DesignProblem({"R_front": (2e3, 4e4)}, n_samples=6, tire_load_limit=None,
+                         travel_limit_m=None,
+                         model=ProbabilisticModel(Parameters.paper(), {"Ln_dd": 0.1}))
+    F, N = functions(prob), functions(prob, robust=False)
+    o, _, do, _ = F(np.array([9e3]))
+    on, _, don, _ = N(np.array([9e3]))
+    assert o == pytest.approx(on, rel=1e-12) and do[0] == pytest.approx(don[0], rel=1e-9)
+    rob, det = optimise(prob, starts=1, progress=False), optimise(prob, robust=False,
+                                                                  starts=1, progress=False)
+    assert rob.converged and det.converged
+    assert rob.design["R_front"] == pytest.approx(det.design["R_front"], rel=1e-6)
+
+
+def test_an_ipopt_failure_is_never_reported_as_an_optimum(monkeypatch):
+    """IPOPT stopped early: the result says not converged, with the objective evaluated
+    at the point reached; measures that are nowhere finite: an error, not a design."""
+    from suspension import design
+
+    prob = DesignProblem({"R_front": (2e3, 4e4), "R_rear": (2e3, 4e4)}, n_samples=4)
+    monkeypatch.setattr(design, "MAX_ITER", 1)
+    r = optimise(prob, starts=1, progress=False)
+    assert r.status == "Maximum_Iterations_Exceeded" and not r.converged
+    x = np.array([r.design[v] for v in prob.names])
+    assert r.objective == functions(prob, derivatives=False)(x)[0]
+    monkeypatch.undo()
+    real = design._values
+
+    def nan(problem, ev, z, derivatives):
+        f, g, df, dg = real(problem, ev, z, derivatives)
+        return np.nan, g * np.nan, df, dg
+
+    monkeypatch.setattr(design, "_values", nan)
+    with pytest.raises(InputError, match="IPOPT found no design with finite ride measures"):
+        optimise(prob, starts=2, progress=False)
+
+
+def test_design_you_can_watch(tmp_path, capsys):
+    """A line per start of every optimisation (the Pareto sweep's too), none with
+    --no-progress; the total time covers them all; the nominal design is named as the
+    scenario's, not the paper's; the Pareto figure keeps its infeasible points."""
+    import re
+
+    from suspension import cli, plots
+
+    (tmp_path / "s.toml").write_text(
+        "[design]\nvariables = { R_front = [2e3, 4e4] }\nsamples = 4\nstarts = 2\n"
+        "pareto = [0.1, 0.3]\n[parameters]\nR_dd = 9000.0\nR_di = 9000.0\n")
+    args = ["design", "--config", str(tmp_path / "s.toml"), "--out", str(tmp_path / "d.nc")]
+    assert cli.main(args) == 0
+    out, err = capsys.readouterr()
+    starts = re.findall(r"start \d of \d: \d+ IPOPT iterations in ([0-9.]+) s", err)
+    assert len(starts) == 2 + 2 + 2 * 2  # robust, deterministic, two limits x two
+    total = float(re.search(r"design done in ([0-9.]+) s", out).group(1))
+    assert total >= sum(map(float, starts))
+    assert "rating" in err
+    report = (tmp_path / "d.md").read_text()
+    assert "paper" not in report
+    assert "| nominal (the scenario's nominal parameters) |" in report
+    assert "(infeasible: the least violation)" in report  # a limit of 0.1 cannot be met
+    assert cli.main([*args, "--no-progress"]) == 0
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1  # the opening line only
+    front = {"limit": np.array([0.1, 0.3]), "robust_a_w": np.array([0.4, 0.28]),
+             "robust_tire": np.array([0.2, 0.3]), "robust_feasible": np.array([False, True]),
+             "deterministic_a_w": np.array([0.39, 0.27]),
+             "deterministic_tire": np.array([0.21, 0.29]),
+             "deterministic_feasible": np.array([False, True])}
+    fig = plots.design_front(front)
+    shown = {(float(x), float(y)) for line in fig.axes[0].lines
+             for x, y in zip(line.get_xdata(), line.get_ydata())}
+    assert (0.2, 0.4) in shown and (0.21, 0.39) in shown  # the infeasible points, marked
+    assert any("infeasible" in t.get_text() for t in fig.axes[0].get_legend().get_texts())
+    plots._pyplot().close(fig)

@@ -310,3 +310,261 @@ def test_every_cached_kernel_of_the_package_is_guarded():
                                                         "_terms_platform", "_terms_seat"))]
     for k in kernels:
         assert hasattr(k._cache.load_overload, "__wrapped__"), k
+
+
+# -- design (attack 118471e) -----------------------------------------------------------
+#
+# Each test is named after its case of ../shared/findings/attack-118471e.md (the robust
+# design); the checks of the design against independent computations are in
+# tests/test_design.py.
+
+_DESIGN = "[design]\nvariables = { R_front = [2e3, 4e4] }\nsamples = 2\nstarts = 1\n"
+
+
+def _design_cli(tmp_path, capsys, text=_DESIGN, out="d.nc", extra=()):
+    """``suspension design`` on a scenario in ``tmp_path``: (exit status, stderr)."""
+    from suspension import cli
+
+    scenario = tmp_path / "s.toml"
+    scenario.write_text(text)
+    capsys.readouterr()
+    rc = cli.main(["design", "--config", str(scenario), "--out", str(tmp_path / out),
+                   "--no-progress", *extra])
+    return rc, capsys.readouterr().err
+
+
+def _only_inputs(tmp_path):
+    return sorted(p.name for p in tmp_path.iterdir()) == ["s.toml"]
+
+
+def test_de_api_noscatter():
+    """No scatter: the robust problem is the deterministic one (risk = nominal), bit for
+    bit, and its objective is RideAnalysis's a_w of the design (never IPOPT's NaN
+    gradient of sqrt(var) at var = 0 reported as a feasible objective of 0)."""
+    from suspension.design import DesignProblem, apply, optimise
+    from suspension.ride import RideAnalysis
+
+    prob = DesignProblem({"R_front": (2e3, 4e4)}, n_samples=2,
+                         model=s.ProbabilisticModel(s.Parameters.paper(), {}))
+    assert not prob.has_scatter
+    rob = optimise(prob, robust=True, starts=1, progress=False)
+    det = optimise(prob, robust=False, starts=1, progress=False)
+    assert rob.status == "Solve_Succeeded" and rob.converged and rob.feasible
+    assert rob.design == det.design and rob.objective == det.objective
+    ride = RideAnalysis("C", 20.0, freqs_hz=prob.freqs_hz).measures(apply(prob, rob.design))
+    assert rob.objective == pytest.approx(float(ride["a_w"][0]), rel=1e-9)
+    assert rob.constraints["tire_load_dd@C20"] == pytest.approx(
+        float(ride["tire_load_dd"][0]), rel=1e-9)
+
+
+def test_de_nodisp(tmp_path, capsys):
+    rc, err = _design_cli(tmp_path, capsys, _DESIGN + "[dispersions]\npaper = 0.0\n")
+    assert rc == 2 and len(err.strip().splitlines()) == 1
+    assert "[dispersions] makes every variable deterministic" in err and "no scatter" in err
+    assert _only_inputs(tmp_path)
+
+
+def test_de_out_md(tmp_path, capsys):
+    rc, err = _design_cli(tmp_path, capsys, out="d.md")
+    assert rc == 2 and len(err.strip().splitlines()) == 1
+    assert "--out" in err and "give --out a NetCDF name" in err
+    assert _only_inputs(tmp_path)  # refused before anything was computed or written
+
+
+def test_de_weights_overflow():
+    """Weights are relative: 1e308 and 1e308 (whose sum overflows) give the objective of
+    1 and 1, bit for bit, and a finite one."""
+    from suspension.design import DesignProblem, RoadCase, functions
+
+    x = np.array([9e3])
+    values = []
+    for w in (1e308, 1.0):
+        prob = DesignProblem({"R_front": (2e3, 4e4)}, n_samples=2,
+                             cases=(RoadCase("C", 20.0, w), RoadCase("D", 20.0, w)))
+        values.append(functions(prob, robust=False, derivatives=False)(x))
+    assert values[0][0] == values[1][0] and np.array_equal(values[0][1], values[1][1])
+    assert np.isfinite(values[0][0]) and values[0][0] > 0
+
+
+@pytest.mark.parametrize("extra, message", [
+    ('pareto = ["x"]\n', r"\[design\] pareto\[0\] is 'x'; it must be a tire-load limit"),
+    ("pareto = [true]\n", r"\[design\] pareto\[0\] is True; it must be a tire-load limit"),
+    ("pareto = []\n", r"\[design\] pareto is \[\]; it must be a sequence of 1 to 100"),
+], ids=["de-pareto-bad", "de-pareto-bool", "de-pareto-empty"])
+def test_de_pareto_bad(tmp_path, capsys, extra, message):
+    import re
+
+    rc, err = _design_cli(tmp_path, capsys, _DESIGN + extra)
+    assert rc == 2 and len(err.strip().splitlines()) == 1 and re.search(message, err), err
+    assert _only_inputs(tmp_path)  # refused up front, not after the optimisation
+
+
+def test_de_pareto_bool(tmp_path, capsys):
+    rc, err = _design_cli(tmp_path, capsys, _DESIGN + "pareto = [true, 0.3]\n")
+    assert rc == 2 and "pareto[0] is True" in err and _only_inputs(tmp_path)
+
+
+def test_de_bounds_bool(tmp_path, capsys):
+    text = _DESIGN.replace("[2e3, 4e4]", "[true, 4e4]")
+    rc, err = _design_cli(tmp_path, capsys, text)
+    assert rc == 2 and "the lower bound of R_front is True" in err and _only_inputs(tmp_path)
+    from suspension.design import DesignProblem
+
+    for bad in ((2e3, True), ("2e3", 4e4), (np.bool_(True), 4e4)):
+        with pytest.raises(InputError, match="bound of R_front is .*not a boolean or a string"):
+            DesignProblem({"R_front": bad}, n_samples=2)
+
+
+@pytest.mark.parametrize("call, message", [
+    (lambda d, p: d.apply(p, {"K_middle": 1.0}), "unknown design variable 'K_middle'"),
+    (lambda d, p: d.apply(p, {"R_front": "soft"}), r"design\['R_front'\] is 'soft'"),
+    (lambda d, p: d.apply(p, {"R_front": True}), r"design\['R_front'\] is True"),
+], ids=["de-api-apply", "apply-str", "apply-bool"])
+def test_de_api_apply(call, message):
+    from suspension import design
+
+    prob = design.DesignProblem({"R_front": (2e3, 4e4)}, n_samples=2)
+    with pytest.raises(InputError, match=message):
+        call(design, prob)
+
+
+@pytest.mark.parametrize("limits, message", [
+    (["a"], r"tire_load_limits\[0\] is 'a'"), ([False], r"tire_load_limits\[0\] is False"),
+    ("0.3", "tire_load_limits is '0.3'; it must be a sequence"),
+    ([0.3, -1.0], r"tire_load_limits\[1\] is -1.0"), ([], "tire_load_limits is"),
+])
+def test_de_api_pareto_str(limits, message):
+    from suspension.design import DesignProblem, pareto
+
+    with pytest.raises(InputError, match=message):
+        pareto(DesignProblem({"R_front": (2e3, 4e4)}, n_samples=2), limits, starts=1)
+
+
+def test_de_api_rate_key():
+    from suspension.design import DesignProblem, rate
+
+    prob = DesignProblem({"R_front": (2e3, 4e4)}, n_samples=2)
+    with pytest.raises(InputError, match=r"designs\['x'\] has unknown design variable "
+                                         "'R_frontt'; design variables are K_front"):
+        rate(prob, {"x": {"R_frontt": 5e3}}, n_samples=10)
+
+
+@pytest.mark.parametrize("q", [150, -1, float("nan"), True, "95"])
+def test_de_api_rate_q(q):
+    from suspension.design import DesignProblem, rate
+
+    prob = DesignProblem({"R_front": (2e3, 4e4)}, n_samples=2)
+    with pytest.raises(InputError, match="q is .*percentile in"):
+        rate(prob, {"x": {"R_front": 5e3}}, n_samples=10, q=q)
+
+
+def test_de_api_rate_str():
+    from suspension.design import DesignProblem, rate
+
+    prob = DesignProblem({"R_front": (2e3, 4e4)}, n_samples=2)
+    with pytest.raises(InputError, match=r"designs\['x'\]\['R_front'\] is 'soft'; it must be "
+                                         r"a value in N s/m"):
+        rate(prob, {"x": {"R_front": "soft"}}, n_samples=10)
+
+
+def test_de_huge_samples(tmp_path, capsys):
+    """Refused by an estimate before anything is drawn (the memory limit the estimate
+    is compared with is the machine's available memory)."""
+    from suspension.design import DesignProblem, check_memory, optimise
+    from suspension.errors import ResourceError
+
+    rc, err = _design_cli(tmp_path, capsys, _DESIGN.replace("samples = 2", "samples = 1000000000"))
+    assert rc == 2 and len(err.strip().splitlines()) == 1, err
+    assert "this design needs about" in err and "lower [design] samples" in err
+    assert _only_inputs(tmp_path)
+    prob = DesignProblem({"R_front": (2e3, 4e4)}, n_samples=10**9)
+    with pytest.raises(ResourceError, match=r"1000000000 common samples"):
+        optimise(prob, starts=1, progress=False)
+    small = check_memory(DesignProblem({"R_front": (2e3, 4e4)}, n_samples=1000))
+    assert small < check_memory(prob, memory_limit_bytes=2**62)
+
+
+def test_de_huge_starts(tmp_path, capsys):
+    from suspension.design import DesignProblem, optimise
+
+    rc, err = _design_cli(tmp_path, capsys, _DESIGN.replace("starts = 1", "starts = 1000000000"))
+    assert rc == 2 and "[design] starts is 1000000000; it must be an integer in [1, 1000]" in err
+    assert _only_inputs(tmp_path)
+    for bad in (10**9, 0, 1.5, True):
+        with pytest.raises(InputError, match="starts is"):
+            optimise(DesignProblem({"R_front": (2e3, 4e4)}, n_samples=2), starts=bad)
+
+
+def _foreign_file_during(monkeypatch, path, content, stage="rate"):
+    """Have a user's file appear at ``path`` while the design computes (after the
+    up-front checks), at the start of ``stage``."""
+    from suspension import design
+
+    real = getattr(design, stage)
+
+    def meanwhile(*args, **kwargs):
+        path.write_bytes(content)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(design, stage, meanwhile)
+
+
+def test_de_md_toctou(tmp_path, capsys, monkeypatch):
+    _foreign_file_during(monkeypatch, tmp_path / "d.md", b"my notes\n")
+    rc, err = _design_cli(tmp_path, capsys)
+    assert (tmp_path / "d.md").read_bytes() == b"my notes\n"  # the user's file kept
+    assert rc == 2 and "report" in err and "d.md holds a file that suspension did not write" in err
+    recovered = err.split("saved to ")[-1].strip()
+    assert "# Robust suspension design" in open(recovered).read()
+    os.unlink(recovered)
+
+
+def test_de_png_toctou(tmp_path, capsys, monkeypatch):
+    _foreign_file_during(monkeypatch, tmp_path / "d.png", b"holiday", stage="pareto")
+    rc, err = _design_cli(tmp_path, capsys, _DESIGN + "pareto = [0.3]\n", extra=["--plot"])
+    assert (tmp_path / "d.png").read_bytes() == b"holiday"
+    assert rc == 2 and "figure" in err and "did not write" in err
+    recovered = err.split("saved to ")[-1].strip()
+    assert open(recovered, "rb").read(8) == b"\x89PNG\r\n\x1a\n"
+    os.unlink(recovered)
+
+
+def test_de_two_writers(tmp_path, capsys):
+    """A second run on the same --out is refused while the first holds its lock (the
+    Monte Carlo engine's output lock)."""
+    from suspension.outputs import output_lock
+
+    with output_lock(tmp_path / "d.nc"):  # the first run, as the engine would hold it
+        rc, err = _design_cli(tmp_path, capsys)
+    assert rc == 2 and "another run is writing output" in err and str(os.getpid()) in err
+    assert not (tmp_path / "d.nc").exists() and not (tmp_path / "d.md").exists()
+
+
+@pytest.mark.parametrize("signame", ["SIGINT", "SIGTERM"], ids=["de-sigint", "de-sigterm"])
+def test_de_sigint(tmp_path, signame):
+    """Ctrl-C or SIGTERM during IPOPT's second start (CasADi would swallow it): exit 130
+    with one line, no further start nor the rating, nothing written."""
+    import signal
+    import subprocess
+
+    (tmp_path / "s.toml").write_text(
+        "[design]\nvariables = { R_front = [2e3, 4e4], R_rear = [2e3, 4e4] }\n"
+        "samples = 64\nstarts = 3\n")
+    proc = subprocess.Popen([sys.executable, "-m", "suspension", "design", "--config", "s.toml",
+                             "--out", "d.nc"], cwd=tmp_path, stderr=subprocess.PIPE,
+                            stdout=subprocess.PIPE, text=True)
+    try:
+        lines = []
+        while not any("start 1 of 3:" in ln for ln in lines):  # the second start runs now
+            line = proc.stderr.readline()
+            assert line, f"the design ended early: {lines}"
+            lines.append(line)
+        proc.send_signal(getattr(signal, signame))
+        rest = proc.stderr.read().strip().splitlines()
+        rc = proc.wait(timeout=120)
+    finally:
+        proc.kill()
+    assert rc == 130, (rc, rest)
+    assert rest == ["suspension design: interrupted; nothing was written (the design writes "
+                    "its files only when it has finished)"], rest
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.toml"]
