@@ -828,9 +828,10 @@ def _optimise(problem: DesignProblem, ev: _Evaluator, robust: bool, starts: int,
             def report(it, f, gmax, bar=bar, i=i, last=last):
                 now = f"risk {f:.5g} m/s^2, worst constraint {gmax:.3g} of its limit"
                 with contextlib.redirect_stderr(stream):  # out of CasADi's capture
-                    if bar is not None:
-                        bar.set_postfix_str(now, refresh=False)
-                        bar.update(1)
+                    if bar is not None:  # the first call is IPOPT's iteration 0
+                        bar.set_postfix_str(now, refresh=it == 1)
+                        if it > 1:
+                            bar.update(1)
                     elif log is not None and time.perf_counter() - last[0] > LOG_EVERY_S:
                         last[0] = time.perf_counter()  # no bar: a line now and then
                         log(f"{label}, start {i + 1} of {starts}: iteration {it - 1}, {now}")
@@ -846,7 +847,8 @@ def _optimise(problem: DesignProblem, ev: _Evaluator, robust: bool, starts: int,
             t_start = time.perf_counter()
             # CasADi writes its warnings (a failed evaluation, an interruption) through
             # sys.stderr: kept off the user's screen, the status says what happened
-            with contextlib.redirect_stderr(io.StringIO()):
+            captured = io.StringIO()
+            with contextlib.redirect_stderr(captured):
                 try:
                     sol = solver(x0=z0, lbx=0.0, ubx=1.0, lbg=-np.inf, ubg=1.0 if ng else [])
                 finally:
@@ -870,7 +872,9 @@ def _optimise(problem: DesignProblem, ev: _Evaluator, robust: bool, starts: int,
                 log(f"{label}, start {i + 1} of {starts}: {n_iter} IPOPT iterations in "
                     f"{time.perf_counter() - t_start:.1f} s, {status}"
                     + (f", risk of a_w {f:.5g} m/s^2, {'feasible' if violation <= 1e-6 else 'infeasible'}"
-                       if finite else ", measures not finite there"))
+                       if finite else ", measures not finite there")
+                    + ("" if converged or not captured.getvalue().strip() else
+                       f" (CasADi: {captured.getvalue().strip().splitlines()[0][:200]})"))
             if not finite:
                 continue
             infeasible = violation > 1e-6
