@@ -52,3 +52,8 @@ class ResourceError(SuspensionError, MemoryError):
 class SchedulerError(SuspensionError, RuntimeError):
     """The Dask scheduler could not be reached, is not a Dask scheduler, or was lost
     during a run."""
+
+
+class CompilerError(SuspensionError, RuntimeError):
+    """Building compiled code (an FMU's binary) failed: no C compiler was found, or it
+    refused the code; the message names what was looked for or the compiler's words."""
