@@ -26,6 +26,7 @@ from suspension._generated import (
 )
 from suspension.errors import (
     BackendError,
+    CompilerError,
     ConfigError,
     DispersionError,
     InputError,
@@ -43,6 +44,7 @@ from suspension.montecarlo import MonteCarloResult, monte_carlo
 from suspension.stochastic import DELTA_MAX, PAPER_VARIABLES, ProbabilisticModel
 from suspension.transient import TransientResult, transient
 from suspension.ride import RideAnalysis
+from suspension.fmi import FmuExport, export_fmu
 
 try:
     __version__ = version("suspension")
@@ -52,6 +54,8 @@ except PackageNotFoundError:  # pragma: no cover - running from a bare source tr
 __all__ = [
     "Analysis",
     "RideAnalysis",
+    "FmuExport",
+    "export_fmu",
     "DELTA_MAX",
     "PAPER_VARIABLES",
     "FrequencyAnalysis",
@@ -79,6 +83,7 @@ __all__ = [
     "ROAD_RATE_NAMES",
     "UNITS",
     "BackendError",
+    "CompilerError",
     "ConfigError",
     "DispersionError",
     "InputError",

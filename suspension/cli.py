@@ -486,6 +486,41 @@ def _cmd_design(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_export(args: argparse.Namespace) -> int:
+    """``suspension export --fmu FILE``: the platform as an FMI 2.0 FMU (suspension.fmi)."""
+    from suspension.fmi import export_fmu
+
+    data: dict[str, Any] = cfg.read(args.config) if args.config else {}
+    # what the export honours: the model, its parameters and elements, the seat point
+    honoured = {"model": None, "parameters": None, "nonlinear": None, "comfort": {"seat_xy_m"}}
+    for table, content in data.items():
+        keys = honoured.get(table, ()) if table in honoured else ()
+        if table not in honoured or (keys is not None and isinstance(content, dict)
+                                     and set(content) - keys):
+            what = (f"[{table}]" if table not in honoured
+                    else f"[{table}] {sorted(set(content) - keys)[0]}")
+            raise ConfigError(f"{what} is not used by suspension export, which takes [model], "
+                              "[parameters], [nonlinear] and [comfort] seat_xy_m; remove it")
+    model = data.setdefault("model", {}) if isinstance(data.get("model", {}), dict) else {}
+    if args.variant is not None:
+        model["variant"] = args.variant
+    if args.dynamics is not None:
+        model["dynamics"] = args.dynamics
+    for name, value in args.param or []:
+        data.setdefault("parameters", {})[name] = value
+    sc = cfg.parse(data)
+    params = sc.params()
+    elements = sc.transient_model().get("elements")
+    seat_xy = (0.0, 0.0) if params.has_seat else sc.seat_xy_m
+    r = export_fmu(args.fmu, params, dynamics=sc.dynamics, elements=elements,
+                   seat_xy_m=seat_xy, seat_h_m=args.seat_h, overwrite=args.overwrite)
+    print(f"FMI 2.0 FMU (Model Exchange and Co-Simulation) of the {sc.dynamics} "
+          f"{params.variant}: {r.n_states} states, {len(r.inputs)} inputs, "
+          f"{r.n_event_indicators} event indicators; compiled by {r.compiler} for "
+          f"{r.platform} in {r.compile_s:.1f} s; wrote {r.path}")
+    return 0
+
+
 def _cmd_derive(args: argparse.Namespace) -> int:
     root = Path(suspension.__file__).resolve().parent.parent
     if not (root / "derive" / "__main__.py").is_file():
@@ -742,6 +777,30 @@ def build_parser() -> argparse.ArgumentParser:
                        "--plot and [design] pareto, the trade-off figure.")
     _common(p, "design.nc")
     p.set_defaults(func=_cmd_design)
+
+    p = sub.add_parser("export", help="the platform as an FMI 2.0 FMU (Model Exchange and "
+                       "Co-Simulation)",
+                       description="Write the linear (or, with --dynamics nonlinear, the "
+                       "nonlinear) platform as an FMI 2.0 Functional Mock-up Unit for Model "
+                       "Exchange and Co-Simulation: inputs the loads (N, N m) and the road "
+                       "elevation (m) and rate (m/s) under each tire, outputs the DOFs (m, rad), "
+                       "the seat accelerations (m/s^2), the tire loads (N) and strut travels "
+                       "(m), every parameter an FMU parameter; compiled here with $CC, cc, gcc "
+                       "or clang (see suspension.fmi).")
+    _scenario_options(p)
+    p.add_argument("--fmu", required=True, metavar="FILE",
+                   help="the .fmu file to write; a file that suspension did not write is not "
+                        "replaced without --overwrite")
+    p.add_argument("--dynamics", choices=("linear", "nonlinear"), default=None,
+                   help="the model (default: the scenario's [model] dynamics, else 'linear'); "
+                        "nonlinear: finite rotations and the scenario's [nonlinear] elements")
+    p.add_argument("--seat-h", type=float, default=0.0, metavar="METERS",
+                   help="height of the seat point above the plate's CG, m, for the lateral and "
+                        "longitudinal seat accelerations (default %(default)s); the point is "
+                        "the scenario's [comfort] seat_xy_m, or the seat of platform+seat")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace a file at --fmu that suspension did not write")
+    p.set_defaults(func=_cmd_export)
 
     p = sub.add_parser("derive", help="regenerate or check generated/ (source checkouts)",
                        description="Regenerate generated/ (NumPy and CasADi code) from the "
