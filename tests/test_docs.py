@@ -90,7 +90,7 @@ def test_api_pages(site):
 def test_included_pages(site):
     cli = (site / "cli.html").read_text(encoding="utf-8")
     for command in ("paper", "modes", "transient", "frf", "mc", "sensitivity", "comfort",
-                    "design", "derive"):
+                    "design", "export", "derive"):
         assert f'id="suspension-{command}"' in cli, command
     assert "Newton-Euler" in (site / "derivation.html").read_text(encoding="utf-8")
     assert "Unreleased" in (site / "changelog.html").read_text(encoding="utf-8")
