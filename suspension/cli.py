@@ -788,9 +788,9 @@ def build_parser() -> argparse.ArgumentParser:
                        "(m), every parameter an FMU parameter; compiled here with $CC, cc, gcc "
                        "or clang (see suspension.fmi).")
     _scenario_options(p)
-    p.add_argument("--fmu", required=True, metavar="FILE",
-                   help="the .fmu file to write; a file that suspension did not write is not "
-                        "replaced without --overwrite")
+    p.add_argument("--fmu", default="platform.fmu", metavar="FILE",
+                   help="the .fmu file to write (default %(default)s); a file that suspension "
+                        "did not write is not replaced without --overwrite")
     p.add_argument("--dynamics", choices=("linear", "nonlinear"), default=None,
                    help="the model (default: the scenario's [model] dynamics, else 'linear'); "
                         "nonlinear: finite rotations and the scenario's [nonlinear] elements")

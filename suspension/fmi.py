@@ -23,13 +23,16 @@ so that Simulink, Dymola, OpenModelica, CarMaker or FMPy can run the package's m
   the exact Jacobian), and given as the calculated parameters ``static_u_dd`` ...
 
 The nonlinear force elements keep their exact laws, kinks and all (as the package's
-NumPy integrator): each kink is a **state event**. The FMU has 20 event indicators: per
-tire its compression and its force (lift-off), per strut its rate (asymmetric damper) and
-its distance to the bump and to the rebound stop. Between events the laws are frozen in the
-mode the last event chose (the right-hand side stays smooth for the importer's step
-control); the importer locates each sign change and the FMU switches the mode there. An
-element that is off has a constant indicator, so a model with all elements linear has no
-events at all.
+NumPy integrator): each kink is a **state event**. The FMU has 20 event indicators, all in
+m or m/s: per tire its compression and its force over its stiffness (lift-off), per strut
+its rate (asymmetric damper) and its distance to the bump and to the rebound stop. Between
+events the laws are frozen in the mode the last event chose, so that the importer's step
+control sees a smooth right-hand side; the importer locates each sign change and the FMU
+switches the mode there. The indicators carry a hysteresis of 1e-10 (m, m/s) about their
+switching points, so that after an event each starts clearly on its new side (at a located
+root an indicator may be exactly 0, which CVODE's root finder treats as inactive, missing
+the next crossing). An element that is off has a constant indicator, so a nonlinear model
+with all elements linear has no events.
 
 **Co-Simulation** integrates inside the FMU with the Dormand-Prince 5(4) pair (the
 package's nonlinear integrator, with its error norm about the static state: relative
@@ -38,7 +41,9 @@ m/s, rad/s), adaptive, never stepping over a communication point, locating every
 event on the pair's continuous extension and restarting there. It interpolates inputs
 (``canInterpolateInputs``): with ``fmi2SetRealInputDerivatives`` an input is linear over a
 communication step (as the package's transients hold their inputs on the time grid),
-otherwise it is held.
+otherwise it is held. (An importer that sets a continuous input only at communication
+points, as FMPy's ``simulate_fmu`` does with its ``input`` signal in Model Exchange, holds
+it between them whatever the FMU: a road then reaches the model as a staircase.)
 
 The C code is CasADi's ``CodeGenerator`` output for the model's functions, around the
 FMI 2.0 wrapper ``fmi_c/fmu.c`` shipped with the package, compiled with the machine's C
@@ -74,6 +79,7 @@ from suspension.errors import CompilerError, InputError, OutputError
 from suspension.model import generated_module
 from suspension.nonlinear import CORNERS, NonlinearElements
 from suspension.outputs import atomic_write, check_output_file
+from suspension.provenance import package_version
 from suspension.parameters import _LOWER, UNIT_OF, UNITS, Parameters, real_array, show
 
 #: Where the FMI 2.0 wrapper and the standard's headers are, inside the package.
@@ -639,8 +645,6 @@ def _number(v: float) -> str:
 
 def _model_description(lay: _Layout, ident: str, guid: str, p_values, w_values,
                        description: str) -> str:
-    from suspension import __version__
-
     variables = _variables(lay, p_values, w_values)
     index = {v["name"]: k + 1 for k, v in enumerate(variables)}
     units = sorted({v["unit"] for v in variables if "unit" in v})
@@ -648,7 +652,7 @@ def _model_description(lay: _Layout, ident: str, guid: str, p_values, w_values,
              '<fmiModelDescription fmiVersion="2.0"'
              f' modelName={quoteattr(ident)} guid={quoteattr(guid)}'
              f' description={quoteattr(description)}'
-             f' generationTool={quoteattr("suspension " + __version__)}'
+             f' generationTool={quoteattr("suspension " + package_version())}'
              ' variableNamingConvention="flat"'
              f' numberOfEventIndicators="{lay.n_z}">']
     common = ('canGetAndSetFMUstate="true" canSerializeFMUstate="true" '
@@ -803,9 +807,9 @@ def export_fmu(path: str | os.PathLike, params: Parameters | None = None,
     --------
     >>> import tempfile, pathlib
     >>> out = pathlib.Path(tempfile.mkdtemp()) / "platform.fmu"
-    >>> fmu = export_fmu(out)                                  # doctest: +SKIP
-    >>> fmu.n_states, fmu.inputs[:2], fmu.outputs[-1]          # doctest: +SKIP
-    (14, ('F_dd', 'F_di'), 'travel_ti')
+    >>> fmu = export_fmu(out)
+    >>> fmu.n_states, fmu.inputs[:2], fmu.outputs[-1], fmu.n_event_indicators
+    (14, ('F_dd', 'F_di'), 'travel_ti', 0)
     """
     params = Parameters.paper() if params is None else params
     elements, seat_xy, seat_h = _check_args(params, dynamics, elements, seat_xy_m, seat_h_m,
@@ -823,7 +827,9 @@ def export_fmu(path: str | os.PathLike, params: Parameters | None = None,
     w_values = _setting_values(lay, params, elements, seat_xy, seat_h)
     description = (f"suspension {'nonlinear' if dynamics == 'nonlinear' else 'linear'} "
                    f"{len(lay.dofs)}-DOF {params.variant} (FMI 2.0 ME and CS)")
-    digest = hashlib.sha256(repr((lay, p_values, w_values, ident)).encode()).hexdigest()
+    template = resources.files("suspension").joinpath(_C_DIR, "fmu.c").read_bytes()
+    digest = hashlib.sha256(repr((lay, p_values, w_values, ident, package_version())).encode()
+                            + template).hexdigest()
     guid = "{" + str(uuid.UUID(digest[:32])) + "}"
     with tempfile.TemporaryDirectory(prefix="suspension-fmu-") as tmp:
         root = Path(tmp) / "fmu"

@@ -285,6 +285,7 @@ def test_seated_platform(tmp_path):
     fmu = export_fmu(tmp_path / "seat.fmu", p, "nonlinear", seat_h_m=0.5)
     assert validate_fmu(str(fmu.path)) == []
     assert "F_seat" in fmu.inputs and "u_seat" in fmu.outputs and fmu.n_states == 16
+    assert validate_fmu(str(export_fmu(tmp_path / "seat_linear.fmu", p).path)) == []
     t = np.arange(0.0, 0.3 + DT / 2, DT)
     z0, dz0 = wheel_inputs(iso8608_profile("D", seed=5), t, 15.0, p)
     r = suspension.transient(p, t, U0="static", z0=z0, dz0=dz0, derivatives=True,
