@@ -396,7 +396,8 @@ def _functions(lay: _Layout) -> list:
         """Element forces (mode laws, or the linear laws for the static state), the
         indicators and the kinematics."""
         mass, bias, G, D, V = terms(qv, dqv, p, I_zz, uv)
-        lift, bump_on, reb_on = W["tire_lift_off"] > 0.5, W["bump_stop"] > 0.5, W["rebound_stop"] > 0.5
+        lift = W["tire_lift_off"] > 0.5
+        bump_on, reb_on = W["bump_stop"] > 0.5, W["rebound_stop"] > 0.5
         asym = W["compression_damping"] != W["rebound_damping"]
         f, z = [], [None] * len(EVENT_INDICATORS)
         for k, c in enumerate(CORNERS):

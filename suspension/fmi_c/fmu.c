@@ -171,7 +171,11 @@ static int lu_solve(int n, double* A, double* b) {
             if (fabs(A[i + k * n]) > big) { big = fabs(A[i + k * n]); piv = i; }
         if (!(big > 0) || !isfinite(big)) return -1;
         if (piv != k) {
-            for (j = 0; j < n; j++) { t = A[k + j * n]; A[k + j * n] = A[piv + j * n]; A[piv + j * n] = t; }
+            for (j = 0; j < n; j++) {
+                t = A[k + j * n];
+                A[k + j * n] = A[piv + j * n];
+                A[piv + j * n] = t;
+            }
             t = b[k]; b[k] = b[piv]; b[piv] = t;
         }
         for (i = k + 1; i < n; i++) {
@@ -370,6 +374,7 @@ static fmi2Status cs_integrate(Instance* c, double t_end) {
     double eps = 1e-13 * (fabs(t_end) > 1.0 ? fabs(t_end) : 1.0);
     int truncated = 0, flips = 0, i;
     long steps = 0;
+    (void)flips; (void)i;
     rhs(d, t, d->x, k[0]);
     if (!(h > 0)) h = (t_end - t) < 1e-3 ? (t_end - t) : 1e-3;
     while (t < t_end - eps) {
@@ -642,7 +647,7 @@ fmi2Status fmi2GetBoolean(fmi2Component comp, const fmi2ValueReference vr[], siz
     size_t i;
     if (!allowed(c, "fmi2GetBoolean", M_INSTANTIATED | AFTER_INIT)) return fmi2Error;
     for (i = 0; i < n; i++) {
-        if (vr[i] >= NB || NB == 0)
+        if (NB == 0 || (int)vr[i] >= NB)
             return fail(c, "fmi2GetBoolean: unknown value reference %u", vr[i]);
         value[i] = c->d.w[B_INDEX[vr[i]]] > 0.5 ? fmi2True : fmi2False;
     }
@@ -656,7 +661,7 @@ fmi2Status fmi2SetBoolean(fmi2Component comp, const fmi2ValueReference vr[], siz
     if (!allowed(c, "fmi2SetBoolean", M_INSTANTIATED | M_INIT | M_EVENT | M_CONT | M_STEP))
         return fmi2Error;
     for (i = 0; i < n; i++) {
-        if (vr[i] >= NB || NB == 0)
+        if (NB == 0 || (int)vr[i] >= NB)
             return fail(c, "fmi2SetBoolean: unknown value reference %u", vr[i]);
         if (!(c->d.mode & (M_INSTANTIATED | M_INIT)))
             return fail(c, "fmi2SetBoolean: parameter %s is fixed once the initialisation "
