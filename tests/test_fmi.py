@@ -393,3 +393,44 @@ def test_command_line(tmp_path, capsys):
     foreign.write_text("x")
     assert main(["export", "--fmu", str(foreign)]) == 2
     assert "did not write" in capsys.readouterr().err and foreign.read_text() == "x"
+
+
+def test_fmu_state_round_trip_and_fixed_parameters(fmus, drive):
+    """getFMUstate / setFMUstate and their serialised form rewind a Co-Simulation run to
+    the same numbers; a parameter is refused once the initialisation is over."""
+    p, t, z0, dz0 = drive
+    fmu = fmus["nonlinear"]
+    md = fmpy.read_model_description(str(fmu.path))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    road = _Road(t, z0, dz0, _vrs(fmu))
+    slave = FMU2Slave(guid=md.guid, unzipDirectory=fmpy.extract(str(fmu.path)),
+                      modelIdentifier=fmu.model_identifier, instanceName="state")
+    slave.instantiate()
+    slave.setupExperiment(tolerance=1e-10, startTime=0.0)
+    slave.setReal(road.vrs, road(0.0))
+    slave.enterInitializationMode()
+    slave.exitInitializationMode()
+
+    def run(k0, k1):
+        for k in range(k0, k1):
+            v0, v1 = np.array(road(t[k])), np.array(road(t[k + 1]))
+            slave.setReal(road.vrs, list(v0))
+            slave.setRealInputDerivatives(road.vrs, [1] * 8, list((v1 - v0) / DT))
+            slave.doStep(t[k], DT)
+        return slave.getReal([vr[q] for q in p.dof_names] + [vr["F_tire_dd"]])
+
+    run(0, 100)
+    state = slave.getFMUstate()
+    blob = slave.serializeFMUstate(state)
+    first = run(100, 200)
+    slave.setFMUstate(state)
+    assert run(100, 200) == first
+    restored = slave.deSerializeFMUstate(blob)
+    slave.setFMUstate(restored)
+    assert run(100, 200) == first
+    slave.freeFMUstate(state)
+    slave.freeFMUstate(restored)
+    with pytest.raises(Exception):
+        slave.setReal([vr["K_dd"]], [1.0e5])
+    slave.terminate()
+    slave.freeInstance()
