@@ -297,19 +297,59 @@ def test_seated_platform(tmp_path):
     assert np.abs(out["a_seat_z"] - r.ddU[:, 7]).max() <= AGREEMENT * np.abs(r.ddU[:, 7]).max()
 
 
+#: The FMUs' log messages. FMPy formats them through one native proxy whose target is
+#: global and whose callbacks it does not keep alive (a ``simulate_fmu(logger=...)``
+#: leaves it pointing at a freed function): these callbacks stay referenced here for the
+#: whole session.
+MESSAGES: list[str] = []
+_CALLBACKS: list = []
+
+
+def _callbacks():
+    from ctypes import byref
+
+    from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                           fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+    from fmpy.fmi1 import calloc, free
+    from fmpy.logging import addLoggerProxy
+
+    if not _CALLBACKS:
+        def logger(component, instance, status, category, message):
+            MESSAGES.append(message.decode())
+
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(logger)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        _CALLBACKS.extend([cb, cb.logger, cb.allocateMemory, cb.freeMemory, logger])
+        addLoggerProxy(byref(cb))
+    return _CALLBACKS[0]
+
+
+def _slave(fmu, name="slave"):
+    md = fmpy.read_model_description(str(fmu.path))
+    slave = FMU2Slave(guid=md.guid, unzipDirectory=fmpy.extract(str(fmu.path)),
+                      modelIdentifier=fmu.model_identifier, instanceName=name)
+    slave.instantiate(callbacks=_callbacks(), loggingOn=True)
+    return slave, {v.name: v.valueReference for v in md.modelVariables}
+
+
 def test_bad_parameters_are_refused_by_the_fmu(fmus):
-    messages = []
-
-    def logger(component, instance, status, category, message):
-        messages.append(message.decode())
-
-    for start in ({"M_s": -1.0}, {"bump_stop": True, "bump_clearance_m": 0.0}):
-        name = "linear" if "M_s" in start else "nonlinear"
+    for name, reals, booleans, message in (
+            ("linear", {"M_s": -1.0}, {}, "parameter M_s is -1 kg; it must be > 0"),
+            ("nonlinear", {"bump_clearance_m": 0.0}, {"bump_stop": True},
+             "bump_clearance_m is 0 m; it must be > 0 with bump_stop")):
+        slave, vr = _slave(fmus[name])
+        slave.setReal([vr[k] for k in reals], list(reals.values()))
+        if booleans:
+            slave.setBoolean([vr[k] for k in booleans], list(booleans.values()))
+        slave.setupExperiment(startTime=0.0)
+        slave.enterInitializationMode()
+        del MESSAGES[:]
         with pytest.raises(Exception):
-            fmpy.simulate_fmu(str(fmus[name].path), stop_time=0.01, start_values=start,
-                              logger=logger, debug_logging=True)
-    assert any("parameter M_s is -1 kg; it must be > 0" in m for m in messages), messages
-    assert any("bump_clearance_m is 0 m; it must be > 0" in m for m in messages), messages
+            slave.exitInitializationMode()
+        assert any(message in m for m in MESSAGES), MESSAGES
+        slave.freeInstance()
 
 
 def test_no_compiler_names_what_was_looked_for(monkeypatch, tmp_path):
@@ -400,12 +440,8 @@ def test_fmu_state_round_trip_and_fixed_parameters(fmus, drive):
     the same numbers; a parameter is refused once the initialisation is over."""
     p, t, z0, dz0 = drive
     fmu = fmus["nonlinear"]
-    md = fmpy.read_model_description(str(fmu.path))
-    vr = {v.name: v.valueReference for v in md.modelVariables}
     road = _Road(t, z0, dz0, _vrs(fmu))
-    slave = FMU2Slave(guid=md.guid, unzipDirectory=fmpy.extract(str(fmu.path)),
-                      modelIdentifier=fmu.model_identifier, instanceName="state")
-    slave.instantiate()
+    slave, vr = _slave(fmu, "state")
     slave.setupExperiment(tolerance=1e-10, startTime=0.0)
     slave.setReal(road.vrs, road(0.0))
     slave.enterInitializationMode()
@@ -430,7 +466,10 @@ def test_fmu_state_round_trip_and_fixed_parameters(fmus, drive):
     assert run(100, 200) == first
     slave.freeFMUstate(state)
     slave.freeFMUstate(restored)
+    del MESSAGES[:]
     with pytest.raises(Exception):
         slave.setReal([vr["K_dd"]], [1.0e5])
+    assert any("parameter K_dd is fixed once the initialisation is over" in m
+               for m in MESSAGES), MESSAGES
     slave.terminate()
     slave.freeInstance()
