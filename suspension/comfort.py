@@ -31,11 +31,9 @@ from suspension.frf import check_frequencies, road_frf
 from suspension.model import _check_params
 from suspension.parameters import Parameters, corner_values, real_array, show
 from suspension.road import ISO8608_GD0, TRACK, iso8608_psd
+from suspension.weighting import response
 
 CORNERS = ("dd", "di", "td", "ti")
-
-#: ISO 8041 parameters of Wk: (f1, Q1, f2, Q2, f3, f4, Q4, f5, Q5, f6, Q6), Hz.
-WK = (0.4, 1 / np.sqrt(2), 100.0, 1 / np.sqrt(2), 12.5, 12.5, 0.63, 2.37, 0.91, 3.35, 0.91)
 
 #: ISO 2631-1 (Annex C) comfort reactions by weighted RMS acceleration, m/s^2. The
 #: standard's ranges overlap (0.315-0.63, 0.5-1, 0.8-1.6, 1.25-2.5, > 2); each reaction
@@ -46,18 +44,10 @@ REACTIONS = ((0.315, "not uncomfortable"), (0.63, "a little uncomfortable"),
 
 
 def wk(freqs_hz) -> np.ndarray:
-    """Complex Wk weighting at ``freqs_hz`` (band-limiting x transition x upward step)."""
-    f1, q1, f2, q2, f3, f4, q4, f5, q5, f6, q6 = WK
-    f = real_array("freqs_hz", freqs_hz, InputError, "frequencies in Hz")
-    if not np.all(np.isfinite(f)):
-        raise InputError("freqs_hz holds a non-finite value; every frequency must be finite")
-    s = 2j * np.pi * f
-    w1, w2, w3, w4, w5, w6 = (2 * np.pi * f for f in (f1, f2, f3, f4, f5, f6))
-    high = s**2 / (s**2 + w1 * s / q1 + w1**2)
-    low = w2**2 / (s**2 + w2 * s / q2 + w2**2)
-    transition = (s / w3 + 1) / (s**2 / w4**2 + s / (q4 * w4) + 1)
-    step = (w5 / w6) ** 2 * (s**2 / w5**2 + s / (q5 * w5) + 1) / (s**2 / w6**2 + s / (q6 * w6) + 1)
-    return high * low * transition * step
+    """Complex Wk weighting at ``freqs_hz`` (band-limiting x transition x upward step):
+    the one definition of :mod:`suspension.weighting`, which the time-domain filters
+    of records use too."""
+    return response("Wk", freqs_hz)
 
 
 def _number(arg: str, value: Any, what: str) -> float:
