@@ -148,25 +148,28 @@ def _time_factor(unit: Any, where: str) -> float:
     return TIME_UNITS[head]
 
 
-def _check_time_base(t: np.ndarray, what: str) -> tuple[bool, float]:
-    """Strictly increasing and gap-free; returns (uniform, typical step)."""
+def check_time_base(t: np.ndarray, what: str, var: str = "t", unit: str = "s",
+                    cut: str = "window_s") -> tuple[bool, float]:
+    """A sampling base (times, or distances along a road) that is strictly increasing
+    and has no gap (no step over :data:`GAP` typical steps); returns whether it is
+    uniform (steps within :data:`JITTER` of the typical one) and the typical step."""
     if t.size < 2:
-        raise InputError(f"{what} holds {t.size} time{'s' if t.size != 1 else ''}; a record "
-                         "needs at least 2")
+        raise InputError(f"{what} holds {t.size} sample{'s' if t.size != 1 else ''}; at "
+                         "least 2 are needed")
     if not np.all(np.isfinite(t)):
-        raise InputError(f"{what} holds a non-finite time")
+        raise InputError(f"{what} holds a non-finite {var}")
     steps = np.diff(t)
     if np.any(steps <= 0):
         k = int(np.argmax(steps <= 0))
-        raise InputError(f"{what} is not strictly increasing: t[{k}] = {t[k]:.9g} s, "
-                         f"t[{k + 1}] = {t[k + 1]:.9g} s")
+        raise InputError(f"{what} is not strictly increasing: {var}[{k}] = {t[k]:.9g} {unit}, "
+                         f"{var}[{k + 1}] = {t[k + 1]:.9g} {unit}")
     dt = float(np.median(steps))
     if np.any(steps > GAP * dt):
         k = int(np.argmax(steps > GAP * dt))
         raise InputError(
-            f"{what} has a gap of {steps[k]:.6g} s at t = {t[k]:.9g} s (the typical step is "
-            f"{dt:.6g} s); resampling would invent the missing data: cut the record to a part "
-            "without gaps (window_s)")
+            f"{what} has a gap of {steps[k]:.6g} {unit} at {var} = {t[k]:.9g} {unit} (the "
+            f"typical step is {dt:.6g} {unit}); resampling would invent the missing data: "
+            f"cut it to a part without gaps ({cut})")
     return bool(np.max(np.abs(steps - dt)) <= JITTER * dt), dt
 
 
@@ -215,7 +218,7 @@ def _common_grid(path, times, values, names, window_s, fs_out):
     out, hows = [], set()
     for tk, v, name in zip(times, values, names):
         tk, (v,) = _window(tk, [v], (lo - 4 / fs_out, hi + 4 / fs_out))
-        uniform, dt = _check_time_base(tk, f"{path}, time base of {name!r}")
+        uniform, dt = check_time_base(tk, f"{path}, time base of {name!r}")
         tk, (v,), how = _resample(tk, [v], uniform, dt, fs_out)
         hows.add(how)
         out.append(make_interp_spline(tk, v, k=3)(np.clip(grid, tk[0], tk[-1])))
@@ -480,7 +483,7 @@ def read_record(path: str | os.PathLike, channels: Mapping[str, str], time: str 
         t, vals, how = _common_grid(path, times, values, names, window_s, resample_hz)
     else:
         t, vals = _window(times[0], values, window_s)
-        uniform, dt = _check_time_base(t, f"{path}, time base")
+        uniform, dt = check_time_base(t, f"{path}, time base")
         how = ""
         if resample_hz is not None:
             t, vals, how = _resample(t, vals, uniform, dt, resample_hz)
@@ -500,4 +503,4 @@ def read_record(path: str | os.PathLike, channels: Mapping[str, str], time: str 
 
 
 __all__ = ["ACCELERATION_UNITS", "ANGULAR_UNITS", "AccelerationRecord", "STANDARD_GRAVITY",
-           "TIME_UNITS", "read_record", "unit_factor"]
+           "TIME_UNITS", "check_time_base", "read_record", "unit_factor"]
