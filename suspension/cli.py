@@ -391,6 +391,8 @@ def _cmd_comfort(args: argparse.Namespace) -> int:
     from suspension.ride import RideAnalysis
 
     sc = _scenario(args)
+    if getattr(args, "record", None) is not None or sc.record.get("file"):
+        return _comfort_of_record(args, sc)
     _linear_only(sc, "the ride measures")
     out = _outputs(args)
     p = sc.params()
@@ -447,6 +449,141 @@ def _cmd_comfort(args: argparse.Namespace) -> int:
         written.append(_write_figure(plots.ride_measures(ride, nominal, r), out))
     _done(written, "ride measures done")
     return 0
+
+
+#: Options of ``comfort`` that a record's evaluation cannot honour.
+_RIDE_ONLY = (("road_class", "--road-class"), ("speed", "--speed"), ("delta", "--delta"),
+              ("samples", "--samples"), ("seed", "--seed"), ("sampler", "--sampler"),
+              ("batch_size", "--batch-size"), ("param", "--param"), ("variant", "--variant"),
+              ("address", "--address"), ("workers", "--workers"))
+
+
+def _comfort_of_record(args: argparse.Namespace, sc: cfg.Scenario) -> int:
+    """ISO 2631-1 evaluation of a test drive's record ([record], --record, --channel)."""
+    from suspension.comfort import reaction
+    from suspension.records import read_record, record_channels
+
+    given = [flag for attr, flag in _RIDE_ONLY if getattr(args, attr, None)]
+    given += ["--resume"] if args.resume else []
+    given += ["--scheduler dask"] if args.scheduler != "local" else []
+    if given:
+        raise ConfigError(f"{given[0]} applies to the ride measures on an ISO 8608 road, not to "
+                          "a recorded drive (--record / [record] file): remove it")
+    if sc.dispersions or sc.nonparametric:
+        raise ConfigError("[dispersions] and [nonparametric] apply to the ride measures on an "
+                          "ISO 8608 road; a recorded drive is evaluated as measured: remove "
+                          "them or [record] file")
+    table = dict(sc.record)
+    path = args.record if args.record is not None else table["file"]
+    channels = {**record_channels(table), **dict(args.channel or [])}
+    if not channels:
+        raise ConfigError("no channel is mapped to an axis: give [record] z = \"<channel>\" "
+                          "(and x, y, rx, ...) or --channel z=<channel>")
+    out = _outputs(args)
+    rec = read_record(path, channels, time=table.get("time"), units=table.get("units"),
+                      resample_hz=table.get("resample_hz"), window_s=table.get("window_s"))
+    res = rec.evaluate(table.get("evaluation", "comfort"), table.get("location", "seat"),
+                       skip_s=float(table.get("skip_s", 0.0)))
+    print(f"{rec.source}: {rec.duration_s:g} s at {rec.fs_hz:g} Hz"
+          + (f" ({rec.resampled})" if rec.resampled else "")
+          + f"; ISO 2631-1 {res.evaluation} at the {res.location}:")
+    for ax, r in res.axes.items():
+        vdv_unit = r.unit.replace("^2", "^1.75")
+        verdict = ("basic method sufficient" if r.basic_method_sufficient
+                   else "basic method not sufficient: " + "; ".join(r.reasons()))
+        print(f"  {ax:2s} ({rec.channels[ax]}, {r.weighting}, k = {res.factors[ax]:g}): a_w "
+              f"{float(r.a_w):.4g} {r.unit}, VDV {float(r.vdv):.4g} {vdv_unit}, MTVV "
+              f"{float(r.mtvv):.4g} {r.unit}, crest factor {float(r.crest_factor):.3g}; "
+              f"{verdict}")
+    words = f" ({reaction(float(res.a_v_mps2))})" if res.evaluation == "comfort" else ""
+    print(f"  total: a_v = {float(res.a_v_mps2):.4g} m/s^2{words}, VDV = "
+          f"{float(res.vdv_total_mps175):.4g} m/s^1.75")
+    ds = res.to_xarray({"record_file": rec.source, "resampled": rec.resampled or "no",
+                        "channels": ", ".join(f"{a}={c}" for a, c in rec.channels.items()),
+                        "channel_units": ", ".join(f"{a}={u}" for a, u in rec.units.items())})
+    written = [write_netcdf(ds, out, overwrite=args.overwrite, recover=True)]
+    if args.plot:
+        from suspension import record_plots
+
+        written.append(_write_figure(record_plots.record_measures(rec, res), out))
+    _done(written, "record evaluated")
+    return 0
+
+
+def _cmd_road(args: argparse.Namespace) -> int:
+    """ISO 8608 classification of a measured profile ([profile], --classify)."""
+    from suspension.profiles import ISO8608_BAND_CPM, classify, read_profile, to_xarray
+
+    data: dict[str, Any] = cfg.read(args.config) if args.config else {}
+    sc = cfg.parse(data)
+    table = dict(sc.profile)
+    path = args.classify if args.classify is not None else table.get("file")
+    if path is None:
+        raise ConfigError("no profile to classify: give --classify FILE or [profile] file")
+    out = _outputs(args)
+    prof = read_profile(path, distance=table.get("distance"), tracks=table.get("tracks"),
+                        units=table.get("units"), lateral_m=table.get("lateral_m", (0.0,)),
+                        distance_window_m=table.get("distance_window_m"))
+    results = classify(prof, table.get("band_cpm", ISO8608_BAND_CPM))
+    print(f"{prof.source}: {prof.distance_m[-1] - prof.distance_m[0]:.6g} m at "
+          f"{prof.spacing_m:.4g} m; ISO 8608:")
+    for r in results:
+        lo, hi = r.fitted_band_cpm
+        print(f"  {r.track}: class {r.road_class}, Gd(n0) = {1e6 * r.gd0_m3:.4g}e-6 m^3 "
+              f"(+- {100 * r.gd0_rel_se:.2g} %), w = {r.waviness:.3f} +- {r.waviness_se:.2g}, "
+              f"fitted over {lo:.3g}-{hi:.3g} cycles/m")
+    ds = to_xarray(results, {"profile_file": prof.source})
+    written = [write_netcdf(ds, out, overwrite=args.overwrite)]
+    if args.plot:
+        from suspension import record_plots
+
+        written.append(_write_figure(record_plots.profile_classification(results), out))
+    _done(written, "profile classified")
+    return 0
+
+
+def _axis_channel(text: str) -> tuple[str, str]:
+    if "=" not in text:
+        raise argparse.ArgumentTypeError(f"{text!r} is not AXIS=CHANNEL")
+    axis, name = (part.strip() for part in text.split("=", 1))
+    if axis not in ("x", "y", "z", "rx", "ry", "rz") or not name:
+        raise argparse.ArgumentTypeError(f"{text!r}: AXIS is one of x, y, z, rx, ry, rz and "
+                                         "CHANNEL a channel name")
+    return axis, name
+
+
+def _record_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--record", metavar="FILE",
+                   help="evaluate a test drive's accelerations (CSV, NetCDF or ASAM MDF4) by "
+                        "ISO 2631-1 in the time domain instead of the ride measures: a_w, "
+                        "VDV, MTVV, crest factor per axis and the total values (default: the "
+                        "scenario's [record] file, else none)")
+    p.add_argument("--channel", metavar="AXIS=CHANNEL", type=_axis_channel, action="append",
+                   help="with --record: the file's channel of an axis (x, y, z in m/s^2; rx, "
+                        "ry, rz in rad/s^2), added to the scenario's [record] mapping; "
+                        "repeatable")
+
+
+def _road_parser(sub) -> None:
+    p = sub.add_parser("road", help="ISO 8608 classification of a measured road profile",
+                       description="Classify a measured road profile (CSV of distance and "
+                       "elevations, or OpenCRG) by ISO 8608: Welch displacement PSD over "
+                       "spatial frequency, the fitted Gd(n0) (m^3) and waviness w over "
+                       "0.011-2.83 cycles/m with their standard errors, the class A-H; "
+                       "written to NetCDF, --plot draws the PSD over the classes ([profile]).")
+    p.add_argument("--classify", metavar="FILE",
+                   help="the profile to classify (default: the scenario's [profile] file)")
+    p.add_argument("--config", metavar="FILE",
+                   help="TOML scenario file whose [profile] table maps the file's columns or "
+                        "lateral positions (default: none)")
+    p.add_argument("--out", default="road.nc", metavar="FILE",
+                   help="NetCDF output file (default %(default)s); a file that suspension "
+                        "did not write is not replaced without --overwrite")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace a file at --out that suspension did not write")
+    p.add_argument("--plot", action="store_true",
+                   help="also write a PNG figure beside --out (its name with .png)")
+    p.set_defaults(func=_cmd_road)
 
 
 def _cmd_design(args: argparse.Namespace) -> int:
@@ -731,7 +868,10 @@ def build_parser() -> argparse.ArgumentParser:
     _run_options(p)
     _dask_options(p)
     _progress_option(p)
+    _record_options(p)
     p.set_defaults(func=_cmd_comfort)
+
+    _road_parser(sub)
 
     p = sub.add_parser("design", help="robust design of the springs and dampers",
                        description="Choose the suspension stiffness and damping per axle (and "

@@ -67,6 +67,27 @@ Every table and key is optional; anything not given takes the paper's value::
     seat_xy_m = [0.0, 0.0]   # seat on the plate, from the CG (x forward, y left)
     rattle_space_m = 0.08    # optional: suspension working space, m
 
+    [record]            # suspension comfort --record: a test drive's accelerations
+    file = "drive.mf4"  # CSV, NetCDF or ASAM MDF4 (or --record FILE)
+    z = "AccZ_Seat"     # the channel of each axis: x, y, z (m/s^2), rx, ry, rz (rad/s^2)
+    x = "AccX_Seat"
+    time = "time"       # CSV / NetCDF: the time column (MDF: each channel's own)
+    units = { AccX_Seat = "g" }  # declare or replace a channel's unit
+    resample_hz = 500.0 # resample explicitly (jitter, mixed rates)
+    window_s = [10.0, 70.0]      # evaluate this part of the record
+    skip_s = 0.0        # start left out of the measures
+    evaluation = "comfort"       # or "health" (ISO 2631-1 multiplying factors)
+    location = "seat"   # "seat", "backrest", "feet", "standing"
+
+    [profile]           # suspension road --classify: ISO 8608 class of a measured profile
+    file = "road.csv"   # CSV (distance and elevation columns, units in the header) or .crg
+    distance = "distance"
+    tracks = ["left", "right"]   # CSV: elevation columns (default all others)
+    units = { left = "mm" }
+    lateral_m = [-0.8, 0.8]      # OpenCRG: lateral positions of the tracks, m
+    band_cpm = [0.011, 2.83]     # fitted band, cycles/m (ISO 8608's)
+    distance_window_m = [0.0, 5000.0]
+
     [nonparametric]     # Soize's random matrices (SE+) around the mean model, or around
     delta_K = 0.2       # each sample of [dispersions] (the generalised model); each
     delta_M = 0.0       # in [0, sqrt((n+1)/(n+5))) = [0, 0.816) for the platform
@@ -144,6 +165,12 @@ _SCHEMA: dict[str, dict[str, tuple]] = {
                 "rattle_space_m": (_NUMBER,)},
     "sensitivity": {"quantities": (list,), "n_base": (int,), "seed": (int,),
                     "bootstrap": (int,), "band_hz": (list,), "local": (bool,)},
+    "record": {"file": (str,), "time": (str,), **dict.fromkeys(("x", "y", "z", "rx", "ry", "rz"),
+                                                                 (str,)),
+               "units": (dict,), "resample_hz": (_NUMBER,), "window_s": (list,),
+               "skip_s": (_NUMBER,), "evaluation": (str,), "location": (str,)},
+    "profile": {"file": (str,), "distance": (str,), "tracks": (list,), "units": (dict,),
+                "lateral_m": (list,), "band_cpm": (list,), "distance_window_m": (list,)},
 }
 _ALL_PARAMETERS = PARAMETER_NAMES + SEAT_PARAMETER_NAMES
 _FREE_TABLES = {"parameters": _ALL_PARAMETERS, "dispersions": ("paper",) + _ALL_PARAMETERS,
@@ -197,6 +224,8 @@ class Scenario:
     speed_mps: float = 20.0
     seat_xy_m: tuple[float, float] = (0.0, 0.0)
     rattle_space_m: float | None = None
+    record: dict[str, Any] = field(default_factory=dict)
+    profile: dict[str, Any] = field(default_factory=dict)
 
     # -- building blocks of the analyses --------------------------------------
     def params(self) -> Parameters:
@@ -384,7 +413,9 @@ def parse(data: dict[str, Any]) -> Scenario:
 
 
 def _assign(sc: Scenario, table: str, key: str, value: Any, where: str) -> None:
-    if table == "sensitivity":
+    if table in ("record", "profile"):  # checked as a whole in _check_io_tables
+        getattr(sc, table)[key] = value
+    elif table == "sensitivity":
         if key == "quantities":
             if not value or not all(isinstance(v, str) for v in value):
                 raise ConfigError(f"{where} is {_show(value)}; it must be a non-empty array of "
@@ -520,6 +551,7 @@ def _validate(sc: Scenario) -> None:
     if not 0 <= lo < hi:
         raise ConfigError(f"[sensitivity] band_hz is [{lo:g}, {hi:g}]; it must satisfy "
                           "0 <= start < end (Hz)")
+    _check_io_tables(sc)
     # Values that need the model: checked now so that a run never starts on a bad file.
     sc.model()
     if sc.nonlinear and sc.dynamics != "nonlinear":
@@ -539,6 +571,22 @@ def _validate(sc: Scenario) -> None:
                                   "dynamics = 'nonlinear'")
         except (SuspensionError, ValueError) as exc:
             raise ConfigError(f"[sensitivity] quantities: {exc}") from None
+
+
+def _check_io_tables(sc: Scenario) -> None:
+    """The [record] and [profile] tables, by the readers' own rules."""
+    from suspension.profiles import check_profile_table
+    from suspension.records import check_record_table
+
+    for table, check in (("record", check_record_table), ("profile", check_profile_table)):
+        content = getattr(sc, table)
+        for key in ("window_s", "band_cpm", "distance_window_m", "lateral_m", "tracks"):
+            if key in content and not content[key]:
+                raise ConfigError(f"[{table}] {key} is empty")
+        try:
+            check(content)
+        except SuspensionError as exc:
+            raise ConfigError(f"[{table}] {exc}") from None
 
 
 def _points(window: tuple[float, float], grid, n: int) -> int:

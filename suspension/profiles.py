@@ -419,5 +419,69 @@ def classify(profile: MeasuredProfile, band_cpm: Sequence[float] = ISO8608_BAND_
             for name, z in profile.elevation_m.items()]
 
 
+def to_xarray(results: Sequence[ProfileClassification], attrs: dict | None = None):
+    """An ``xarray.Dataset`` of the classifications of the tracks of one profile (one
+    distance grid: the same Welch bins and bands), CF-described."""
+    import xarray as xr
+
+    tracks = [r.track for r in results]
+    first = results[0]
+    freq = {"long_name": "spatial frequency, cycles per metre", "units": "m-1"}
+    data = {
+        "psd": (("track", "spatial_frequency"), np.stack([r.psd_m3 for r in results]),
+                {"long_name": "displacement PSD of the profile (Welch, one-sided)",
+                 "units": "m3"}),
+        "band_psd": (("track", "band"), np.stack([r.band_psd_m3 for r in results]),
+                     {"long_name": "mean displacement PSD in the one-third-octave band",
+                      "units": "m3"}),
+        "band_bins": (("band",), first.band_bins,
+                      {"long_name": "Welch bins in the band", "units": "1"}),
+        "gd0": (("track",), np.array([r.gd0_m3 for r in results]),
+                {"long_name": "fitted displacement PSD Gd(n0) at n0 = 0.1 cycles/m (ISO 8608)",
+                 "units": "m3"}),
+        "gd0_relative_standard_error": (("track",), np.array([r.gd0_rel_se for r in results]),
+                                        {"long_name": "standard error of ln Gd(n0) from the "
+                                                      "Welch estimate's sampling variance",
+                                         "units": "1"}),
+        "waviness": (("track",), np.array([r.waviness for r in results]),
+                     {"long_name": "fitted ISO 8608 waviness w", "units": "1"}),
+        "waviness_standard_error": (("track",), np.array([r.waviness_se for r in results]),
+                                    {"long_name": "standard error of the waviness", "units": "1"}),
+    }
+    coords = {"track": ("track", tracks, {"long_name": "track of the profile"}),
+              "road_class": ("track", [r.road_class for r in results],
+                             {"long_name": "ISO 8608 class by Gd(n0)"}),
+              "spatial_frequency": ("spatial_frequency", first.n_cpm, freq),
+              "band": ("band", first.band_n_cpm,
+                       {"long_name": "centre of the one-third-octave band, cycles per metre",
+                        "units": "m-1"})}
+    meta = {"standard": "ISO 8608 classification", "fitted_band_cycles_per_m":
+            list(first.fitted_band_cpm), "welch_segment_m": first.segment_m,
+            "welch_segments": first.n_segments, **dict(attrs or {})}
+    return xr.Dataset(data, coords=coords, attrs=meta)
+
+
+def check_profile_table(table: dict) -> None:
+    """Validate a scenario's ``[profile]`` table (types are the scenario's business)."""
+    for key in ("tracks",):
+        if key in table and not all(isinstance(v, str) for v in table[key]):
+            raise InputError(f"{key} is {show(table[key])}; it must be an array of column names")
+    for key, size in (("band_cpm", 2), ("distance_window_m", 2), ("lateral_m", None)):
+        if key in table:
+            v = table[key]
+            ok = all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                     and math.isfinite(x) for x in v)
+            if not ok or (size is not None and len(v) != size) or not v:
+                raise InputError(f"{key} is {show(v)}; it must be "
+                                 + (f"{size} finite numbers" if size else "finite numbers"))
+    if "band_cpm" in table and not 0 < table["band_cpm"][0] < table["band_cpm"][1]:
+        raise InputError(f"band_cpm is {table['band_cpm']}; it must satisfy 0 < low < high")
+    for c, u in dict(table.get("units", {})).items():
+        if not isinstance(u, str):
+            raise InputError(f"units of {c!r} is {show(u)}; it must be a unit such as 'mm'")
+        _length_factor(u, f"units of {c!r}")
+
+
 __all__ = ["CLASS_LIMITS_M3", "ISO8608_BAND_CPM", "MeasuredProfile", "ProfileClassification",
-           "classify", "classify_profile", "read_profile", "road_class"]
+           "check_profile_table", "classify", "classify_profile", "read_profile", "road_class",
+           "to_xarray"]

@@ -502,5 +502,39 @@ def read_record(path: str | os.PathLike, channels: Mapping[str, str], time: str 
                               units=dict(zip(axes, file_units)), source=str(path), resampled=how)
 
 
+def check_record_table(table: Mapping[str, Any]) -> None:
+    """Validate a scenario's ``[record]`` table beyond its types: axis channels, units,
+    the evaluation and location, windows and rates."""
+    from suspension.vibration import FACTORS
+
+    evaluation = table.get("evaluation", "comfort")
+    if evaluation not in FACTORS:
+        raise InputError(f"evaluation is {evaluation!r}; it must be 'comfort' or 'health'")
+    location = table.get("location", "seat")
+    if location not in FACTORS[evaluation]:
+        raise InputError(f"location is {location!r}; for the {evaluation} evaluation it must be "
+                         f"one of {', '.join(map(repr, FACTORS[evaluation]))}")
+    axes = [a for a in AXES if a in table]
+    if axes:
+        from suspension.vibration import check_axes
+
+        check_axes(axes, location, evaluation)
+    for c, u in dict(table.get("units", {})).items():
+        if not isinstance(u, str):
+            raise InputError(f"units of {c!r} is {show(u)}; it must be a unit such as 'g'")
+    if "window_s" in table:
+        _window_bounds(table["window_s"])
+    for key in ("resample_hz", "skip_s"):
+        if key in table and not (table[key] > 0 or (key == "skip_s" and table[key] == 0)):
+            raise InputError(f"{key} is {table[key]!r}; it must be "
+                             + ("> 0" if key == "resample_hz" else ">= 0"))
+
+
+def record_channels(table: Mapping[str, Any]) -> dict[str, str]:
+    """The axis-to-channel mapping of a ``[record]`` table."""
+    return {a: table[a] for a in AXES if a in table}
+
+
 __all__ = ["ACCELERATION_UNITS", "ANGULAR_UNITS", "AccelerationRecord", "STANDARD_GRAVITY",
-           "TIME_UNITS", "check_time_base", "read_record", "unit_factor"]
+           "TIME_UNITS", "check_record_table", "check_time_base", "read_record", "record_channels",
+           "unit_factor"]

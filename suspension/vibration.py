@@ -320,6 +320,81 @@ class MultiAxisResult:
         """True where every axis's weighted RMS suffices (ISO 2631-1 6.2.1, 6.3.3)."""
         return np.logical_and.reduce([r.basic_method_sufficient for r in self.axes.values()])
 
+    def to_xarray(self, attrs: Mapping[str, Any] | None = None):
+        """An ``xarray.Dataset`` with the measures of each axis (coordinate ``axis``),
+        the running RMS over ``window_end`` and the total values, CF-described."""
+        import xarray as xr
+
+        names = list(self.axes)
+        first = self.axes[names[0]]
+        rot = [a in ROTATIONS for a in names]
+        lead = ("sample",) if np.ndim(first.a_w) else ()
+
+        def col(field_name: str) -> np.ndarray:
+            return np.stack([np.asarray(getattr(self.axes[a], field_name), dtype=float)
+                             for a in names], axis=-1)
+
+        def meta(long_name: str, tr: str, ro: str) -> dict[str, str]:
+            if not any(rot):
+                return {"long_name": long_name, "units": tr}
+            if all(rot):
+                return {"long_name": long_name, "units": ro}
+            return {"long_name": long_name,
+                    "comment": f"unit: {tr} for the translations x, y, z, {ro} for the "
+                               "rotations rx, ry, rz (see axis_units)"}
+
+        dims = (*lead, "axis")
+        data = {
+            "a_w": (dims, col("a_w"), meta("frequency-weighted RMS acceleration (ISO 2631-1 "
+                                           "Eq. 1)", "m s-2", "rad s-2")),
+            "vdv": (dims, col("vdv"), meta("fourth-power vibration dose value (ISO 2631-1 "
+                                           "Eq. 8)", "m s-1.75", "rad s-1.75")),
+            "mtvv": (dims, col("mtvv"), meta("maximum transient vibration value, the largest "
+                                             "running RMS over 1 s (ISO 2631-1 Eq. 7)",
+                                             "m s-2", "rad s-2")),
+            "peak": (dims, col("peak"), meta("largest absolute weighted acceleration",
+                                             "m s-2", "rad s-2")),
+            "crest_factor": (dims, col("crest_factor"), {"long_name": "crest factor, peak over "
+                                                         "a_w", "units": "1"}),
+            "basic_method_sufficient": (dims, np.stack(
+                [np.asarray(self.axes[a].basic_method_sufficient) for a in names],
+                axis=-1).astype("i1"), {"long_name": "1 where the weighted RMS alone suffices "
+                                        "(crest factor <= 9, MTVV / a_w <= 1.5, VDV / (a_w "
+                                        "T^(1/4)) <= 1.75)", "units": "1"}),
+            "running_rms": ((*dims, "window_end"), np.moveaxis(col_running(self, names), 0, -2),
+                            meta("running RMS of the weighted acceleration, linear "
+                                 f"integration over {first.tau_s:g} s (ISO 2631-1 Eq. 6)",
+                                 "m s-2", "rad s-2")),
+            "multiplying_factor": (("axis",), np.array([self.factors[a] for a in names]),
+                                   {"long_name": "multiplying factor k of the total value",
+                                    "comment": "unit: 1 for translations, m/rad for rotations"}),
+            "a_v": (lead, np.asarray(self.a_v_mps2, dtype=float),
+                    {"long_name": "vibration total value (sum (k a_w)^2)^(1/2) (ISO 2631-1 "
+                                  "Eq. 10)", "units": "m s-2"}),
+            "vdv_total": (lead, np.asarray(self.vdv_total_mps175, dtype=float),
+                          {"long_name": "total vibration dose value (sum (k VDV)^4)^(1/4)",
+                           "units": "m s-1.75"}),
+        }
+        coords = {"axis": ("axis", names, {"long_name": "ISO 2631-1 axis (ISO 8855: x forward, "
+                                                       "y left, z up; rx, ry, rz about them)"}),
+                  "weighting": ("axis", [self.weightings.get(a, "") for a in names],
+                                {"long_name": "ISO 2631-1 frequency weighting of the axis"}),
+                  "axis_units": ("axis", [self.axes[a].unit for a in names],
+                                 {"long_name": "unit of each axis's accelerations"}),
+                  "window_end": ("window_end", first.running_t_s,
+                                 {"long_name": "end of each running-RMS window, from the start "
+                                               "of the evaluated record", "units": "s"})}
+        meta_attrs = {"evaluation": self.evaluation, "location": self.location,
+                      "sampling_rate_hz": first.fs_hz, "duration_s": first.duration_s,
+                      "standard": "ISO 2631-1:1997, time-domain evaluation",
+                      **dict(attrs or {})}
+        return xr.Dataset(data, coords=coords, attrs=meta_attrs)
+
+
+def col_running(result: MultiAxisResult, names: list[str]) -> np.ndarray:
+    """The axes' running RMS stacked first: ``(n_axes, ..., n_windows)``."""
+    return np.stack([np.asarray(result.axes[a].running_rms, dtype=float) for a in names])
+
 
 def check_axes(names: Any, location: str, evaluation: str) -> None:
     """Refuse axes that the evaluation at the location does not weight."""
