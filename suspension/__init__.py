@@ -43,6 +43,11 @@ from suspension.montecarlo import MonteCarloResult, monte_carlo
 from suspension.stochastic import DELTA_MAX, PAPER_VARIABLES, ProbabilisticModel
 from suspension.transient import TransientResult, transient
 from suspension.ride import RideAnalysis
+from suspension.seat_vibration import SeatVibrationAnalysis, seat_accelerations
+from suspension.vibration import evaluate_axes
+from suspension.weighting import weighting_filter
+from suspension.records import read_record
+from suspension.profiles import classify_profile, read_profile
 
 try:
     __version__ = version("suspension")
@@ -52,6 +57,13 @@ except PackageNotFoundError:  # pragma: no cover - running from a bare source tr
 __all__ = [
     "Analysis",
     "RideAnalysis",
+    "SeatVibrationAnalysis",
+    "classify_profile",
+    "evaluate_axes",
+    "read_profile",
+    "read_record",
+    "seat_accelerations",
+    "weighting_filter",
     "DELTA_MAX",
     "PAPER_VARIABLES",
     "FrequencyAnalysis",
