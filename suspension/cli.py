@@ -515,6 +515,10 @@ def _cmd_road(args: argparse.Namespace) -> int:
     from suspension.profiles import ISO8608_BAND_CPM, classify, read_profile, to_xarray
 
     data: dict[str, Any] = cfg.read(args.config) if args.config else {}
+    other = [t for t in data if t != "profile"]
+    if other:
+        raise ConfigError(f"[{other[0]}] does not apply to road --classify, which reads only "
+                          "[profile]: use a scenario file without it")
     sc = cfg.parse(data)
     table = dict(sc.profile)
     path = args.classify if args.classify is not None else table.get("file")
@@ -561,7 +565,7 @@ def _record_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--channel", metavar="AXIS=CHANNEL", type=_axis_channel, action="append",
                    help="with --record: the file's channel of an axis (x, y, z in m/s^2; rx, "
                         "ry, rz in rad/s^2), added to the scenario's [record] mapping; "
-                        "repeatable")
+                        "repeatable (default: the scenario's [record] x, y, z, ... only)")
 
 
 def _road_parser(sub) -> None:

@@ -29,7 +29,7 @@ import csv
 import math
 import os
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
 from typing import Any
@@ -107,7 +107,6 @@ class AccelerationRecord:
     units: dict[str, str]
     source: str = ""
     resampled: str = ""
-    notes: tuple[str, ...] = field(default=())
 
     @property
     def duration_s(self) -> float:

@@ -2,8 +2,7 @@
 IIR filters that apply them to sampled records.
 
 Each weighting is a product of second-order sections in ``s = 2 pi i f``
-(ISO 2631-1:1997 Annex A, with the parameters of ISO 8041, Table 3.1 of the
-parameter list quoted in the tests):
+(ISO 2631-1:1997 Annex A, with the parameters as ISO 8041 tabulates them):
 
 * band limiting, a 2nd-order Butterworth high-pass at ``f1`` and low-pass at ``f2``
   (``Q = 1/sqrt(2)``);

@@ -111,6 +111,9 @@ def test_road_classify(tmp_path):
     assert "left: class F" in out.stdout and "right" not in out.stdout
     bad = run("road", "--out", "t.nc", cwd=tmp_path, check=False)
     assert bad.returncode == 2 and "no profile to classify" in bad.stderr
+    (tmp_path / "o.toml").write_text('[profile]\nfile = "road.csv"\n[dispersions]\npaper = 0.1\n')
+    bad = run("road", "--config", "o.toml", "--out", "u.nc", cwd=tmp_path, check=False)
+    assert bad.returncode == 2 and "[dispersions] does not apply to road --classify" in bad.stderr
     (tmp_path / "q.toml").write_text('[profile]\nband_cpm = [2.0, 1.0]\n')
     bad = run("road", "--config", "q.toml", "--classify", "road.csv", cwd=tmp_path, check=False)
     assert bad.returncode == 2 and "[profile] band_cpm is [2.0, 1.0]" in bad.stderr
