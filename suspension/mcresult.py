@@ -202,7 +202,8 @@ class MonteCarloResult:
 
 #: Attributes the writer adds to every file (:func:`suspension.cf.finish`), not the
 #: result's own: not read back.
-_WRITTEN = ("Conventions", "source", "references", "created_by", "suspension_file")
+_WRITTEN = ("Conventions", "source", "references", "created_by", "suspension_file",
+            "suspension_mark")
 
 #: What the statistics of each kind of study are of.
 _WHAT = {"frf": "frequency response magnitude |H|", "transient": "transient response",

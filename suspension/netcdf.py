@@ -12,11 +12,17 @@ from suspension import cf
 from suspension.errors import OutputError, ResourceError
 from suspension.outputs import (
     FILE_ATTR,
+    MARK_ATTR,
     OWNER,
     OWNER_ATTR,
-    atomic_write,
     check_free_space,
-    check_output_file,
+    final_write,
+    name_text,
+    output_lock,
+    ownership_mark,
+    remove_stale_temporaries,
+    seal,
+    temporary_target,
     write_or_recover,
 )
 
@@ -27,34 +33,43 @@ IN_MEMORY_BYTES = 256_000_000
 
 def write_netcdf(ds, path: str | os.PathLike, overwrite: bool = False,
                  groups: dict | None = None, recover: bool = False, after=None,
-                 what: str = "output") -> Path:
+                 what: str = "output", lock: bool = True) -> Path:
     """Write an ``xarray.Dataset`` to ``path`` (h5netcdf), atomically.
 
     The path is checked first (:func:`suspension.outputs.check_output_file`: a
     file the package did not write is replaced only with ``overwrite=True``,
-    anything but a regular file never), the free space is checked against the
-    dataset's size, and the file is written under a temporary name beside
-    ``path`` and moved into place only when complete, so a failed write leaves
-    no half-written file. The file is marked ``created_by = "suspension"`` and
-    ``suspension_file = <its name>``, and carries the CF-1.10 attributes and the
-    provenance of :func:`suspension.cf.finish`.
+    anything but a regular file never), under the path's lock
+    (:func:`suspension.outputs.output_lock`; a command that holds its output for the
+    whole run already has it), with the temporaries a killed write left for it
+    removed; the free space is checked against the dataset's size, and the file is
+    written under a temporary name beside ``path`` and moved into place only when
+    complete (and only onto what was checked: :func:`suspension.outputs.final_write`),
+    so a failed write leaves no half-written file. The file is marked
+    ``created_by = "suspension"``, ``suspension_file = <its name>`` and
+    ``suspension_mark`` (:func:`suspension.outputs.ownership_mark`: this file, here),
+    and carries the CF-1.10 attributes and the provenance of
+    :func:`suspension.cf.finish`.
 
     ``groups`` maps NetCDF group names to further datasets written into the same
     file; ``after(tmp_path)`` may add more (variables streamed from disk). With
     ``recover=True`` (a result that took long to compute), a path that can no
     longer be used or a failed write saves the file to a recovery path that the
-    ``OutputError`` names (as ``recovery_path``).
+    ``OutputError`` names (as ``recovery_path``). ``lock=False`` is for files the
+    caller's lock already covers (a run's checkpoint).
     """
     path = Path(path) if isinstance(path, (str, os.PathLike)) else path
     writer = netcdf_writer(ds, groups, after, target=path)
-    if recover:
+    if not lock or not isinstance(path, Path):  # (a bad path: final_write says why)
+        return final_write(path, writer, overwrite=overwrite, what=what, recover=recover)
+    with contextlib.ExitStack() as held:
         try:
-            path = check_output_file(path, overwrite=overwrite, what=what)
-        except OutputError as exc:
+            held.enter_context(output_lock(path, what))
+        except OutputError as exc:  # another run holds it, or the path cannot be locked
+            if not recover:
+                raise
             return write_or_recover(path, writer, first_error=exc)
-        return write_or_recover(path, writer)
-    path = check_output_file(path, overwrite=overwrite, what=what)
-    return atomic_write(path, writer)
+        remove_stale_temporaries(path.parent, [path.name])
+        return final_write(path, writer, overwrite=overwrite, what=what, recover=recover)
 
 
 def netcdf_writer(ds, groups: dict | None = None, after=None, target: Path | None = None):
@@ -66,8 +81,14 @@ def netcdf_writer(ds, groups: dict | None = None, after=None, target: Path | Non
     size = ds.nbytes + sum(g.nbytes for g in groups.values())
 
     def write(tmp: Path) -> None:
-        name = Path(target if target is not None else tmp).name
-        marked = cf.finish(ds, name).assign_attrs({OWNER_ATTR: OWNER, FILE_ATTR: name})
+        # The file's own name: the target's, or the one its temporary name spells
+        # (.NAME.<hex>.tmp), never the temporary's, which the package would later take
+        # for another file.
+        dest = Path(target if target is not None else temporary_target(tmp) or tmp)
+        name = name_text(dest.name)
+        mark = ownership_mark(tmp, dest) if os.path.exists(tmp) else ""
+        marked = cf.finish(ds, name).assign_attrs({OWNER_ATTR: OWNER, FILE_ATTR: name,
+                                                   MARK_ATTR: mark})
         # With a Dask client alive, xarray would take a *distributed* write lock,
         # i.e. ask the scheduler, which may be the thing that just failed; the
         # data are in memory, so write with Dask's synchronous scheduler. (No Dask
@@ -91,12 +112,14 @@ def netcdf_writer(ds, groups: dict | None = None, after=None, target: Path | Non
                     f.write(buf.getbuffer())
                     f.flush()
                     os.fsync(f.fileno())
-                return
-            marked.to_netcdf(tmp, engine="h5netcdf")
-            for gname, group in groups.items():
-                cf.finish(group, name, title=f"{gname} of {name}").to_netcdf(
-                    tmp, mode="a", group=gname, engine="h5netcdf")
-            if after is not None:
-                after(tmp)
+            else:
+                marked.to_netcdf(tmp, engine="h5netcdf")
+                for gname, group in groups.items():
+                    cf.finish(group, name, title=f"{gname} of {name}").to_netcdf(
+                        tmp, mode="a", group=gname, engine="h5netcdf")
+                if after is not None:
+                    after(tmp)
+        if mark:
+            seal(tmp, mark)
 
     return write

@@ -18,11 +18,23 @@ reports, checkpoints), under four rules:
   full, permissions changed meanwhile), :func:`write_or_recover` saves it to a
   recovery path in the temporary directory and says where.
 
-Files are recognised as the package's own by the global attributes
-``created_by = "suspension"`` and ``suspension_file = <its name>`` (NetCDF), or,
-inside a study directory, by the directory's manifest, which lists every file the
+Files are recognised as the package's own by a mark the package writes into them
+(NetCDF global attributes, a PNG text chunk, a markdown report's last line): its
+name (``suspension_file``) and a binding to the very file it wrote there
+(``suspension_mark``, :func:`ownership_mark`): the file's device and inode, its
+directory's, and the modification time the package gave it. What a user does to a
+result breaks the binding: ``cp`` (and ``cp -p``, ``rsync``) makes a new inode, an
+xarray round trip a new file, ``mv`` to another directory another directory, and an
+edit in place (``to_netcdf(mode="a")``, h5py, an editor) a new modification time;
+the marks' text survives all of these, so the text alone never vouches for a
+file. Inside a study directory the directory's manifest also lists every file the
 package wrote there with its SHA-256 (recorded before the file is moved into
 place): a listed file that was edited since is no longer the package's to replace.
+
+Every command that writes an output holds it for the whole run
+(:func:`exclusive_output`: the checks, the lock, the stale temporaries cleaned),
+and its final write re-checks the path (:func:`final_write`): a file that appeared
+during the run is not replaced.
 """
 
 from __future__ import annotations
@@ -35,6 +47,7 @@ import os
 import re
 import stat
 import tempfile
+import threading
 import time
 import uuid
 from collections.abc import Callable, Iterator, Sequence
@@ -47,6 +60,10 @@ from suspension.errors import OutputError, ResourceError
 OWNER_ATTR = "created_by"
 OWNER = "suspension"
 FILE_ATTR = "suspension_file"
+#: Global attribute (and PNG text chunk) that binds a file to where the package wrote it.
+MARK_ATTR = "suspension_mark"
+_MARK_VERSION = "1"
+_PNG_NAME, _PNG_MARK = "suspension-file", "suspension-mark"
 #: What a Monte Carlo run's checkpoint beside its output is called (a reserved name).
 CHECKPOINT_SUFFIX = ".partial.nc"
 #: The manifest of a study directory.
@@ -57,6 +74,17 @@ _TMP = re.compile(r"^\.(?P<name>.+)\.[0-9a-f]{32}\.tmp$")
 
 def _describe(exc: OSError) -> str:
     return exc.strerror or str(exc)
+
+
+def fs_len(name: str) -> int:
+    """Bytes of a file name on disk (a name that is not UTF-8 comes as surrogates)."""
+    return len(os.fsencode(name))
+
+
+def name_text(name: str) -> str:
+    """A file name as text that can be stored anywhere (NetCDF attributes, PNG text):
+    the name itself, or for a name that is not UTF-8 its bytes as ``\\xNN`` escapes."""
+    return os.fsencode(name).decode("utf-8", "backslashreplace")
 
 
 def as_path(path: Any, what: str = "output") -> Path:
@@ -91,36 +119,167 @@ def _check_parent(path: Path, what: str) -> None:
     os.unlink(probe)
 
 
-def markdown_mark(name: str) -> str:
-    """The last line of a markdown report the package writes (see :func:`is_own_result`)."""
-    return f"<!-- created_by: {OWNER}; suspension_file: {name} -->\n"
+def _parent(path: Path) -> Path:
+    return path.parent if str(path.parent) else Path(".")
+
+
+def ownership_mark(tmp: str | os.PathLike, target: str | os.PathLike) -> str:
+    """The mark that binds the file being written at ``tmp`` (it must exist: see
+    :func:`atomic_write`) to ``target``: the device and inode of the file (a rename
+    keeps them), of ``target``'s directory, and the modification time :func:`seal`
+    gives the file (whole even seconds, two or more seconds ago: exact on every file
+    system, and earlier than any later edit there).
+
+    Write it into the file (``suspension_mark``), then :func:`seal` it.
+    """
+    st, d = os.stat(tmp), os.stat(_parent(Path(target)))
+    t = (int(time.time()) // 2) * 2 - 2
+    return f"{_MARK_VERSION} {st.st_dev} {st.st_ino} {d.st_dev} {d.st_ino} {t}"
+
+
+def seal(tmp: str | os.PathLike, mark: str) -> None:
+    """Give the file at ``tmp`` the modification time its ``mark`` records (the
+    writer's last step: any later write changes it)."""
+    t = int(mark.split()[-1]) * 1_000_000_000
+    os.utime(tmp, ns=(time.time_ns(), t))
+
+
+def _bound_here(path: Path, mark: Any) -> bool:
+    """Whether ``mark`` is :func:`ownership_mark` of the file now at ``path``, unchanged."""
+    mark = mark.decode("utf-8", "replace") if isinstance(mark, bytes) else mark
+    try:
+        version, dev, ino, ddev, dino, t = str(mark).split()
+        st, d = os.lstat(path), os.stat(_parent(path))
+        return (version == _MARK_VERSION and stat.S_ISREG(st.st_mode)
+                and (st.st_dev, st.st_ino, st.st_mtime_ns) == (int(dev), int(ino),
+                                                               int(t) * 1_000_000_000)
+                and (d.st_dev, d.st_ino) == (int(ddev), int(dino)))
+    except (OSError, ValueError, TypeError):
+        return False
+
+
+def markdown_mark(name: str, mark: str = "") -> str:
+    """The last line of a markdown report the package writes (see :func:`is_own_result`;
+    :func:`markdown_writer` writes it with the file's ``mark``)."""
+    bound = f"; {MARK_ATTR}: {mark}" if mark else ""
+    return f"<!-- created_by: {OWNER}; suspension_file: {name_text(name)}{bound} -->\n"
+
+
+def markdown_writer(text: str, target: str | os.PathLike) -> Callable[[Path], None]:
+    """A writer (for :func:`final_write` or :func:`atomic_write`) of the markdown
+    report ``text`` at ``target``, ending in its bound :func:`markdown_mark`."""
+    name = Path(target).name
+
+    def write(tmp: Path) -> None:
+        mark = ownership_mark(tmp, target)
+        with open(tmp, "w", encoding="utf-8") as f:
+            f.write(text + "\n" + markdown_mark(name, mark))
+        seal(tmp, mark)
+
+    return write
+
+
+def png_metadata(tmp: str | os.PathLike, target: str | os.PathLike) -> tuple[dict, str]:
+    """``(metadata, mark)`` for ``savefig(tmp, format="png", metadata=metadata)`` of a
+    figure at ``target``; :func:`seal` ``tmp`` with ``mark`` after saving."""
+    mark = ownership_mark(tmp, target)
+    return {_PNG_NAME: name_text(Path(target).name), _PNG_MARK: mark}, mark
+
+
+def _png_text(path: Path) -> dict[str, str]:
+    """The text chunks (tEXt, uncompressed iTXt) before a PNG's image data."""
+    import struct
+
+    out: dict[str, str] = {}
+    try:
+        with open(path, "rb") as f:
+            if f.read(8) != b"\x89PNG\r\n\x1a\n":
+                return out
+            while True:
+                head = f.read(8)
+                if len(head) < 8:
+                    return out
+                length, kind = struct.unpack(">I4s", head)
+                if kind == b"IDAT" or length > 1 << 20:
+                    return out
+                data = f.read(length)
+                f.read(4)
+                key, _, value = data.partition(b"\x00")
+                if kind == b"tEXt":
+                    out[key.decode("latin-1")] = value.decode("latin-1")
+                elif kind == b"iTXt" and value[:1] == b"\x00":  # not compressed
+                    text = value[2:].split(b"\x00", 2)[-1]
+                    out[key.decode("latin-1")] = text.decode("utf-8", "replace")
+    except OSError:
+        return out
 
 
 def is_own_result(path: str | os.PathLike) -> bool:
-    """Whether ``path`` is a NetCDF file this package wrote *at this path*: its
-    ``created_by`` attribute says suspension and its ``suspension_file`` attribute
-    names the file (a dataset derived from a result and saved elsewhere keeps the
-    attributes but not the name, and is the user's); or a markdown report ending in
-    :func:`markdown_mark` of its own name."""
-    if Path(path).suffix == ".md":
+    """Whether ``path`` is a file this package wrote *at this path* and nobody changed
+    since: a NetCDF file whose ``created_by`` says suspension, whose
+    ``suspension_file`` names it and whose ``suspension_mark`` binds it here
+    (:func:`ownership_mark`), a PNG figure or a markdown report with the same marks.
+    A copy, a dataset derived from a result and saved anywhere, a result moved to
+    another directory or edited in place keeps the marks' text but not the binding,
+    and is the user's."""
+    path = Path(path)
+    name = name_text(path.name)
+    if path.suffix == ".md":
         try:
             with open(path, "rb") as f:
                 f.seek(0, os.SEEK_END)
-                f.seek(max(0, f.tell() - 200))
+                f.seek(max(0, f.tell() - 500))
                 tail = f.read().decode("utf-8", "replace")
         except OSError:
             return False
-        return tail.endswith(markdown_mark(Path(path).name))
+        m = re.search(r"<!-- created_by: (.*?); suspension_file: (.*?); "
+                      rf"{MARK_ATTR}: ([0-9 ]+) -->\n$", tail)
+        return bool(m) and m.group(1) == OWNER and m.group(2) == name and _bound_here(
+            path, m.group(3))
+    if path.suffix == ".png":
+        text = _png_text(path)
+        return text.get(_PNG_NAME) == name and _bound_here(path, text.get(_PNG_MARK))
     try:
         import h5py
 
         with h5py.File(path, "r") as f:
-            owner, name = f.attrs.get(OWNER_ATTR), f.attrs.get(FILE_ATTR)
+            owner, named, mark = (f.attrs.get(k) for k in (OWNER_ATTR, FILE_ATTR, MARK_ATTR))
     except Exception:  # not HDF5, unreadable, truncated: not ours
         return False
     owner = owner.decode() if isinstance(owner, bytes) else owner
-    name = name.decode() if isinstance(name, bytes) else name
-    return owner == OWNER and name == Path(path).name
+    named = named.decode("utf-8", "replace") if isinstance(named, bytes) else named
+    return owner == OWNER and named == name and _bound_here(path, mark)
+
+
+def _is_marked(path: Path) -> bool:
+    """Whether ``path`` carries the package's marks at all (for a message that says a
+    result was copied or edited, rather than never written by the package)."""
+    if path.suffix == ".png":
+        return _PNG_NAME in _png_text(path)
+    try:
+        if path.suffix == ".md":
+            with open(path, "rb") as f:
+                f.seek(0, os.SEEK_END)
+                f.seek(max(0, f.tell() - 500))
+                return b"<!-- created_by: suspension;" in f.read()
+        import h5py
+
+        with h5py.File(path, "r") as f:
+            owner = f.attrs.get(OWNER_ATTR)
+        return (owner.decode() if isinstance(owner, bytes) else owner) == OWNER
+    except Exception:
+        return False
+
+
+def _foreign(path: Path, what: str) -> OutputError:
+    if _is_marked(path):
+        why = ("holds a suspension result that was copied, moved or edited since it was "
+               "written (or one of an earlier version): suspension did not write this file "
+               "here, so it is yours")
+    else:
+        why = "holds a file that suspension did not write"
+    return OutputError(f"{what} {path} {why}; choose another path, or pass overwrite=True "
+                       "(--overwrite) to replace it")
 
 
 def _name_max(directory: Path) -> int:
@@ -187,14 +346,11 @@ def check_output_file(path: Any, overwrite: bool = False, what: str = "output") 
             raise OutputError(f"{what} {path} is not a regular file (a device, pipe or socket); "
                               "the package writes only regular files")
         if not overwrite and not is_own_result(path):
-            raise OutputError(f"{what} {path} holds a file that suspension did not write; "
-                              "choose another path, or pass overwrite=True (--overwrite) to "
-                              "replace it")
+            raise _foreign(path, what)
     _check_parent(path, what)
-    longest = max(len(temporary_name(path).name.encode()),
-                  len(f".{path.name}.lock".encode()))
+    longest = max(fs_len(temporary_name(path).name), fs_len(f".{path.name}.lock"))
     if longest > _name_max(_existing_ancestor(path)):
-        raise OutputError(f"{what} {path}: the name is too long ({len(path.name.encode())} "
+        raise OutputError(f"{what} {path}: the name is too long ({fs_len(path.name)} "
                           "bytes) for the temporary and lock files beside it; shorten it by "
                           f"{longest - _name_max(_existing_ancestor(path))} bytes")
     return path
@@ -253,33 +409,89 @@ def temporary_name(path: Path) -> Path:
     return path.with_name(f".{path.name}.{uuid.uuid4().hex}.tmp")
 
 
-def atomic_write(path: Path, writer: Callable[[Path], Any]) -> Path:
-    """Call ``writer(tmp)`` on a temporary file beside ``path``, then move it into
-    place; the temporary file is removed if anything fails. OS errors become
-    :class:`OutputError` naming ``path``."""
+def temporary_target(tmp: str | os.PathLike) -> Path | None:
+    """The file that a :func:`temporary_name` ``tmp`` is written for (None: not one)."""
+    m = _TMP.match(Path(tmp).name)
+    return Path(tmp).with_name(m.group("name")) if m else None
+
+
+def _create_exclusive(path: Path) -> None:
+    """Create the empty file ``path``; never through a link, never over a file."""
+    os.close(os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o666))
+
+
+#: errno values of a file system without hard links (then a plain rename moves).
+_NO_LINKS = {errno.EPERM, errno.ENOTSUP, errno.EOPNOTSUPP, errno.EMLINK, errno.EXDEV,
+             errno.ENOSYS}
+
+
+def _move_into_place(tmp: Path, path: Path, overwrite: bool | None, what: str) -> None:
+    """Move the finished ``tmp`` to ``path``. With ``overwrite`` None, unconditionally
+    (the package's own bookkeeping files); otherwise only onto nothing (a hard link,
+    which fails if a file appeared meanwhile), onto the package's own file, or with
+    ``overwrite`` onto a regular file: the path is checked again now, after the write."""
+    if overwrite is None:
+        os.replace(tmp, path)
+        return
+    if not os.path.lexists(path):
+        try:
+            os.link(tmp, path, follow_symlinks=False)
+        except FileExistsError:
+            pass  # it appeared just now: checked below like any file there
+        except OSError as exc:
+            if exc.errno not in _NO_LINKS:
+                raise
+            if not os.path.lexists(path):
+                os.replace(tmp, path)
+                return
+        else:
+            os.unlink(tmp)
+            return
+    check_output_file(path, overwrite=overwrite, what=what)
+    os.replace(tmp, path)
+
+
+def atomic_write(path: Path, writer: Callable[[Path], Any], overwrite: bool | None = None,
+                 what: str = "output") -> Path:
+    """Call ``writer(tmp)`` on a temporary file beside ``path`` (created empty, for the
+    writer to fill: its device and inode are those ``path`` will have), then move it
+    into place; the temporary file is removed if anything fails. OS errors become
+    :class:`OutputError` naming ``path``.
+
+    ``overwrite`` None replaces whatever regular file is at ``path`` (for the package's
+    bookkeeping). True or False checks ``path`` again once the file is written (see
+    :func:`check_output_file`): a file the package did not write that appeared during
+    the write is kept (:class:`OutputError`) unless ``overwrite`` is True, and a new
+    file never lands on one that appears in the last instant (a hard link, not a
+    rename, where the file system has them)."""
     path = Path(path)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise OutputError(f"cannot create the directory of {path}: {_describe(exc)}") from None
     tmp = temporary_name(path)
+    created = False
     try:
+        _create_exclusive(tmp)
+        created = True
         writer(tmp)
-        os.replace(tmp, path)
+        _move_into_place(tmp, path, overwrite, what)
     except (OSError, RuntimeError) as exc:  # h5py reports some write failures as RuntimeError
         if isinstance(exc, OutputError):
             raise
         detail = _describe(exc) if isinstance(exc, OSError) else str(exc)
         raise OutputError(f"cannot write {path}: {detail}") from exc
     finally:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
+        if created:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
     return path
 
 
 def remove_stale_temporaries(directory: Path, names: Sequence[str] | None = None) -> list[Path]:
     """Remove temporary files that :func:`atomic_write` left in ``directory`` when a
-    run was killed (only for target ``names``, if given). Call with the lock held."""
+    run was killed (only for target ``names``, if given): regular files named
+    ``.NAME.<32 hex digits>.tmp``, nothing else. Call with the lock of each name held."""
     removed = []
     try:
         entries = list(os.scandir(directory))
@@ -315,19 +527,59 @@ def _check_lock_file(lock: Path) -> None:
                           "written by it; move it")
 
 
+#: Locks this process holds: lock file -> (thread that holds it, depth). A thread that
+#: holds an output's lock may take it again (a command holds its output for the whole
+#: run, and the writer it calls takes the same lock); any other thread is refused.
+_HELD: dict[str, list[int]] = {}
+_HELD_GUARD = threading.Lock()
+
+
+def _lock_key(lock: Path) -> str:
+    return os.path.join(os.path.realpath(_parent(lock)), lock.name)
+
+
 @contextlib.contextmanager
 def output_lock(path: Path, what: str = "output") -> Iterator[Path]:
     """Hold an exclusive lock on ``path`` (the lock file ``.NAME.lock`` beside it).
 
     A second run on the same output gets :class:`OutputError` at once, naming the
-    process that holds it. The kernel releases the lock of a killed process; the
-    lock file is removed on release (after checking that it is still the file
+    process that holds it (another thread of this process too); the thread that
+    holds it may take it again. The kernel releases the lock of a killed process;
+    the lock file is removed on release (after checking that it is still the file
     that was locked, so that a waiting run never locks an unlinked file).
     """
-    import fcntl
-
     path = Path(path)
     lock = path.with_name(f".{path.name}.lock")
+    key = _lock_key(lock) if os.path.isdir(_parent(lock)) else None
+    me = threading.get_ident()
+    with _HELD_GUARD:
+        held = _HELD.get(key) if key is not None else None
+        if held is not None and held[0] == me:
+            held[1] += 1
+        else:
+            held = None
+    if held is not None:
+        try:
+            yield lock
+        finally:
+            with _HELD_GUARD:
+                held[1] -= 1
+        return
+    with _flock(path, lock, what):
+        key = _lock_key(lock)
+        with _HELD_GUARD:
+            _HELD[key] = [me, 1]
+        try:
+            yield lock
+        finally:
+            with _HELD_GUARD:
+                _HELD.pop(key, None)
+
+
+@contextlib.contextmanager
+def _flock(path: Path, lock: Path, what: str) -> Iterator[None]:
+    import fcntl
+
     try:
         lock.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -362,15 +614,74 @@ def output_lock(path: Path, what: str = "output") -> Iterator[Path]:
     try:
         os.ftruncate(fd, 0)
         os.pwrite(fd, str(os.getpid()).encode(), 0)
-        yield lock
+        yield
     finally:
         with contextlib.suppress(OSError):
             os.unlink(lock)
         os.close(fd)
 
 
+@contextlib.contextmanager
+def exclusive_output(path: Any, overwrite: bool = False, what: str = "output",
+                     companions: Sequence[Any] = ()) -> Iterator[Path]:
+    """Hold ``path`` for a whole run: what every command that writes an output calls
+    before it computes anything, and keeps until its last file is written.
+
+    Checks ``path`` and each of ``companions`` (files written beside it: a figure,
+    a report) with :func:`check_output_file`, takes the lock of ``path``
+    (:func:`output_lock`: a second run on it, whatever its command, is refused at
+    once), and removes the temporaries that a killed run left for these names
+    (:func:`remove_stale_temporaries`). Write the files with :func:`final_write`
+    (or :func:`suspension.netcdf.write_netcdf`), which check them again.
+
+    Yields
+    ------
+    Path
+        ``path``, checked.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> with exclusive_output(d / "r.md") as out:
+    ...     _ = final_write(out, markdown_writer("# my result", out))
+    >>> is_own_result(d / "r.md")
+    True
+    """
+    path = check_output_file(path, overwrite=overwrite, what=what)
+    others = [check_output_file(c, overwrite=overwrite, what="figure" if
+                                Path(c).suffix == ".png" else what) for c in companions]
+    with output_lock(path, what):
+        for directory in {_parent(p) for p in (path, *others)}:
+            remove_stale_temporaries(directory, [p.name for p in (path, *others)
+                                                 if _parent(p) == directory])
+        yield path
+
+
+def final_write(path: Any, writer: Callable[[Path], Any], overwrite: bool = False,
+                what: str = "output", recover: bool = False) -> Path:
+    """Write a finished file: :func:`check_output_file` again (the path may have changed
+    since the run started), then :func:`atomic_write`, which checks once more when the
+    file is written: a file that appeared meanwhile is never replaced without
+    ``overwrite``. With ``recover`` (a result that took long to compute), a path that
+    can no longer be used saves the file to a recovery path (:func:`write_or_recover`).
+    Returns the path written."""
+    target = as_path(path, what)
+    try:
+        target = check_output_file(target, overwrite=overwrite, what=what)
+    except OutputError as exc:
+        if recover:
+            return write_or_recover(target, writer, what="result", first_error=exc)
+        raise
+    if recover:
+        return write_or_recover(target, writer, what="result", overwrite=overwrite,
+                                target_what=what)
+    return atomic_write(target, writer, overwrite=overwrite, what=what)
+
+
 def write_or_recover(path: Path, writer: Callable[[Path], Any], what: str = "result",
-                     first_error: Exception | None = None) -> Path:
+                     first_error: Exception | None = None, overwrite: bool | None = None,
+                     target_what: str = "output") -> Path:
     """:func:`atomic_write`, and when that fails (or ``first_error`` says the path
     cannot be used), the same writer into a recovery file in the temporary
     directory; the :class:`OutputError` then names it (and carries it as
@@ -378,12 +689,12 @@ def write_or_recover(path: Path, writer: Callable[[Path], Any], what: str = "res
     first = first_error
     if first is None:
         try:
-            return atomic_write(path, writer)
+            return atomic_write(path, writer, overwrite=overwrite, what=target_what)
         except (OutputError, ResourceError) as exc:
             first = exc
+    name = os.fsencode(Path(path).name)[-100:].decode("utf-8", "surrogateescape")
     recovery = Path(tempfile.gettempdir()) / (
-        f"suspension-recovered-{time.strftime('%Y%m%d-%H%M%S')}-{uuid.uuid4().hex[:6]}-"
-        f"{Path(path).name[-100:]}")
+        f"suspension-recovered-{time.strftime('%Y%m%d-%H%M%S')}-{uuid.uuid4().hex[:6]}-{name}")
     try:
         atomic_write(recovery, writer)
     except (OutputError, ResourceError) as exc:
@@ -517,6 +828,11 @@ class OutputDirectory:
                     if digest in listed[rel]:
                         own[rel] = digest
                         continue
+                if (rel in listed or rel in self.planned) and is_own_result(full):
+                    # rewritten there by another command of the package (suspension mc
+                    # --out results/x.nc): still the package's file at this path
+                    own[rel] = sha256_file(Path(full))
+                    continue
                 foreign.add(rel)
         return own, foreign
 
@@ -613,8 +929,9 @@ class OutputDirectory:
                 lock.__exit__(None, None, None)
 
 
-__all__ = ["MANIFEST", "OWNER", "OWNER_ATTR", "OutputDirectory", "atomic_write",
-           "available_memory_bytes", "check_free_space", "check_output_file", "free_bytes",
-           "is_own_result", "output_lock", "remove_stale_temporaries", "require_memory",
-           "size_text",
+__all__ = ["MANIFEST", "MARK_ATTR", "OWNER", "OWNER_ATTR", "OutputDirectory", "atomic_write",
+           "available_memory_bytes", "check_free_space", "check_output_file",
+           "exclusive_output", "final_write", "free_bytes", "is_own_result", "markdown_mark",
+           "markdown_writer", "output_lock", "ownership_mark", "png_metadata",
+           "remove_stale_temporaries", "require_memory", "seal", "size_text",
            "write_or_recover"]

@@ -240,7 +240,8 @@ class _FigureSaver:
 
 
 def _netcdf(target: OutputDirectory, ds, name: str) -> None:
-    target.write(f"results/{name}", netcdf_writer(ds))
+    # marked with its own name and place (target=), not the temporary's it is written at
+    target.write(f"results/{name}", netcdf_writer(ds, target=target.file(f"results/{name}")))
 
 
 @dataclass
