@@ -15,6 +15,8 @@ import errno
 import hashlib
 import json
 import os
+import stat
+import uuid
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -24,8 +26,8 @@ import numpy as np
 from suspension.parameters import DEFAULTS
 
 from suspension.analyses import has_raw, points_digest
-from suspension.blocks import BlockResult, RunSpec
-from suspension.errors import CheckpointError
+from suspension.blocks import BlockResult, RunSpec, runs_a_kernel
+from suspension.errors import CheckpointError, OutputError
 from suspension.mcresult import MonteCarloResult, complex_from_parts
 from suspension.netcdf import write_netcdf
 from suspension.statistics import StreamingStats, conv_curve, exact_percentiles
@@ -65,30 +67,17 @@ def fingerprint(spec: RunSpec, stop_rtol: float | None = None) -> str:
         **({"nonparametric": spec.model.settings()} if hasattr(spec.model, "settings") else {}),
         # the compiled kernels (FRF modal sums, ride measures) agree with the NumPy
         # routes to round-off, not to the bit: a run is resumed only by the same route
-        **({"kernels": compiled_route()} if _runs_a_kernel(spec.analysis) else {}),
+        **({"kernels": compiled_route()} if runs_a_kernel(spec.analysis) else {}),
     }, sort_keys=True)
 
 
-#: Analyses whose evaluation runs a compiled kernel when Numba imports.
-KERNEL_KINDS = ("frf", "ride", "quantities")
-
-
-def _runs_a_kernel(analysis) -> bool:
-    """Whether the analysis's evaluation takes a compiled route when Numba imports: the
-    kinds above, and transient runs of the nonlinear model (suspension.nonlinear_kernel;
-    a linear transient run's fingerprint stays as it was)."""
-    return analysis.kind in KERNEL_KINDS or (
-        analysis.kind == "transient" and getattr(analysis, "model", "linear") == "nonlinear")
-
-
 def compiled_route() -> str:
-    """``"numba"`` when the compiled kernels will run here (Numba imports: what the
-    kernels themselves try), else ``"numpy"``."""
-    try:
-        import numba  # noqa: F401  - the FRF and ride kernels import it in the same way
-    except ImportError:
-        return "numpy"
-    return "numba"
+    """``"numba"`` when the compiled kernels will run here (Numba imports and its JIT is
+    on: :func:`suspension._parallel.import_numba`, what the kernels themselves ask),
+    else ``"numpy"`` (a disabled JIT is the NumPy route)."""
+    from suspension._parallel import import_numba
+
+    return "numpy" if import_numba() is None else "numba"
 
 
 def digest(fingerprint: str, meta: dict, arrays: dict[str, np.ndarray]) -> str:
@@ -155,6 +144,7 @@ class RunState:
     energy_sum: float = 0.0  # sum of energies[:n_done], kept for the stopping rule
     spool: ResponseSpool | None = None  # kept responses on disk (runs with an output)
     digests: list = field(default_factory=list)  # SHA-256 of each block in the spool
+    spool_id: str = ""  # the spool's run id (its files' header), "" without a spool
 
     @classmethod
     def empty(cls, n_total: int, d: int, keep_samples: bool = True) -> RunState:
@@ -169,7 +159,7 @@ class RunState:
         if kept:
             bigger.values[:self.n_done] = self.values[:self.n_done]
         for name in ("stats", "blocks_done", "n_done", "lo", "hi", "energy_sum", "spool",
-                     "digests"):
+                     "digests", "spool_id"):
             setattr(bigger, name, getattr(self, name))
         bigger.responses, bigger.raw = self.responses.grown(n_total), self.raw.grown(n_total)
         if bigger.spool is not None:
@@ -194,6 +184,7 @@ class RunState:
                 f"({spool.paths[0]}); they cannot be resumed: pass overwrite=True "
                 "(--overwrite) to start over")
         self.responses, self.raw, self.spool = KeptRows(0), KeptRows(0), spool
+        self.spool_id = spool.run_id
 
     def add(self, block: BlockResult, stop_rtol: float | None) -> bool:
         if block.index != self.blocks_done:
@@ -282,7 +273,10 @@ class RunState:
     def _meta(self) -> dict:
         return {"format": CHECKPOINT_FORMAT, "blocks_done": self.blocks_done,
                 "n_done": self.n_done, "count": self.stats.n,
-                "block_digests": ",".join(self.digests)}
+                "block_digests": ",".join(self.digests),
+                # which spool files hold the blocks (absent without a spool, so the
+                # checksums of checkpoints that have none are as they were)
+                **({"spool_id": self.spool_id} if self.spool_id else {})}
 
     def to_dataset(self, fingerprint: str, samples: bool = True):
         """The state as a dataset with a checksum; ``samples=False`` leaves out the
@@ -308,7 +302,9 @@ class RunState:
                                        "sha256": digest(fingerprint, meta, arrays)})
 
     def save(self, path: Path, fingerprint: str) -> None:
-        write_netcdf(self.to_dataset(fingerprint), path, overwrite=True, what="checkpoint")
+        # under the lock of the run's output (the checkpoint is its companion)
+        write_netcdf(self.to_dataset(fingerprint), path, overwrite=True, what="checkpoint",
+                     lock=False)
 
     @classmethod
     def load(cls, path: Path, fingerprint: str | None) -> RunState:
@@ -319,9 +315,10 @@ class RunState:
             differ = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
             route = ""
             if "kernels" in differ:
+                here = ("Numba installed and its JIT on" if new.get("kernels") == "numba"
+                        else "Numba not importable, or its JIT disabled by NUMBA_DISABLE_JIT")
                 route = (f"; it was computed by the {old.get('kernels', 'numpy')} route and "
-                         f"this run would use the {new.get('kernels', 'numpy')} route (Numba "
-                         f"{'installed' if new.get('kernels') == 'numba' else 'not importable'} "
+                         f"this run would use the {new.get('kernels', 'numpy')} route ({here} "
                          "here): resume where Numba is as it was")
             raise CheckpointError(
                 f"checkpoint {path} was written by a run with other settings "
@@ -366,6 +363,8 @@ class RunState:
             meta = {"format": CHECKPOINT_FORMAT, "blocks_done": int(ds.attrs["blocks_done"]),
                     "n_done": n_done, "count": int(ds.attrs["count"]),
                     "block_digests": str(ds.attrs.get("block_digests", ""))}
+            if "spool_id" in ds.attrs:
+                meta["spool_id"] = str(ds.attrs["spool_id"])
             digests = [d for d in meta["block_digests"].split(",") if d]
             src = ds if main is None else main
             names = {"energies": "energies", "values": "values", "responses": "responses",
@@ -410,6 +409,7 @@ class RunState:
         if "raw" in held:
             state.raw.append(held["raw"])
         state.digests = digests
+        state.spool_id = meta.get("spool_id", "")
         state.blocks_done = meta["blocks_done"]
         state.n_done = n_done
         state.lo, state.hi = arrays["lo"], arrays["hi"]
@@ -424,20 +424,48 @@ class ResponseSpool:
     resident): a block is a fixed byte range, so a run killed mid-write damages
     that block only, and the block's SHA-256 (recorded in the atomic checkpoint)
     tells a whole block from a damaged one on resume.
+
+    The files are the package's own, recognisably: each starts with a header of
+    :data:`HEADER_BYTES` (:data:`MAGIC`, the output's name, which file, and the run's
+    random ``run_id``, which the checkpoint records). A file at a spool's name
+    without that header is a user's: it is never deleted, written or read as a
+    spool (the run is refused before it computes); nothing is ever opened through a
+    symbolic link, and a new spool is created exclusively (``O_EXCL``).
     """
 
     #: Memory for one pass of the exact percentiles (a group of points, all samples).
     PERCENTILE_BYTES = 256_000_000
+    #: The first bytes of every spool file.
+    MAGIC = b"suspension response spool\n"
+    #: Bytes before the first sample (one page: the samples stay page-aligned).
+    HEADER_BYTES = 4096
+    _KINDS = ("responses", "H")
 
     def __init__(self, base: Path, n_total: int, P: int, C: int, complex_raw: bool,
-                 fresh: bool = False) -> None:
+                 fresh: bool = False, run_id: str | None = None) -> None:
         self.base = base
         self.paths = self.files(base)[:2 if complex_raw else 1]
         self.shape = (P, C)
         self.complex_raw = complex_raw
         self.dtypes = [np.dtype("<f8")] + ([np.dtype("<c16")] if complex_raw else [])
         if fresh:  # a new run: nothing of an earlier one's files survives
+            for path in self.paths:  # (a user's file there: refused before anything goes)
+                if os.path.lexists(path) and not self.is_own(path):
+                    raise OutputError(f"{path} is in the way of the responses the run keeps "
+                                      f"for {base} and was not written by suspension; move it")
             self.remove()
+            self.run_id = uuid.uuid4().hex
+            for k, path in enumerate(self.paths):
+                self._create(path, k)
+        else:  # a resumed run: the files its checkpoint names, and nothing else
+            self.run_id = run_id
+            for k, path in enumerate(self.paths):
+                why = self._not_ours(path, k, run_id)
+                if why:
+                    move = "" if why == "is missing" else "move it, or "
+                    raise CheckpointError(
+                        f"{path} {why}; the responses kept for {base} cannot be resumed: "
+                        f"{move}pass overwrite=True (--overwrite) to start over")
         self.resize(n_total)
 
     @staticmethod
@@ -447,23 +475,90 @@ class ResponseSpool:
         return [base.with_name(f".{base.name}.responses.bin"),
                 base.with_name(f".{base.name}.H.bin")]
 
+    # -- the files' own header ------------------------------------------------------
+    def _header(self, k: int) -> bytes:
+        from suspension.outputs import name_text
+
+        info = json.dumps({"format": 1, "file": name_text(self.base.name),
+                           "kind": self._KINDS[k], "run_id": self.run_id}, sort_keys=True)
+        head = self.MAGIC + info.encode() + b"\n"
+        return head + b"\0" * (self.HEADER_BYTES - len(head))
+
+    def _create(self, path: Path, k: int) -> None:
+        try:
+            fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o644)
+        except FileExistsError:
+            raise OutputError(f"{path} is in the way of the responses the run keeps for "
+                              f"{self.base} and was not written by suspension; move it") from None
+        try:
+            os.pwrite(fd, self._header(k), 0)
+        finally:
+            os.close(fd)
+
+    @classmethod
+    def _read_header(cls, path: Path) -> tuple[str | None, dict | None]:
+        """``(why not a spool file, its header)``: why is None for a spool file."""
+        try:
+            fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW)
+        except FileNotFoundError:
+            return "is missing", None
+        except OSError as exc:
+            if exc.errno == errno.ELOOP:
+                return "is a symbolic link, not a file the package wrote", None
+            return f"cannot be read ({exc.strerror or exc})", None
+        try:
+            if not stat.S_ISREG(os.fstat(fd).st_mode):
+                return "is not a regular file", None
+            head = os.pread(fd, cls.HEADER_BYTES, 0)
+        finally:
+            os.close(fd)
+        if not head.startswith(cls.MAGIC):
+            return ("was not written by suspension (it has no spool header: a file of "
+                    "yours, or one written by an earlier version)"), None
+        try:
+            info = json.loads(head[len(cls.MAGIC):].split(b"\n", 1)[0])
+        except ValueError:
+            return "has a damaged spool header", None
+        return (None, info) if isinstance(info, dict) else ("has a damaged spool header", None)
+
+    def _not_ours(self, path: Path, k: int, run_id: str | None) -> str | None:
+        why, info = self._read_header(path)
+        if why:
+            return why
+        if info.get("kind") != self._KINDS[k] or run_id is None or info.get("run_id") != run_id:
+            return "belongs to another run (its run id is not the checkpoint's)"
+        return None
+
+    @classmethod
+    def is_own(cls, path: Path) -> bool:
+        """Whether ``path`` is a spool file the package wrote (a regular file, not a
+        link, with the header)."""
+        return cls._read_header(path)[0] is None
+
     def _row(self, dt: np.dtype) -> int:
         return int(np.prod(self.shape)) * dt.itemsize
+
+    def _open(self, path: Path, flags: int) -> int:
+        return os.open(path, flags | os.O_NOFOLLOW)
 
     def resize(self, n_total: int) -> None:
         """Room for ``n_total`` samples (files grow sparse; what is there stays)."""
         for path, dt in zip(self.paths, self.dtypes):
-            with open(path, "ab") as f:
-                if f.tell() < n_total * self._row(dt):
-                    f.truncate(n_total * self._row(dt))
+            fd = self._open(path, os.O_WRONLY)
+            try:
+                need = self.HEADER_BYTES + n_total * self._row(dt)
+                if os.fstat(fd).st_size < need:
+                    os.ftruncate(fd, need)
+            finally:
+                os.close(fd)
         self.n_total = n_total
 
     def write(self, start: int, responses: np.ndarray, raw: np.ndarray | None) -> str:
         for path, dt, x in zip(self.paths, self.dtypes, (responses, raw)):
             data = np.ascontiguousarray(x, dtype=dt).tobytes()
-            fd = os.open(path, os.O_WRONLY)
+            fd = self._open(path, os.O_WRONLY)
             try:
-                written = os.pwrite(fd, data, start * self._row(dt))
+                written = os.pwrite(fd, data, self.HEADER_BYTES + start * self._row(dt))
             finally:
                 os.close(fd)
             if written != len(data):
@@ -473,11 +568,13 @@ class ResponseSpool:
     def read(self, k: int, start: int, stop: int) -> np.ndarray:
         """Samples ``start..stop-1`` of file ``k`` (0: responses, 1: complex FRFs)."""
         dt = self.dtypes[k]
-        with open(self.paths[k], "rb") as f:
-            f.seek(start * self._row(dt))
-            out = np.fromfile(f, dtype=dt, count=(stop - start) * int(np.prod(self.shape)))
-        if out.size != (stop - start) * int(np.prod(self.shape)):
-            out = np.resize(out, (stop - start) * int(np.prod(self.shape)))  # truncated: bad
+        count = (stop - start) * int(np.prod(self.shape))
+        fd = self._open(self.paths[k], os.O_RDONLY)
+        with os.fdopen(fd, "rb") as f:
+            f.seek(self.HEADER_BYTES + start * self._row(dt))
+            out = np.fromfile(f, dtype=dt, count=count)
+        if out.size != count:
+            out = np.resize(out, count)  # truncated: bad
         return out.reshape((stop - start, *self.shape))
 
     def digest(self, start: int, stop: int) -> str:
@@ -544,10 +641,12 @@ class ResponseSpool:
     def discard(cls, base: Path) -> None:
         """Remove the spool files for ``base``, whatever the run that left them kept (an
         earlier run at that output may have kept the complex FRFs where this one
-        does not, or kept responses where this one keeps none)."""
+        does not, or kept responses where this one keeps none): only files the package
+        wrote (:meth:`is_own`); a user's file of that name stays."""
         for p in cls.files(base):
-            with contextlib.suppress(FileNotFoundError):
-                p.unlink()
+            if cls.is_own(p):
+                with contextlib.suppress(FileNotFoundError):
+                    p.unlink()
 
 
 def responses_memmap(path: Path, n: int, P: int, C: int) -> np.ndarray | None:

@@ -267,11 +267,13 @@ def monte_carlo(
         P, C = len(analysis.points), len(analysis.components)
         spool = None
         if spec.keep:  # responses go to disk block by block, not to memory
-            spool = ResponseSpool(output, n_total, P, C,
-                                  complex_raw=spec.keeps_raw,
-                                  fresh=state.n_done == 0)
+            # resumed from the spool its checkpoint names, or a new one (a fresh run,
+            # or a finished run extended: its responses come from its file)
+            resuming = bool(state.digests) and not state.responses
+            spool = ResponseSpool(output, n_total, P, C, complex_raw=spec.keeps_raw,
+                                  fresh=not resuming, run_id=state.spool_id or None)
             state.attach_spool(spool, output)
-        elif state.n_done == 0:  # a fresh run keeps none: an earlier run's go
+        elif state.n_done == 0:  # a fresh run keeps none: an earlier run's go (ours only)
             ResponseSpool.discard(output)
         state = _execute(spec, state, checkpoint, fingerprint, **run)
         # Every block is merged: checkpoint it, so that an interruption or a failure
@@ -471,7 +473,9 @@ def _progress_of(checkpoint: Path) -> int | None:
         import h5py
 
         with h5py.File(checkpoint, "r") as f:
-            return int(f.attrs["n_done"])
+            # stored as a 1-element array: int() of one is an error under NumPy 2
+            done = np.asarray(f.attrs["n_done"]).reshape(-1)
+        return int(done[0]) if done.size == 1 else None
     except Exception:  # the message must not fail on a corrupt file
         return None
 
@@ -501,7 +505,7 @@ def _execute(spec: RunSpec, state: RunState, checkpoint: Path | None, fingerprin
                    for b in range(state.blocks_done, n_blocks, per_batch)]
         if not stopped and batches:
             source = (_local_blocks(spec, batches) if scheduler == "local"
-                      else _dask_blocks(spec, batches, address, n_workers))
+                      else _dask_blocks(spec, batches, address, n_workers, say=say))
             try:
                 for block in source:
                     stopped = state.add(block, stop_rtol)
@@ -598,10 +602,10 @@ def _progress(progress: bool | None, total: int, initial: int, desc: str = "Mont
                 file=sys.stderr, dynamic_ncols=True)
 
 
-def _dask_blocks(spec, batches, address, n_workers):
+def _dask_blocks(spec, batches, address, n_workers, say=None):
     from suspension.distributed import dask_blocks
 
-    return dask_blocks(spec, batches, address, n_workers)
+    return dask_blocks(spec, batches, address, n_workers, log=say)
 
 
 __all__ = ["BACKENDS", "BlockResult", "MonteCarloResult", "RunInterrupted", "RunSpec",

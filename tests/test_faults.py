@@ -26,7 +26,7 @@ import suspension
 from suspension import InputError
 from suspension.analyses import FrequencyAnalysis, TransientAnalysis
 from suspension.errors import CheckpointError, OutputError, ResourceError
-from suspension.checkpoint import RunState
+from suspension.checkpoint import ResponseSpool, RunState
 from suspension.montecarlo import MonteCarloResult, RunInterrupted, monte_carlo
 from suspension.stochastic import BLOCK, ProbabilisticModel
 
@@ -236,13 +236,14 @@ def test_kept_responses_on_disk_are_verified_block_by_block(interrupted):
     assert spool.exists() and h.exists()
     pristine = spool.read_bytes()
     row = len(FREQS) * 7 * 8
+    head = ResponseSpool.HEADER_BYTES  # the file's own header, then the samples
     for k, block in [(5, 0), (BLOCK * row + 17, 1), (4 * BLOCK * row - 1, 3)]:
         data = bytearray(pristine)
-        data[k] ^= 0x01
+        data[head + k] ^= 0x01
         spool.write_bytes(bytes(data))
         with pytest.raises(CheckpointError, match=rf"fail their checksum at block {block}"):
             _resume(interrupted)
-    spool.write_bytes(pristine[:BLOCK * row + 10])  # cut inside block 1
+    spool.write_bytes(pristine[:head + BLOCK * row + 10])  # cut inside block 1
     with pytest.raises(CheckpointError, match="fail their checksum at block 1"):
         _resume(interrupted)
     spool.write_bytes(pristine)
