@@ -52,15 +52,30 @@ def holds(dispatcher: Any) -> bool:
         return False
 
 
+def _is_overload_of(cres: Any, py_func: Any, sig: Any) -> bool:
+    """Whether a compile result loaded from the cache is ``py_func``'s, for ``sig``: the
+    index and data files are looked up by name, so a data file copied over another
+    (valid pickles, another kernel) loads another function."""
+    fndesc = getattr(cres, "fndesc", None)
+    if py_func is None or fndesc is None:
+        return False
+    if (fndesc.qualname, fndesc.modname) != (py_func.__qualname__, py_func.__module__):
+        return False
+    want = getattr(sig, "args", sig)
+    return not isinstance(want, tuple) or tuple(cres.signature.args) == tuple(want)
+
+
 def guarded(dispatcher: Any) -> Any:
     """``dispatcher``, its on-disk cache made to treat a file it cannot read as a miss.
 
     Numba raises when a cache index or data file is there but cannot be unpickled
     (truncated by a full disk or a power cut, overwritten: ``EOFError``,
     ``UnpicklingError``; numba/numba#10434), on every call, in every later process,
-    until someone deletes it. Guarded, such a load is a miss: the index is removed
-    (so that saving does not read it again) and the function compiles and writes
-    its cache anew, as it does when there is none.
+    until someone deletes it; and a data file that holds another function (valid
+    pickles, copied over this one's) is loaded and called as this one. Guarded, such
+    a load is a miss: the index is removed (so that saving does not read it again)
+    and the function compiles and writes its cache anew, as it does when there is
+    none.
 
     Parameters
     ----------
@@ -75,12 +90,17 @@ def guarded(dispatcher: Any) -> Any:
     except Exception:
         return dispatcher
 
+    py_func = getattr(dispatcher, "py_func", None)
+
     @functools.wraps(load)
-    def load_overload(*args: Any, **kwargs: Any) -> Any:
+    def load_overload(sig: Any, *args: Any, **kwargs: Any) -> Any:
         try:
-            return load(*args, **kwargs)
-        except Exception:  # unreadable: a miss; compiled again, and its files rewritten
-            with contextlib.suppress(OSError):
+            cres = load(sig, *args, **kwargs)
+            if cres is not None and not _is_overload_of(cres, py_func, sig):
+                raise LookupError("the cache holds another function")  # swapped files
+            return cres
+        except Exception:  # unreadable or not this function's: a miss; compiled again,
+            with contextlib.suppress(OSError):  # and its files rewritten
                 os.unlink(index)
             return None
 

@@ -15,6 +15,7 @@ import contextlib
 import os
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
+from typing import Any
 
 _POOL: ThreadPoolExecutor | None = None
 _CONTROLLER = None
@@ -32,21 +33,42 @@ def _blas_single_thread():
 _GLOBAL_LIMIT = None
 
 
-def configured_threads() -> int | None:
-    """``SUSPENSION_THREADS`` as a positive integer, or None when it is not set."""
-    env = os.environ.get("SUSPENSION_THREADS", "").strip()
+#: The most threads ``SUSPENSION_THREADS`` or ``NUMBA_NUM_THREADS`` may ask for: far above
+#: any machine's cores, and small enough for every thread pool and BLAS library to take
+#: (a C int would not take 10^20; Numba starts all of its threads at once).
+MAX_THREADS = 4096
+
+
+def _thread_count(name: str, what: str) -> int | None:
+    """Environment variable ``name`` as a whole number in 1..MAX_THREADS, None if unset
+    (or empty); anything else is refused (InputError) naming it."""
+    env = os.environ.get(name, "").strip()
     if not env:
         return None
     try:
         k = int(env)
     except ValueError:
         k = 0
-    if k < 1:
+    if not 1 <= k <= MAX_THREADS:
         from suspension.errors import InputError
 
-        raise InputError(f"SUSPENSION_THREADS is {env!r}; it must be a whole number >= 1 "
-                         "(the threads the package and its BLAS may use)")
+        raise InputError(f"{name} is {env!r}; it must be a whole number from 1 to "
+                         f"{MAX_THREADS} ({what}), or unset")
     return k
+
+
+def configured_threads() -> int | None:
+    """``SUSPENSION_THREADS`` as a whole number in 1..:data:`MAX_THREADS`, or None when
+    it is not set."""
+    return _thread_count("SUSPENSION_THREADS", "the threads the package and its BLAS may use")
+
+
+def check_thread_settings() -> None:
+    """Refuse, before any work, a ``SUSPENSION_THREADS`` or ``NUMBA_NUM_THREADS`` that
+    would fail later (Numba refuses 0 when it loads, and would start 10^8 threads if
+    told to; unparsable values it ignores with a warning): what the CLI calls first."""
+    configured_threads()
+    _thread_count("NUMBA_NUM_THREADS", "Numba's threads for the compiled kernels")
 
 
 def apply_thread_setting() -> None:
@@ -92,6 +114,33 @@ def for_chunks(fn: Callable[[slice], None], n: int, min_chunk: int = 1) -> None:
         futures = [_POOL.submit(fn, slice(a, b)) for a, b in zip(bounds[:-1], bounds[1:])]
         for f in futures:
             f.result()
+
+
+def import_numba() -> Any:
+    """Numba, or None when the compiled kernels cannot run here: Numba not installed,
+    or its JIT disabled (``NUMBA_DISABLE_JIT=1``: the kernels would run as Python
+    loops, far slower than the NumPy routes, and agree with the compiled ones only to
+    round-off). Every kernel and the checkpoints' record of the route ask this, so a
+    run records the route it actually takes.
+
+    Raises
+    ------
+    InputError
+        Numba refuses its environment (``NUMBA_NUM_THREADS=0`` fails its import).
+    """
+    try:
+        check_thread_settings()
+        import numba
+    except ImportError:
+        return None
+    except ValueError as exc:  # Numba's own refusal of its environment
+        from suspension.errors import InputError
+
+        if isinstance(exc, InputError):
+            raise
+        raise InputError(f"Numba cannot load here: {exc} (see NUMBA_NUM_THREADS and the "
+                         "other NUMBA_* settings)") from None
+    return None if numba.config.DISABLE_JIT else numba
 
 
 def numba_threads() -> None:

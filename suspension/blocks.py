@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from suspension import stats_kernel
-from suspension._parallel import for_chunks
+from suspension._parallel import for_chunks, import_numba
 from suspension.analyses import Analysis, has_raw, response_of
 from suspension.nonparametric import realise
 from suspension.statistics import StreamingStats
@@ -120,9 +120,32 @@ def evaluate_blocks(spec: RunSpec, first: int, last: int) -> list[BlockResult]:
     return split(spec, first, last, evaluate(spec, first, last))
 
 
+#: Analyses whose evaluation runs a compiled kernel when Numba imports.
+KERNEL_KINDS = ("frf", "ride", "quantities")
+
+
+def runs_a_kernel(analysis) -> bool:
+    """Whether the analysis's evaluation takes a compiled route when Numba imports: the
+    kinds above, and transient runs of the nonlinear model (suspension.nonlinear_kernel;
+    a linear transient run has no kernel)."""
+    return analysis.kind in KERNEL_KINDS or (
+        analysis.kind == "transient" and getattr(analysis, "model", "linear") == "nonlinear")
+
+
+def kernel_route(analysis) -> str | None:
+    """The route this process evaluates ``analysis`` by: ``"numba"`` (the compiled
+    kernels: Numba imports and its JIT is on), ``"numpy"``, or None for an analysis
+    without a kernel. The two agree to round-off, not to the bit, so a run never
+    mixes them (checkpoints record it; Dask workers report theirs)."""
+    if not runs_a_kernel(analysis):
+        return None
+    return "numpy" if import_numba() is None else "numba"
+
+
 def local_blocks(spec: RunSpec, batches: Iterable[tuple[int, int]]) -> Iterator[BlockResult]:
     for first, last in batches:
         yield from evaluate_blocks(spec, first, last)
 
 
-__all__ = ["BlockResult", "RunSpec", "evaluate", "evaluate_blocks", "local_blocks", "split"]
+__all__ = ["KERNEL_KINDS", "BlockResult", "RunSpec", "evaluate", "evaluate_blocks",
+           "kernel_route", "local_blocks", "runs_a_kernel", "split"]

@@ -31,11 +31,11 @@ from __future__ import annotations
 import numpy as np
 
 from suspension._numba_cache import guarded
+from suspension._parallel import import_numba
 
-try:  # an optional accelerator: the NumPy route gives the same numbers
-    import numba
-except ImportError:  # pragma: no cover - exercised where numba is absent
-    numba = None
+# An optional accelerator (the NumPy route gives the same numbers to round-off): None
+# without Numba, or with its JIT disabled (then the NumPy route is faster).
+numba = import_numba()
 
 #: Frequencies per block of the kernel. A compile-time constant: with it LLVM
 #: vectorises the inner loops about 1.8x better than with a runtime block size.

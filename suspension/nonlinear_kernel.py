@@ -25,13 +25,12 @@ import numpy as np
 from suspension._generated import numpy_nonlinear_model as _platform
 from suspension._generated import numpy_seat_nonlinear_model as _seat
 from suspension._numba_cache import guarded
+from suspension._parallel import import_numba
 
-try:  # an optional accelerator: the NumPy route computes the same to round-off
-    import numba
-    from numba import prange
-except ImportError:  # pragma: no cover - exercised where numba is absent
-    numba = None
-    prange = range
+# An optional accelerator (the NumPy route computes the same to round-off): None
+# without Numba, or with its JIT disabled (then the NumPy route is faster).
+numba = import_numba()
+prange = numba.prange if numba is not None else range
 
 #: The generated modules the kernel compiles (by module name), and the flag it takes.
 MODULES = {_platform.__name__.rsplit(".", 1)[-1]: 0, _seat.__name__.rsplit(".", 1)[-1]: 1}

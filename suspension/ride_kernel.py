@@ -17,17 +17,15 @@ import numpy as np
 
 from suspension.comfort import TRACK_WHEELS, ride_outputs
 from suspension._numba_cache import guarded
-from suspension._parallel import for_chunks, numba_threads
+from suspension._parallel import for_chunks, import_numba, numba_threads
 from suspension.frf import modal_basis, road_input_matrices
 from suspension.model import check_conditioning, matrices
 from suspension.parameters import Parameters, corner_values
 
-try:  # an optional accelerator: the NumPy route gives the same numbers
-    import numba
-    from numba import prange
-except ImportError:  # pragma: no cover - exercised where numba is absent
-    numba = None
-    prange = range
+# An optional accelerator (the NumPy route gives the same numbers to round-off): None
+# without Numba, or with its JIT disabled (then the NumPy route is faster).
+numba = import_numba()
+prange = numba.prange if numba is not None else range
 
 
 def available() -> bool:

@@ -42,9 +42,12 @@ def available() -> bool:
 
 def use(kernel: bool | None = None) -> bool:
     """The route to take: ``kernel`` if given, else the kernel when Numba is already
-    loaded in this process (its memory is paid for) and NumPy otherwise."""
-    if kernel is None:
-        return "numba" in sys.modules and available()
+    loaded in this process (its memory is paid for) with its JIT on, and NumPy
+    otherwise."""
+    if kernel is None:  # (a disabled JIT would run the kernel as Python loops)
+        loaded = sys.modules.get("numba")
+        return (loaded is not None and available()
+                and not getattr(getattr(loaded, "config", None), "DISABLE_JIT", False))
     return bool(kernel)
 
 
