@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import concurrent.futures
 import contextlib
+import logging
 import math
 import numbers
 import os
@@ -52,6 +53,17 @@ CONNECT_TIMEOUT_S = 10.0
 #: three small entries (compression, Python version, pickle protocol), about 60
 #: bytes; the bound keeps a garbage length from being waited for or allocated.
 HANDSHAKE_MAX_BYTES = 2**20
+#: Seconds a run waits for a worker: for the first to join a scheduler that has none,
+#: and, during the run, for one to come back when all have left. Then SchedulerError
+#: (the engine has checkpointed what it merged; resume continues).
+WORKER_WAIT_S = 60.0
+#: How often the client looks at the workers while it waits for a result, in seconds.
+POLL_S = 2.0
+#: The client's own loggers: while a session lasts, what they would log about a lost
+#: connection (a traceback at ERROR) is said once, as SchedulerError, instead.
+_CLIENT_LOGGERS = ("distributed.client", "distributed.comm", "distributed.core",
+                   "distributed.utils", "distributed.batched", "tornado.application",
+                   "asyncio")
 #: Protocols handed to ``distributed.Client`` unchecked; only tcp is probed.
 PASS_THROUGH_PROTOCOLS = ("tls", "inproc", "ucx", "ws", "wss")
 
@@ -351,34 +363,102 @@ def session(address: str | None, n_workers: int | None, *, timeout_s: float | No
     distributed = _import_distributed()
     lost = (OSError, TimeoutError, distributed.comm.core.CommClosedError,
             concurrent.futures.CancelledError)
-    client, cluster = connect(address, n_workers, timeout_s=timeout_s)
-    failed = False
-    try:
-        yield client
-    except lost as exc:
-        failed = True
-        raise SchedulerError(f"lost the Dask scheduler during the run: {exc}") from None
-    finally:
+    with _quiet_client_logs():
+        client, cluster = connect(address, n_workers, timeout_s=timeout_s)
+        failed = False
         try:
-            client.close(timeout=2 if failed else None)
-        except Exception:  # closing a client whose scheduler is gone may fail too
-            if not failed:
-                raise
+            yield client
+        except lost as exc:
+            failed = True
+            detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise SchedulerError(f"lost the Dask scheduler during the run: {detail}") from None
         finally:
-            if cluster is not None:
-                cluster.close()
+            try:
+                client.close(timeout=2 if failed else None)
+            except Exception:  # closing a client whose scheduler is gone may fail too
+                if not failed:
+                    raise
+            finally:
+                if cluster is not None:
+                    cluster.close()
+
+
+@contextlib.contextmanager
+def _quiet_client_logs():
+    """Raise the client-side loggers to CRITICAL for the session (and restore them):
+    a lost scheduler makes the client's reconnect loop log a traceback from its own
+    thread, which the session reports as one SchedulerError line instead."""
+    loggers = [logging.getLogger(name) for name in _CLIENT_LOGGERS]
+    levels = [lg.level for lg in loggers]
+    for lg in loggers:
+        lg.setLevel(logging.CRITICAL)
+    try:
+        yield
+    finally:
+        for lg, level in zip(loggers, levels):
+            lg.setLevel(level)
+
+
+def _n_workers(client) -> int:
+    try:
+        return len(client.scheduler_info().get("workers", {}))
+    except Exception:  # the scheduler went away: the result's wait will say so
+        return 0
+
+
+def _wait_for_a_worker(client, address: str | None, waited_for: str) -> None:
+    """Return once the cluster has a worker; SchedulerError after :data:`WORKER_WAIT_S`."""
+    deadline = time.monotonic() + WORKER_WAIT_S
+    while _n_workers(client) == 0:
+        if time.monotonic() >= deadline:
+            where = f"the Dask scheduler at {address}" if address else "the Dask cluster"
+            raise SchedulerError(
+                f"{where} {waited_for} within {WORKER_WAIT_S:g} s; start workers "
+                f"(dask worker {address or 'ADDRESS'}) and resume, or run with the local "
+                "scheduler")
+        time.sleep(min(POLL_S, max(0.0, deadline - time.monotonic())))
+
+
+def _result(future, client, address: str | None):
+    """The future's result, looking at the workers every :data:`POLL_S` seconds: none
+    for :data:`WORKER_WAIT_S` is a SchedulerError, not a wait without end."""
+    while True:
+        try:
+            return future.result(timeout=POLL_S)
+        except TimeoutError:
+            if _n_workers(client) == 0:
+                _wait_for_a_worker(client, address, "lost all its workers, and none came back")
+
+
+def evaluate_routed(spec, first: int, last: int):
+    """What a worker runs: ``(route, blocks)``, the blocks of
+    :func:`suspension.blocks.evaluate_blocks` and the route (compiled or NumPy) by
+    which this worker computed them (:func:`suspension.blocks.kernel_route`)."""
+    from suspension.blocks import evaluate_blocks, kernel_route
+
+    return kernel_route(spec.analysis), evaluate_blocks(spec, first, last)
 
 
 def dask_blocks(spec, batches: Sequence[tuple[int, int]], address: str | None = None,
-                n_workers: int | None = None, *, timeout_s: float | None = None) -> Iterator:
+                n_workers: int | None = None, *, timeout_s: float | None = None,
+                log=None) -> Iterator:
     """Evaluate ``batches`` of blocks on Dask; yield the blocks in order.
 
-    ``address``, ``n_workers`` and ``timeout_s`` are as for :func:`connect`.
+    ``address``, ``n_workers`` and ``timeout_s`` are as for :func:`connect`. A cluster
+    without a worker is waited for :data:`WORKER_WAIT_S` (saying so through
+    ``log(line)``, if given), then refused (:class:`SchedulerError`); so is one that
+    loses all its workers for that long during the run.
     """
-    from suspension.blocks import evaluate_blocks
+    from suspension.blocks import kernel_route
 
+    route = kernel_route(spec.analysis)
     with session(address, n_workers, timeout_s=timeout_s) as client:
-        n_now = len(client.scheduler_info().get("workers", {}))
+        # a scheduler without workers would take the tasks and never run them
+        if _n_workers(client) == 0 and log is not None:
+            log(f"the Dask scheduler at {address} has no workers; waiting up to "
+                f"{WORKER_WAIT_S:g} s for one to join")
+        _wait_for_a_worker(client, address, "has no workers: none joined")
+        n_now = _n_workers(client)
         window = IN_FLIGHT_PER_WORKER * max(1, n_now or (n_workers or 1))
         # The spec goes inside every task rather than being scattered: scattered
         # data dies with the worker holding it, a task's arguments do not.
@@ -387,7 +467,7 @@ def dask_blocks(spec, batches: Sequence[tuple[int, int]], address: str | None = 
 
         def submit(i: int) -> None:
             first, last = batches[i]
-            pending[i] = client.submit(evaluate_blocks, spec, first, last,
+            pending[i] = client.submit(evaluate_routed, spec, first, last,
                                        pure=False, retries=RETRIES,
                                        key=f"suspension-blocks-{first}-{last}-{id(spec):x}")
 
@@ -395,4 +475,11 @@ def dask_blocks(spec, batches: Sequence[tuple[int, int]], address: str | None = 
             while next_submit < min(i + window, len(batches)):
                 submit(next_submit)
                 next_submit += 1
-            yield from pending.pop(i).result()
+            theirs, blocks = _result(pending.pop(i), client, address)
+            if theirs != route:  # round-off apart, not bit for bit: never mixed
+                raise SchedulerError(
+                    f"a Dask worker evaluates by the {theirs} route and this process by the "
+                    f"{route} route (Numba installed with its JIT on in one, not in the "
+                    "other): the run would mix results that agree only to round-off; give "
+                    "the workers the same Numba setting (NUMBA_DISABLE_JIT, the 'fast' extra)")
+            yield from blocks
