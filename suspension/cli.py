@@ -15,6 +15,8 @@ says how far a Monte Carlo run got and how to resume it.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import os
 import shlex
 import subprocess
 import sys
@@ -29,7 +31,15 @@ from suspension import provenance, signals
 from suspension.errors import ConfigError, SuspensionError
 from suspension.parameters import UNITS
 from suspension.netcdf import write_netcdf
-from suspension.outputs import atomic_write, check_output_file
+from suspension.outputs import (
+    check_output_file,
+    exclusive_output,
+    final_write,
+    is_own_result,
+    markdown_writer,
+    png_metadata,
+    seal,
+)
 
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
@@ -97,12 +107,26 @@ def _scenario(args: argparse.Namespace) -> cfg.Scenario:
     return cfg.parse(data)
 
 
+class _Run:
+    """What the running command holds until it returns (see :func:`main`): its
+    output, locked (:func:`suspension.outputs.exclusive_output`), and whether
+    ``--overwrite`` was given, for the final writes' checks."""
+
+    held: contextlib.ExitStack | None = None
+    overwrite: bool = False
+
+
 def _outputs(args: argparse.Namespace) -> Path:
-    """Check ``--out`` (and the figure beside it with ``--plot``) before computing."""
+    """Check ``--out`` (and the figure beside it with ``--plot``) before computing, and
+    hold it for the rest of the command: another run on the same output, whatever
+    its command, is refused until this one returns."""
     out = check_output_file(args.out, overwrite=args.overwrite)
-    if getattr(args, "plot", False):
-        for png in _figure_paths(args, out):
-            _check_figure_path(png, args.overwrite, out)
+    figures = _figure_paths(args, out) if getattr(args, "plot", False) else []
+    for png in figures:
+        _check_figure_path(png, args.overwrite, out)
+    if _Run.held is not None:
+        _Run.held.enter_context(exclusive_output(out, overwrite=args.overwrite,
+                                                 companions=figures))
     return out
 
 
@@ -113,33 +137,6 @@ def _figure_paths(args: argparse.Namespace, out: Path) -> list[Path]:
     return paths
 
 
-#: The PNG text chunk that marks a figure as written by this package, at its path.
-_PNG_MARK = "suspension-file"
-
-
-def _png_mark(path: Path) -> str | None:
-    """The file name a PNG's ``suspension-file`` text chunk records, if any."""
-    import struct
-
-    try:
-        with open(path, "rb") as f:
-            if f.read(8) != b"\x89PNG\r\n\x1a\n":
-                return None
-            while True:
-                head = f.read(8)
-                if len(head) < 8:
-                    return None
-                length, kind = struct.unpack(">I4s", head)
-                if kind == b"IDAT" or length > 1 << 20:
-                    return None
-                data = f.read(length)
-                f.read(4)
-                if kind == b"tEXt" and data.startswith(_PNG_MARK.encode() + b"\x00"):
-                    return data.split(b"\x00", 1)[1].decode("latin-1")
-    except OSError:
-        return None
-
-
 def _check_figure_path(png: Path, overwrite: bool, out: Path | None = None) -> None:
     """A figure replaces only a figure this package wrote at that path (or overwrite),
     and never the result it goes with."""
@@ -148,7 +145,7 @@ def _check_figure_path(png: Path, overwrite: bool, out: Path | None = None) -> N
             f"--plot would write its figure {png} over the result {out}; give --out a "
             "NetCDF name such as result.nc")
     check_output_file(png, overwrite=True, what="figure")
-    if png.exists() and not overwrite and _png_mark(png) != png.name:
+    if png.exists() and not overwrite and not is_own_result(png):
         raise suspension.errors.OutputError(
             f"figure {png} holds a file that suspension did not write; choose another --out "
             "or pass --overwrite")
@@ -156,17 +153,27 @@ def _check_figure_path(png: Path, overwrite: bool, out: Path | None = None) -> N
 
 def _write_figure(fig, out: Path) -> Path:
     png = out.with_suffix(".png")
-    try:
-        return atomic_write(png, lambda tmp: fig.savefig(
-            tmp, dpi=150, bbox_inches="tight", format="png", metadata={_PNG_MARK: png.name}))
+
+    def save(tmp: Path) -> None:
+        metadata, mark = png_metadata(tmp, png)
+        fig.savefig(tmp, dpi=150, bbox_inches="tight", format="png", metadata=metadata)
+        seal(tmp, mark)
+
+    try:  # checked again: a file that appeared at png during the run is kept
+        return final_write(png, save, overwrite=_Run.overwrite, what="figure")
     finally:
         from suspension import plots
 
         plots._pyplot().close(fig)
 
 
+def _shown(text: Any) -> str:
+    """Text for the terminal: a file name that is not UTF-8 as ``\\xNN`` escapes."""
+    return os.fsencode(str(text)).decode("utf-8", "backslashreplace")
+
+
 def _done(written: list[Path], what: str) -> None:
-    print(f"{what}; wrote {', '.join(str(p) for p in written)}")
+    print(_shown(f"{what}; wrote {', '.join(str(p) for p in written)}"))
 
 
 # -- commands -----------------------------------------------------------------
@@ -177,9 +184,9 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     progress = False if args.no_progress else None
     s = run_paper_study(args.out, n_samples=args.samples, seed=args.seed, progress=progress,
                         overwrite=args.overwrite)
-    print(f"paper study done in {s.elapsed_s:.1f} s: {len(s.files)} files in {s.out}/ "
-          f"(report: {s.out / 'report.md'}); Figs. 7-8 reading matching the paper: "
-          f"{s.matching_reading}")
+    print(_shown(f"paper study done in {s.elapsed_s:.1f} s: {len(s.files)} files in {s.out}/ "
+                 f"(report: {s.out / 'report.md'}); Figs. 7-8 reading matching the paper: "
+                 f"{s.matching_reading}"))
     return 0
 
 
@@ -304,7 +311,7 @@ def _cmd_mc(args: argparse.Namespace) -> int:
         progress=False if args.no_progress else None, scheduler=args.scheduler,
         address=args.address, n_workers=args.workers, overwrite=args.overwrite,
         checkpoint_s=args.checkpoint_s,
-        log=lambda line: print(f"suspension mc: {line}", file=sys.stderr))
+        log=lambda line: print(_shown(f"suspension mc: {line}"), file=sys.stderr))
     written = [out]
     if args.plot:
         from suspension import plots
@@ -421,7 +428,7 @@ def _cmd_comfort(args: argparse.Namespace) -> int:
             resume=args.resume, progress=False if args.no_progress else None,
             scheduler=args.scheduler, address=args.address, n_workers=args.workers,
             overwrite=args.overwrite, checkpoint_s=args.checkpoint_s,
-            log=lambda line: print(f"suspension comfort: {line}", file=sys.stderr))
+            log=lambda line: print(_shown(f"suspension comfort: {line}"), file=sys.stderr))
         print(f"{r.n_samples} samples ({', '.join(model.variables)} uncertain), "
               f"conv(N) = {r.conv[-1]:.6g}; mean, std and {100 * r.confidence:g} % band:")
         for k, name in enumerate(r.components):
@@ -431,11 +438,18 @@ def _cmd_comfort(args: argparse.Namespace) -> int:
         for bound, words in REACTIONS[:-1]:
             print(f"  P(a_w >= {bound:g} m/s^2, worse than '{words}') = {np.mean(a_w >= bound):.3f}")
     else:
+        from suspension.ride import measure_long_name
+
         sp = road_spectra(p, sc.road_class, sc.speed_mps, sc.seat_xy_m, responses=("seat",))
+        units = dict(zip(ride.components, ride.units))
         ds = xr.Dataset(
-            {**{f"{k}_nominal": ((), v) for k, v in nominal.items()},
-             "psd_weighted_nominal": (("frequency",),
-                                      np.abs(wk(sp.freqs_hz)) ** 2 * sp.seat_acceleration[0])},
+            {**{f"{k}_nominal": ((), v, {"long_name": f"{measure_long_name(k)}, nominal "
+                                                     "platform", "units": units[k]})
+                for k, v in nominal.items()},
+             "psd_weighted_nominal": (
+                 ("frequency",), np.abs(wk(sp.freqs_hz)) ** 2 * sp.seat_acceleration[0],
+                 {"long_name": "one-sided PSD of the Wk-weighted vertical acceleration at the "
+                               "seat, nominal platform", "units": "m2 s-4 Hz-1"})},
             coords={"frequency": sp.freqs_hz},
             attrs={"road_class": sc.road_class, "speed_mps": sc.speed_mps,
                    "seat_xy_m": list(sc.seat_xy_m),
@@ -453,7 +467,6 @@ def _cmd_design(args: argparse.Namespace) -> int:
     """Robust design of the springs and dampers ([design]), with the deterministic
     design beside it, an out-of-sample rating and, optionally, the Pareto front."""
     from suspension.design import VARIABLES, optimise, pareto, rate, report
-    from suspension.outputs import markdown_mark
 
     sc = _scenario(args)
     _linear_only(sc, "the design")
@@ -472,7 +485,7 @@ def _cmd_design(args: argparse.Namespace) -> int:
     front = pareto(problem, sc.design["pareto"], starts=1) if sc.design.get("pareto") else None
     text, ds = report(problem, robust, deterministic, ratings, front)
     write_netcdf(ds, out, overwrite=args.overwrite, recover=True)
-    atomic_write(md, lambda tmp: Path(tmp).write_text(text + "\n" + markdown_mark(md.name)))
+    final_write(md, markdown_writer(text, md), overwrite=args.overwrite)
     written = [out, md]
     if args.plot and front is not None:
         from suspension import plots
@@ -774,24 +787,27 @@ def main(argv: list[str] | None = None) -> int:
     provenance.set_command(argv)  # the files' history records the command
     with signals.handling():
         try:
-            from suspension._parallel import configured_threads
+            from suspension._parallel import check_thread_settings
 
-            configured_threads()  # a bad SUSPENSION_THREADS: one line, exit 2
-            return args.func(args)
+            check_thread_settings()  # a bad SUSPENSION_THREADS, NUMBA_NUM_THREADS: one line
+            with contextlib.ExitStack() as held:  # the output, locked until the command ends
+                _Run.held, _Run.overwrite = held, bool(getattr(args, "overwrite", False))
+                return args.func(args)
         except KeyboardInterrupt as exc:
-            print(f"suspension {args.command}: {_interrupted(args, argv, exc)}", file=sys.stderr)
+            print(_shown(f"suspension {args.command}: {_interrupted(args, argv, exc)}"),
+                  file=sys.stderr)
             return EXIT_INTERRUPTED
         except BaseException as exc:
             if signals.requested():  # a library turned the interruption into its own error
-                print(f"suspension {args.command}: {_interrupted(args, argv, KeyboardInterrupt())}",
-                      file=sys.stderr)
+                print(_shown(f"suspension {args.command}: "
+                             f"{_interrupted(args, argv, KeyboardInterrupt())}"), file=sys.stderr)
                 return EXIT_INTERRUPTED
             if isinstance(exc, SuspensionError):
-                print(f"suspension {args.command}: error: {exc}", file=sys.stderr)
+                print(_shown(f"suspension {args.command}: error: {exc}"), file=sys.stderr)
                 return EXIT_USAGE
             if isinstance(exc, OSError):  # disk full, permission denied: one line
                 where = f" {exc.filename}" if getattr(exc, "filename", None) else ""
-                print(f"suspension {args.command}: error:{where} {exc.strerror or exc}",
+                print(_shown(f"suspension {args.command}: error:{where} {exc.strerror or exc}"),
                       file=sys.stderr)
                 return EXIT_USAGE
             if isinstance(exc, MemoryError):
@@ -800,6 +816,7 @@ def main(argv: list[str] | None = None) -> int:
                 return EXIT_USAGE
             raise
         finally:
+            _Run.held, _Run.overwrite = None, False
             provenance.set_command(None)
 
 

@@ -104,6 +104,7 @@ from __future__ import annotations
 
 import math
 import os
+import stat
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -270,6 +271,8 @@ class Scenario:
                         raise ConfigError(f"[nonparametric]: {exc}") from None
                     raise
             return ProbabilisticModel(self.params(), full)
+        except ConfigError:  # [parameters] (or --param) already named: not [dispersions]'s
+            raise
         except SuspensionError as exc:
             raise ConfigError(f"[dispersions]: {exc}") from None
 
@@ -574,22 +577,40 @@ def read(path: str | Path) -> dict[str, Any]:
     if not isinstance(path, (str, os.PathLike)):
         raise ConfigError(f"scenario file is {_show(path)}; it must be a path")
     path = Path(path)
+    shown = "'" + os.fsencode(str(path)).decode("utf-8", "backslashreplace") + "'"
+    try:  # non-blocking: opening a FIFO must not wait for a writer; then see what it is
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    except FileNotFoundError:
+        raise ConfigError(f"scenario file {shown} does not exist") from None
+    except (OSError, ValueError) as exc:  # a NUL byte in the name, permissions, ...
+        why = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        raise ConfigError(f"scenario file {shown} cannot be read: {why}") from None
     try:
-        exists = path.is_file()
-    except (OSError, ValueError):  # e.g. a NUL byte in the name
-        exists = False
-    if not exists:
-        raise ConfigError(f"scenario file {str(path)!r} does not exist")
+        mode = os.fstat(fd).st_mode
+        if not stat.S_ISREG(mode):
+            kind = ("a directory" if stat.S_ISDIR(mode) else
+                    "a FIFO (named pipe)" if stat.S_ISFIFO(mode) else
+                    "a character device" if stat.S_ISCHR(mode) else
+                    "a block device" if stat.S_ISBLK(mode) else
+                    "a socket" if stat.S_ISSOCK(mode) else "not a regular file")
+            raise ConfigError(f"scenario file {shown} is {kind}; give a TOML file (a "
+                              "regular file, such as scenario.toml)")
+        with os.fdopen(os.dup(fd), "rb") as f:
+            try:
+                raw = f.read()
+            except OSError as exc:
+                raise ConfigError(f"scenario file {shown} cannot be read: "
+                                  f"{exc.strerror}") from None
+    finally:
+        os.close(fd)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        data = tomllib.loads(raw.decode("utf-8"))
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"scenario file {str(path)!r} is not valid TOML: {exc}") from None
+        raise ConfigError(f"scenario file {shown} is not valid TOML: {exc}") from None
     except UnicodeDecodeError:
-        raise ConfigError(f"scenario file {str(path)!r} is not a text file") from None
+        raise ConfigError(f"scenario file {shown} is not a text file") from None
     except RecursionError:
-        raise ConfigError(f"scenario file {str(path)!r} nests arrays or tables too deeply") from None
-    except OSError as exc:
-        raise ConfigError(f"scenario file {str(path)!r} cannot be read: {exc.strerror}") from None
+        raise ConfigError(f"scenario file {shown} nests arrays or tables too deeply") from None
     return data
 
 

@@ -4,6 +4,7 @@ that computed it and the command that asked for it."""
 from __future__ import annotations
 
 import functools
+import os
 import platform
 import shlex
 import subprocess
@@ -65,14 +66,41 @@ def set_command(argv: list[str] | None) -> None:
     _COMMAND = None if argv is None else ["suspension", *argv]
 
 
+def _quoted(arg: str) -> str:
+    """One argument as a shell reads it, on one line of printable text: shlex's quoting,
+    or for an argument with control characters (a newline) or bytes that are not
+    UTF-8 (legal in Linux file names; they come back as surrogates) bash's ANSI-C
+    quoting, ``$'K_dd=150000\\n'``, which spells the same bytes."""
+    raw = os.fsencode(arg) if any("\udc80" <= c <= "\udcff" for c in arg) else None
+    if raw is None and not any(ord(c) < 32 or ord(c) == 127 for c in arg):
+        return shlex.quote(arg)
+    data = raw if raw is not None else arg.encode("utf-8")
+    named = {0x07: "\\a", 0x08: "\\b", 0x09: "\\t", 0x0A: "\\n", 0x0B: "\\v", 0x0C: "\\f",
+             0x0D: "\\r", 0x1B: "\\E", 0x27: "\\'", 0x5C: "\\\\"}
+    out = []
+    for b in data:
+        if b in named:
+            out.append(named[b])
+        elif b < 32 or b >= 127:
+            out.append(f"\\x{b:02x}")
+        else:
+            out.append(chr(b))
+    return "$'" + "".join(out) + "'"
+
+
 def command_line() -> str:
-    """The command that is running, as a shell would read it."""
+    """The command that is running, as a shell would read it, on one line (an argument
+    with a newline or a name that is not UTF-8 is written with escapes: see
+    :func:`_quoted`), so that a file's ``history`` stays one line per write.
+
+    >>> set_command(["modes", "--param", "K_dd=150000\\n", "--out", "x y.nc"])
+    >>> command_line()
+    "suspension modes --param $'K_dd=150000\\\\n' --out 'x y.nc'"
+    >>> set_command(None)
+    """
     argv = _COMMAND if _COMMAND is not None else [Path(sys.argv[0]).name or "python",
                                                       *sys.argv[1:]]
-    # arguments that are not UTF-8 (legal file names on Linux) come back as surrogates:
-    # written as backslash escapes, so that the line can always be stored
-    return shlex.join(argv).encode("utf-8", "surrogateescape").decode("utf-8",
-                                                                      "backslashreplace")
+    return " ".join(_quoted(a) for a in argv)
 
 
 @functools.cache

@@ -217,4 +217,28 @@ def static_tire_loads(params: Parameters) -> np.ndarray:
     return load
 
 
-__all__ = ["RideAnalysis", "static_tire_loads"]
+def measure_long_name(name: str) -> str:
+    """What ride measure ``name`` (one of :attr:`RideAnalysis.components`) is, in words
+    (a CF ``long_name``).
+
+    >>> measure_long_name("lift_off_dd")
+    'probability that tire dd carries no load (lift-off)'
+    """
+    kind, _, corner = name.rpartition("_") if name.startswith(("tire", "lift", "travel")) \
+        else (name, "", "")
+    words = {
+        "a_w": "ISO 2631-1 Wk-weighted RMS vertical acceleration at the seat",
+        "a_w_floor": "ISO 2631-1 Wk-weighted RMS vertical acceleration of the floor under "
+                     "the seat",
+        "tire_load": f"RMS dynamic tire load over the static tire load, tire {corner}",
+        "lift_off": f"probability that tire {corner} carries no load (lift-off)",
+        "travel": f"RMS suspension travel (strut deflection), corner {corner}",
+        "travel_exceed": f"probability that the suspension travel at corner {corner} "
+                         "exceeds the rattle space",
+    }
+    if kind not in words:
+        raise InputError(f"{name!r} is not a ride measure")
+    return words[kind]
+
+
+__all__ = ["RideAnalysis", "measure_long_name", "static_tire_loads"]

@@ -138,8 +138,8 @@ def test_a_document_must_be_a_table_and_a_path_a_path(tmp_path):
 
     with pytest.raises(ConfigError, match=r"scenario file is 3; it must be a path"):
         read(3)
-    with pytest.raises(ConfigError, match=r"does not exist"):
-        read(tmp_path)  # a directory
+    with pytest.raises(ConfigError, match=r"is a directory; give a TOML file"):
+        read(tmp_path)  # a directory: it exists, and is not a scenario file
     deep = tmp_path / "deep.toml"
     deep.write_text("a = " + "[" * 3000 + "]" * 3000 + "\n")
     with pytest.raises(ConfigError, match=r"nests arrays or tables too deeply"):
