@@ -23,6 +23,7 @@ distributed = pytest.importorskip("distributed")
 from suspension import FrequencyAnalysis, ProbabilisticModel, monte_carlo  # noqa: E402
 from suspension.distributed import SchedulerError, check_address, connect, session  # noqa: E402
 from suspension.errors import InputError  # noqa: E402
+from suspension.montecarlo import MonteCarloResult  # noqa: E402
 from suspension.stochastic import BLOCK  # noqa: E402
 
 mc_module = importlib.import_module("suspension.montecarlo")
@@ -58,8 +59,8 @@ def test_killed_worker_neither_loses_nor_double_counts(cluster, monkeypatch):
     real = mc_module._dask_blocks
     killed = {}
 
-    def killing(spec, batches, address, n_workers):
-        for k, block in enumerate(real(spec, batches, address, n_workers)):
+    def killing(spec, batches, address, n_workers, **kw):
+        for k, block in enumerate(real(spec, batches, address, n_workers, **kw)):
             if k == 0:  # after the first block arrives, kill a worker process outright
                 with distributed.Client(address) as c:
                     victim = sorted(c.scheduler_info()["workers"])[0]
@@ -110,8 +111,8 @@ def test_lost_scheduler_keeps_a_resumable_checkpoint(tmp_path, monkeypatch):
             c.wait_for_workers(1, timeout=30)
         real = mc_module._dask_blocks
 
-        def killing(spec, batches, addr, n_workers):
-            for k, block in enumerate(real(spec, batches, addr, n_workers)):
+        def killing(spec, batches, addr, n_workers, **kw):
+            for k, block in enumerate(real(spec, batches, addr, n_workers, **kw)):
                 if k == 1:
                     scheduler.kill()
                 yield block
@@ -330,3 +331,116 @@ def test_a_user_analysis_runs_on_dask_bit_identical_to_local(cluster):
             np.testing.assert_array_equal(getattr(remote, name), getattr(local, name))
     finally:
         cloudpickle.unregister_pickle_by_value(user_analysis)
+
+
+# -- outputs, checkpoints, environment, Dask (attack 118471e) --
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _dask(*args):
+    bindir = Path(sys.executable).parent
+    return subprocess.Popen([str(bindir / "dask"), *args, "--dashboard-address", ":0"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def test_dask_no_workers(tmp_path, monkeypatch):
+    """A real loopback scheduler with no worker: the run says it waits, waits a bounded
+    time (WORKER_WAIT_S), then stops with one clear error, its first block
+    checkpointed; a local resume gives the local result."""
+    monkeypatch.setattr(dist_module, "WORKER_WAIT_S", 3.0)
+    monkeypatch.setattr(dist_module, "POLL_S", 0.5)
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    scheduler = _dask("scheduler", "--host", "127.0.0.1", "--port", str(port))
+    said = []
+    out = tmp_path / "r.nc"
+    try:
+        for _ in range(100):  # until it listens
+            with contextlib.suppress(SchedulerError):
+                check_address(address, timeout_s=1)
+                break
+            time.sleep(0.3)
+        t0 = time.monotonic()
+        with pytest.raises(SchedulerError, match=rf"scheduler at {address} has no workers: "
+                                                 r"none joined within 3 s; start workers"):
+            _study(scheduler="dask", address=address, output=out, checkpoint_s=0.0,
+                   log=said.append)
+        assert time.monotonic() - t0 < 60  # bounded (the limit itself is not timed here)
+    finally:
+        scheduler.kill()
+        scheduler.wait()
+    assert any("has no workers; waiting up to 3 s" in line for line in said)
+    assert (tmp_path / "r.nc.partial.nc").exists() and not out.exists()
+    resumed = _study(output=out, resume=True)
+    local = _study()
+    for name in FIELDS:
+        np.testing.assert_array_equal(getattr(resumed, name), getattr(local, name))
+
+
+def test_dask_scheduler_dies(tmp_path):
+    """`suspension mc` on a real scheduler and worker, the scheduler killed mid-run: one
+    line on stderr (no asyncio traceback from the client's reconnect loop), exit 2,
+    the checkpoint kept; resuming locally gives the uninterrupted result bit for bit."""
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    scheduler = _dask("scheduler", "--host", "127.0.0.1", "--port", str(port))
+    worker = _dask("worker", address, "--nthreads", "1")
+    exe = str(Path(sys.executable).parent / "suspension")
+    args = ["mc", "--out", "x.nc", "--samples", str(60 * BLOCK), "--n-freqs", "200",
+            "--seed", "5", "--no-progress"]
+    try:
+        with distributed.Client(address, timeout="30s") as c:
+            c.wait_for_workers(1, timeout=60)
+        run = subprocess.Popen([exe, *args, "--scheduler", "dask", "--address", address,
+                                "--checkpoint-s", "0"], cwd=tmp_path,
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        for _ in range(600):
+            if (tmp_path / "x.nc.partial.nc").exists() or run.poll() is not None:
+                break
+            time.sleep(0.1)
+        scheduler.kill()
+        _, err = run.communicate(timeout=120)
+    finally:
+        scheduler.kill()
+        worker.kill()
+        scheduler.wait()
+        worker.wait()
+    assert run.returncode == 2, err
+    assert err.strip().splitlines() == [err.strip()], err
+    assert err.startswith("suspension mc: error: lost the Dask scheduler during the run")
+    assert "Traceback" not in err and (tmp_path / "x.nc.partial.nc").exists()
+    resumed = subprocess.run([exe, *args, "--resume"], cwd=tmp_path, capture_output=True,
+                             text=True)
+    assert resumed.returncode == 0, resumed.stderr
+    clean = subprocess.run([exe, *args, "--out", "clean.nc"], cwd=tmp_path,
+                           capture_output=True, text=True)
+    assert clean.returncode == 0, clean.stderr
+    a = MonteCarloResult.from_netcdf(tmp_path / "x.nc")
+    b = MonteCarloResult.from_netcdf(tmp_path / "clean.nc")
+    for name in FIELDS:
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+
+
+def test_ck_kill_nojit_resume_frf_on_dask(tmp_path):
+    """A resume never mixes routes, nor does a run: Dask workers with the JIT disabled
+    (the NumPy route) under a client that takes the compiled route are refused by name,
+    instead of merging blocks that agree with the client's only to round-off."""
+    pytest.importorskip("numba")
+    from suspension.checkpoint import compiled_route
+
+    if compiled_route() != "numba":
+        pytest.skip("the compiled route does not run here")
+    c = distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                                 dashboard_address=":0",
+                                 env={"SUSPENSION_THREADS": "1", "NUMBA_DISABLE_JIT": "1"})
+    try:
+        with pytest.raises(SchedulerError, match="a Dask worker evaluates by the numpy route "
+                                                 "and this process by the numba route"):
+            _study(scheduler="dask", address=c.scheduler_address, output=tmp_path / "r.nc")
+    finally:
+        c.close()
+    assert not (tmp_path / "r.nc").exists()

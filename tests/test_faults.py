@@ -409,10 +409,10 @@ def test_disk_full_keeps_the_finished_result_at_a_recovery_path(tmp_path, monkey
     real = outputs.atomic_write
     out = tmp_path / "out" / "run.nc"
 
-    def full(path, writer):
+    def full(path, writer, **kw):
         if Path(path).parent == out.parent and Path(path).name == "run.nc":
             raise OutputError(f"cannot write {path}: {os.strerror(errno.ENOSPC)}")
-        return real(path, writer)
+        return real(path, writer, **kw)
 
     monkeypatch.setattr(outputs, "atomic_write", full)
     rec_dir = tmp_path / "recovery"

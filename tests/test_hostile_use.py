@@ -310,3 +310,561 @@ def test_every_cached_kernel_of_the_package_is_guarded():
                                                         "_terms_platform", "_terms_seat"))]
     for k in kernels:
         assert hasattr(k._cache.load_overload, "__wrapped__"), k
+
+
+# -- outputs, checkpoints, environment, Dask (attack 118471e) --
+#
+# Each test is named after its case in ../shared/findings/attack-118471e.md (or the new
+# user's trial, newcomer-118471e.md) and runs its reproducer, or the cheapest faithful
+# version of it.
+
+def _cli(argv, cwd, monkeypatch, capsys):
+    """``suspension ARGV`` in this process, in ``cwd``: (exit status, stdout, stderr)."""
+    from suspension import cli
+
+    monkeypatch.chdir(cwd)
+    capsys.readouterr()
+    rc = cli.main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def _interrupt_after(monkeypatch, n_calls):
+    """Make the engine's local evaluation raise KeyboardInterrupt at call ``n_calls``
+    (the first block is evaluated on its own, then one call per batch)."""
+    import importlib
+
+    mc = importlib.import_module("suspension.montecarlo")
+    real, calls = mc.evaluate_blocks, []
+
+    def dying(spec, first, last):
+        calls.append(first)
+        if len(calls) == n_calls:
+            raise KeyboardInterrupt("simulated interruption")
+        return real(spec, first, last)
+
+    monkeypatch.setattr(mc, "evaluate_blocks", dying)
+    return lambda: monkeypatch.setattr(mc, "evaluate_blocks", real)
+
+
+def test_nc_copy_elsewhere(tmp_path, monkeypatch, capsys):
+    """A result the user copied or derived elsewhere keeps the package's marks (name and
+    all), and is still the user's: cp, cp -p, an xarray round trip with an edit, a
+    move to another directory and an edit in place are all refused without
+    --overwrite, and left as they are; the package's own file at its own path is
+    replaced as before."""
+    import shutil
+
+    import xarray as xr
+
+    from suspension.outputs import is_own_result
+
+    for d in ("a", "b", "c", "d", "e"):
+        (tmp_path / d).mkdir()
+    rc, _, _ = _cli(["modes", "--out", "a/x.nc"], tmp_path, monkeypatch, capsys)
+    assert rc == 0 and is_own_result(tmp_path / "a/x.nc")
+    # the attack's reproducer: load, add a variable, save elsewhere under the same name
+    with xr.open_dataset(tmp_path / "a/x.nc", engine="h5netcdf") as ds:
+        ds = ds.load()
+    ds["my_analysis"] = ds.freqs_hz * 2
+    ds.to_netcdf(tmp_path / "b/x.nc", engine="h5netcdf")
+    shutil.copyfile(tmp_path / "a/x.nc", tmp_path / "c/x.nc")   # cp
+    shutil.copy2(tmp_path / "a/x.nc", tmp_path / "d/x.nc")      # cp -p: the mtime too
+    rc, _, _ = _cli(["modes", "--out", "e/x.nc"], tmp_path, monkeypatch, capsys)
+    os.rename(tmp_path / "e/x.nc", tmp_path / "e/moved.nc")
+    os.rename(tmp_path / "e/moved.nc", tmp_path / "x.nc")       # mv to another directory
+    copies = ["b/x.nc", "c/x.nc", "d/x.nc", "x.nc"]
+    before = {c: (tmp_path / c).read_bytes() for c in copies}
+    for c in copies:
+        assert not is_own_result(tmp_path / c), c
+        rc, _, err = _cli(["modes", "--out", c, "--param", "K_dd=1.6e5"], tmp_path,
+                          monkeypatch, capsys)
+        assert rc == 2 and "copied, moved or edited" in err and "--overwrite" in err, c
+        assert len(err.strip().splitlines()) == 1
+        assert (tmp_path / c).read_bytes() == before[c], c
+    # an edit in place (same file, same inode): the user's too
+    own = tmp_path / "a/x.nc"
+    xr.Dataset({"note": ((), 1.0)}).to_netcdf(own, mode="a", engine="h5netcdf")
+    assert not is_own_result(own)
+    rc, _, err = _cli(["modes", "--out", "a/x.nc"], tmp_path, monkeypatch, capsys)
+    assert rc == 2 and "did not write" in err
+    with xr.open_dataset(own, engine="h5netcdf") as ds:
+        assert "note" in ds
+    # and --overwrite is what replaces any of them
+    rc, _, _ = _cli(["modes", "--out", "b/x.nc", "--overwrite"], tmp_path, monkeypatch, capsys)
+    assert rc == 0 and is_own_result(tmp_path / "b/x.nc")
+    rc, _, _ = _cli(["modes", "--out", "b/x.nc"], tmp_path, monkeypatch, capsys)
+    assert rc == 0  # the package's own result now: replaced without asking
+
+
+def test_nc_copy_elsewhere_reports_and_figures(tmp_path):
+    """The same binding for the markdown reports and the PNG figures the package
+    writes: a copy keeps the marks' text and is the user's."""
+    import shutil
+
+    from suspension.outputs import (exclusive_output, final_write, is_own_result,
+                                    markdown_writer, png_metadata, seal)
+
+    md = tmp_path / "r.md"
+    with exclusive_output(md) as out:
+        final_write(out, markdown_writer("# report", out))
+    png = tmp_path / "f.png"
+
+    def figure(tmp):
+        import matplotlib
+
+        matplotlib.use("Agg")
+        from matplotlib.figure import Figure
+
+        meta, mark = png_metadata(tmp, png)
+        Figure().savefig(tmp, format="png", metadata=meta)
+        seal(tmp, mark)
+
+    final_write(png, figure)
+    assert is_own_result(md) and is_own_result(png)
+    (tmp_path / "elsewhere").mkdir()
+    for f in (md, png):
+        copy = tmp_path / "elsewhere" / f.name
+        shutil.copy2(f, copy)
+        assert not is_own_result(copy)
+        with pytest.raises(s.errors.OutputError, match="did not write"):
+            final_write(copy, markdown_writer("# mine?", copy))
+    with md.open("a") as f:  # an edit of the report: the user's now
+        f.write("my notes\n")
+    assert not is_own_result(md)
+
+
+def test_nc_spool_collision(tmp_path):
+    """Files of the user's named like the response spool are never deleted: a run that
+    keeps no responses leaves them alone, one that keeps them is refused before it
+    computes (even with overwrite), and the files stay as they were."""
+    out = tmp_path / "x.nc"
+    spool = [tmp_path / ".x.nc.responses.bin", tmp_path / ".x.nc.H.bin"]
+    for f in spool:
+        f.write_text("data\n")
+    model, a = s.ProbabilisticModel.paper(0.05), s.FrequencyAnalysis(np.geomspace(0.5, 20, 30))
+    s.monte_carlo(model, a, 20, seed=1, output=out)
+    assert [f.read_text() for f in spool] == ["data\n"] * 2
+    for overwrite in (False, True):
+        with pytest.raises(s.errors.OutputError, match=r"\.x\.nc\.responses\.bin is in the way"
+                                                       r".*not written by suspension; move it"):
+            s.monte_carlo(model, a, 20, seed=1, output=out, keep_responses=True,
+                          overwrite=overwrite)
+    assert [f.read_text() for f in spool] == ["data\n"] * 2
+    assert not (tmp_path / "x.nc.partial.nc").exists()
+
+
+def test_nc_spool_symlink_resume(tmp_path, monkeypatch):
+    """A symbolic link planted at the spool's name of an interrupted run: the resume is
+    refused naming it, the link's target is untouched (never written through); put
+    back, the spool resumes to the uninterrupted result bit for bit."""
+    from suspension.stochastic import BLOCK
+
+    model, a = s.ProbabilisticModel.paper(0.1), s.FrequencyAnalysis(np.geomspace(0.5, 20, 30))
+    out = tmp_path / "m.nc"
+    restore = _interrupt_after(monkeypatch, 3)
+    with pytest.raises(KeyboardInterrupt):
+        s.monte_carlo(model, a, 4 * BLOCK, seed=3, keep_responses=True, batch_size=BLOCK,
+                      output=out, checkpoint_s=0.0)
+    restore()
+    spool = tmp_path / ".m.nc.responses.bin"
+    kept = tmp_path / "kept.bin"
+    os.rename(spool, kept)
+    victim = tmp_path / "victim.txt"
+    victim.write_text("the user's 22 bytes..\n")
+    spool.symlink_to(victim)
+    for overwrite in (False, True):
+        with pytest.raises(s.errors.SuspensionError, match="symbolic link|in the way"):
+            s.monte_carlo(model, a, 4 * BLOCK, seed=3, keep_responses=True, batch_size=BLOCK,
+                          output=out, resume=not overwrite, overwrite=overwrite)
+        assert victim.read_text() == "the user's 22 bytes..\n" and spool.is_symlink()
+    spool.unlink()
+    os.rename(kept, spool)
+    resumed = s.monte_carlo(model, a, 4 * BLOCK, seed=3, keep_responses=True,
+                            batch_size=BLOCK, output=out, resume=True)
+    clean = s.monte_carlo(model, a, 4 * BLOCK, seed=3, keep_responses=True, batch_size=BLOCK)
+    np.testing.assert_array_equal(np.asarray(resumed.responses), clean.responses)
+    np.testing.assert_array_equal(resumed.percentiles, clean.percentiles)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m.nc", "victim.txt"]
+
+
+_HOLD_LOCK = """
+import sys
+from pathlib import Path
+from suspension.outputs import output_lock
+with output_lock(Path(sys.argv[1])):
+    print("held", flush=True)
+    sys.stdin.read()
+"""
+
+_DESIGN = """
+[design]
+variables = { R_front = [5000.0, 20000.0] }
+samples = 16
+starts = 1
+"""
+
+
+def test_ck_lock_vs_frf(tmp_path, monkeypatch, capsys):
+    """While another run holds x.nc (as `mc --out x.nc` does), every command that writes
+    --out is refused at once, naming the lock, and writes nothing; so is the library's
+    write_netcdf."""
+    import subprocess
+
+    import xarray as xr
+
+    (tmp_path / "d.toml").write_text(_DESIGN)
+    holder = subprocess.Popen([sys.executable, "-c", _HOLD_LOCK, str(tmp_path / "x.nc")],
+                              stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        for argv in (["frf"], ["modes"], ["transient"], ["comfort"],
+                     ["sensitivity", "--n-base", "32"], ["mc", "--samples", "10"],
+                     ["design", "--config", "d.toml"]):
+            rc, _, err = _cli([*argv, "--out", "x.nc"], tmp_path, monkeypatch, capsys)
+            assert rc == 2 and "another run is writing output x.nc" in err, argv
+            assert f"process {holder.pid}" in err
+        with pytest.raises(s.errors.OutputError, match="another run is writing"):
+            from suspension.netcdf import write_netcdf
+
+            write_netcdf(xr.Dataset({"y": ((), 1.0)}), tmp_path / "x.nc")
+        assert not (tmp_path / "x.nc").exists()
+    finally:
+        holder.stdin.close()
+        holder.wait(timeout=30)
+    rc, _, _ = _cli(["frf", "--out", "x.nc"], tmp_path, monkeypatch, capsys)
+    assert rc == 0  # released: the next run writes
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d.toml", "x.nc"]
+
+
+def test_ck_not_resumed_msg(tmp_path, monkeypatch):
+    """A valid checkpoint (its n_done a 1-element attribute array) and a run without
+    resume: the message says how far it got and to --resume, not that it is
+    unreadable."""
+    from suspension.stochastic import BLOCK
+
+    model, a = s.ProbabilisticModel.paper(0.05), s.FrequencyAnalysis(np.geomspace(0.5, 20, 30))
+    out = tmp_path / "x.nc"
+    restore = _interrupt_after(monkeypatch, 3)
+    with pytest.raises(KeyboardInterrupt) as info:
+        s.monte_carlo(model, a, 6 * BLOCK, seed=2, batch_size=BLOCK, output=out,
+                      checkpoint_s=0.0)
+    restore()
+    done = info.value.n_done
+    assert 0 < done < 6 * BLOCK
+    import h5py
+
+    with h5py.File(tmp_path / "x.nc.partial.nc", "r") as f:
+        assert np.asarray(f.attrs["n_done"]).shape == (1,)  # what NumPy 2 refused to int()
+    with pytest.raises(s.errors.CheckpointError,
+                       match=rf"holds an interrupted run of .*x\.nc \({done} samples "
+                             r"done\); pass resume=True \(--resume\)"):
+        s.monte_carlo(model, a, 6 * BLOCK, seed=2, batch_size=BLOCK, output=out)
+
+
+def _two_route_analyses():
+    """Every analysis that the engine evaluates by a compiled kernel or by NumPy."""
+    from suspension.quantities import Quantities
+
+    f = np.geomspace(0.5, 20, 30)
+    return {
+        "frf": s.FrequencyAnalysis(f),
+        "frf_road": s.FrequencyAnalysis(f, road={"z0_dd": 1.0}, load=None),
+        "ride": s.RideAnalysis("C", 20.0, freqs_hz=np.linspace(0.5, 30.0, 60)),
+        "quantities": Quantities(["peak:u_dd", "rms:u_ss"], freqs_hz=f),
+        "nonlinear_transient": s.TransientAnalysis(np.linspace(0.0, 0.05, 6),
+                                                   model="nonlinear",
+                                                   loads={"F_dd": 500.0}),
+    }
+
+
+@pytest.mark.parametrize("name", list(_two_route_analyses()))
+def test_ck_kill_nojit_resume_frf(tmp_path, monkeypatch, name):
+    """A checkpoint of the compiled route is not resumed with the JIT disabled
+    (NUMBA_DISABLE_JIT=1 is the NumPy route: the kernels would run as Python loops,
+    equal to round-off only), for every analysis with two routes; the message names
+    both routes. With the JIT back on it resumes to the uninterrupted run, bit for bit."""
+    numba = pytest.importorskip("numba")
+    from suspension.checkpoint import compiled_route
+    from suspension.stochastic import BLOCK
+
+    if compiled_route() != "numba":
+        pytest.skip("the compiled route does not run here")
+    model, a = s.ProbabilisticModel.paper(0.05), _two_route_analyses()[name]
+    out = tmp_path / "x.nc"
+    run = dict(seed=4, batch_size=BLOCK, output=out, checkpoint_s=0.0)
+    restore = _interrupt_after(monkeypatch, 2)
+    with pytest.raises(KeyboardInterrupt):
+        s.monte_carlo(model, a, 3 * BLOCK, **run)
+    restore()
+    monkeypatch.setattr(numba.config, "DISABLE_JIT", True)
+    assert compiled_route() == "numpy"
+    with pytest.raises(s.errors.CheckpointError,
+                       match=r"computed by the numba route and this run would use the numpy "
+                             r"route .*NUMBA_DISABLE_JIT"):
+        s.monte_carlo(model, a, 3 * BLOCK, resume=True, **run)
+    monkeypatch.setattr(numba.config, "DISABLE_JIT", False)
+    resumed = s.monte_carlo(model, a, 3 * BLOCK, resume=True, **run)
+    clean = s.monte_carlo(model, a, 3 * BLOCK, seed=4, batch_size=BLOCK)
+    for field in ("mean", "std", "percentiles", "conv", "samples"):
+        np.testing.assert_array_equal(getattr(resumed, field), getattr(clean, field))
+
+
+def test_ck_kill_nojit_resume_frf_environment(tmp_path):
+    """The real setting, in a fresh process: with NUMBA_DISABLE_JIT=1 no kernel claims to
+    run, the statistics kernel is not used, and the route recorded is NumPy's."""
+    import subprocess
+
+    pytest.importorskip("numba")
+    code = ("from suspension import frf_kernel, ride_kernel, nonlinear_kernel, stats_kernel\n"
+            "import numba\n"
+            "from suspension.checkpoint import compiled_route\n"
+            "print(compiled_route(), frf_kernel.available(), ride_kernel.available(), "
+            "nonlinear_kernel.available(), stats_kernel.use())\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         env={**os.environ, "NUMBA_DISABLE_JIT": "1"}, timeout=120)
+    assert out.stdout.split() == ["numpy", "False", "False", "False", "False"], out.stderr
+
+
+def test_nc_name_nonutf8(tmp_path, monkeypatch, capsys):
+    """--out with a name that is not UTF-8 (legal on Linux): written, with its figure,
+    recognised as the package's own afterwards, the name escaped where text must be
+    UTF-8 (the marks, the history, the terminal)."""
+    import xarray as xr
+
+    from suspension.outputs import is_own_result
+
+    name = os.fsdecode(b"r\xff\xfe.nc")
+    for _ in range(2):  # the second run replaces its own file without --overwrite
+        rc, out, err = _cli(["modes", "--out", name, "--plot"], tmp_path, monkeypatch, capsys)
+        assert rc == 0, err
+    assert "wrote r\\xff\\xfe.nc, r\\xff\\xfe.png" in out
+    assert is_own_result(tmp_path / name) and is_own_result(tmp_path / (name[:-3] + ".png"))
+    with xr.open_dataset(tmp_path / name, engine="h5netcdf") as ds:
+        assert ds.attrs["suspension_file"] == "r\\xff\\xfe.nc"
+        assert "--out $'r\\xff\\xfe.nc'" in ds.attrs["history"]
+
+
+def test_nc_name_nonutf8_mc(tmp_path, monkeypatch, capsys):
+    """mc --out with a non-UTF-8 name: its checkpoint, spool and lock names derive from
+    it; interrupted, refused without --resume by a one-line message, and resumed."""
+    from suspension.stochastic import BLOCK
+
+    (tmp_path / "s.toml").write_text(f"[monte_carlo]\nsamples = {3 * BLOCK}\nkeep_responses "
+                                     "= true\nbatch_size = 250\n[frequency]\nn = 20\n")
+    name = os.fsdecode(b"m\xff.nc")
+    argv = ["mc", "--config", "s.toml", "--out", name, "--no-progress", "--checkpoint-s", "0"]
+    restore = _interrupt_after(monkeypatch, 2)
+    rc, _, err = _cli(argv, tmp_path, monkeypatch, capsys)
+    restore()
+    assert rc == 130 and "m\\xff.nc.partial.nc" in err
+    assert (tmp_path / f".{name}.responses.bin").exists()
+    rc, _, err = _cli(argv, tmp_path, monkeypatch, capsys)
+    assert rc == 2 and len(err.strip().splitlines()) == 1 and "--resume" in err
+    rc, out, err = _cli([*argv, "--resume"], tmp_path, monkeypatch, capsys)
+    assert rc == 0, err
+    assert sorted(os.listdir(tmp_path)) == sorted(["s.toml", name])
+
+
+_SLOW_WRITE = """
+import sys, time
+import numpy as np, xarray as xr
+from suspension.netcdf import write_netcdf
+
+def stall(tmp):
+    print("writing", flush=True)
+    time.sleep(600)
+
+write_netcdf(xr.Dataset({"x": (("i",), np.zeros(10))}), sys.argv[1], after=stall)
+"""
+
+
+def test_nc_kill_midwrite(tmp_path, monkeypatch, capsys):
+    """SIGKILL during the final write leaves the old file intact and a temporary beside
+    it; the next run removes that temporary (the package's own, recognisably named),
+    and nothing of the user's that merely looks like one."""
+    import signal
+    import subprocess
+
+    out = tmp_path / "x.nc"
+    rc, _, _ = _cli(["transient", "--out", "x.nc", "--t-end", "0.1"], tmp_path, monkeypatch,
+                    capsys)
+    old = out.read_bytes()
+    proc = subprocess.Popen([sys.executable, "-c", _SLOW_WRITE, str(out)],
+                            stdout=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == "writing"
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=30)
+    left = [p.name for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
+    assert len(left) == 1 and out.read_bytes() == old
+    users = [tmp_path / ".x.nc.mine.tmp", tmp_path / ".y.nc.0123456789abcdef0123456789abcdef.tmp"]
+    for f in users:
+        f.write_text("mine")
+    link = tmp_path / ".x.nc.fedcba9876543210fedcba9876543210.tmp"
+    link.symlink_to(users[0])
+    rc, _, _ = _cli(["transient", "--out", "x.nc", "--t-end", "0.1"], tmp_path, monkeypatch,
+                    capsys)
+    assert rc == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
+        ["x.nc", link.name, *(f.name for f in users)])
+    assert all(f.read_text() == "mine" for f in users)
+
+
+@pytest.mark.parametrize("case, kind", [("cfg-devzero", "a character device"),
+                                        ("cfg-dir", "a directory"),
+                                        ("cfg-fifo", r"a FIFO \(named pipe\)")])
+def test_cfg_devzero_cfg_dir_cfg_fifo(tmp_path, monkeypatch, capsys, case, kind):
+    """--config of a device, a directory or a FIFO: one line saying what it is (it does
+    exist), exit 2, and a FIFO without a writer never blocks the reader."""
+    import re
+    import threading
+
+    path = {"cfg-devzero": "/dev/zero", "cfg-dir": str(tmp_path / "cdir"),
+            "cfg-fifo": str(tmp_path / "cf")}[case]
+    if case == "cfg-dir":
+        os.mkdir(path)
+    elif case == "cfg-fifo":
+        os.mkfifo(path)
+    box = {}
+    t = threading.Thread(target=lambda: box.update(r=_cli(
+        ["mc", "--config", path, "--out", "m.nc", "--samples", "5", "--no-progress"],
+        tmp_path, monkeypatch, capsys)), daemon=True)
+    t.start()
+    t.join(60)
+    assert not t.is_alive(), "blocked on the scenario file"
+    rc, _, err = box["r"]
+    assert rc == 2 and re.search(rf"scenario file '.*' is {kind}; give a TOML file", err)
+    assert len(err.strip().splitlines()) == 1 and "does not exist" not in err
+    assert not (tmp_path / "m.nc").exists()
+
+
+def test_env_numba_cache_swapped(tmp_path, monkeypatch):
+    """A kernel's cache data file swapped with another kernel's (valid pickles, the
+    wrong function, which Numba loads and calls by the index's name): guarded, the
+    load is a miss and the kernel compiles again, instead of 'expected 11 arguments,
+    got 8'; the cache is whole again afterwards."""
+    pytest.importorskip("numba")
+    import importlib
+    from pathlib import Path
+
+    from suspension._numba_cache import holds
+
+    src = tmp_path / "swapped_cache_mod.py"
+    src.write_text("import numba\nfrom suspension._numba_cache import guarded\n"
+                   "def _one(x):\n    return x + 1\n"
+                   "def _two(x, y):\n    return x * y\n"
+                   "one = guarded(numba.njit(cache=True)(_one))\n"
+                   "two = guarded(numba.njit(cache=True)(_two))\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    mod = importlib.import_module("swapped_cache_mod")
+    try:
+        assert mod.one(1) == 2 and mod.two(2, 3) == 6  # compiled and cached
+        data = {}
+        for name in ("one", "two"):
+            index = Path(getattr(mod, name)._cache._cache_file._index_path)
+            (data[name],) = index.parent.glob(index.name.split(".py")[0] + "*.nbc")
+        a, b = data["one"].read_bytes(), data["two"].read_bytes()
+        data["one"].write_bytes(b)
+        data["two"].write_bytes(a)
+        mod = importlib.reload(mod)  # a later process: new dispatchers, the same files
+        assert mod.one(1) == 2 and mod.two(2, 3) == 6
+        mod = importlib.reload(mod)
+        assert holds(mod.one) and holds(mod.two)  # rewritten
+        assert mod.one(2) == 3
+    finally:
+        sys.modules.pop("swapped_cache_mod", None)
+
+
+@pytest.mark.parametrize("case, variable, value", [
+    ("env-numba-threads-0", "NUMBA_NUM_THREADS", "0"),
+    ("env-numba-threads-huge", "NUMBA_NUM_THREADS", "99999999"),
+    ("env-threads-huge", "SUSPENSION_THREADS", "99999999999999999999"),
+    ("env-threads-0", "SUSPENSION_THREADS", "0")])
+def test_env_numba_threads_0_env_threads_huge(tmp_path, monkeypatch, capsys, case,
+                                              variable, value):
+    """A thread count that Numba, threadpoolctl or a thread pool would fail on (0, or
+    more than a C int): one line naming the setting and what is allowed, exit 2,
+    nothing written; the kernels refuse it in the library too."""
+    monkeypatch.setenv(variable, value)
+    rc, _, err = _cli(["frf", "--out", "f.nc", "--n-freqs", "50", "--plot"], tmp_path,
+                      monkeypatch, capsys)
+    assert rc == 2 and f"{variable} is '{value}'; it must be a whole number from 1 to" in err
+    assert len(err.strip().splitlines()) == 1 and list(tmp_path.iterdir()) == []
+    from suspension._parallel import import_numba
+
+    with pytest.raises(InputError, match=variable):
+        import_numba()  # what every kernel asks when it loads
+    if variable == "SUSPENSION_THREADS":  # (Numba reads its own only when it loads)
+        with pytest.raises(InputError, match=variable):
+            s.RideAnalysis("C", 20.0).measures(s.Parameters.paper())
+
+
+def test_env_threads_huge_but_valid(tmp_path, monkeypatch, capsys):
+    """The largest thread count allowed is a valid run (BLAS and the pools cap it at
+    what they can use)."""
+    from suspension._parallel import MAX_THREADS
+
+    monkeypatch.setenv("SUSPENSION_THREADS", str(MAX_THREADS))
+    rc, _, err = _cli(["mc", "--out", "m.nc", "--samples", "300", "--n-freqs", "30",
+                       "--no-progress"], tmp_path, monkeypatch, capsys)
+    assert rc == 0, err
+
+
+def test_msg_wrong_table(tmp_path, monkeypatch, capsys):
+    """--param K_dd=-1 without a scenario: the message names [parameters], not the
+    [dispersions] the user never gave."""
+    rc, _, err = _cli(["modes", "--out", "m.nc", "--param", "K_dd=-1"], tmp_path,
+                      monkeypatch, capsys)
+    assert rc == 2 and "[parameters]: K_dd is -1 N/m; it must be > 0" in err
+    assert "[dispersions]" not in err
+
+
+def test_nc_cf_comfort(tmp_path, monkeypatch, capsys):
+    """The comfort command's nominal file (no dispersions): every variable has a
+    long_name and units, and the CF-1.10 checker finds nothing (the README's claim)."""
+    pytest.importorskip("compliance_checker")
+    from helpers import cf_failures
+
+    for variant in ("platform", "platform+seat"):
+        rc, _, err = _cli(["comfort", "--out", f"{variant}.nc", "--variant", variant],
+                          tmp_path, monkeypatch, capsys)
+        assert rc == 0, err
+        assert cf_failures(tmp_path / f"{variant}.nc") == []
+
+
+def test_nc_history_newline(tmp_path, monkeypatch, capsys):
+    """--param 'K_dd=150000\\n' (float() takes the newline): the history stays one line
+    per write, the argument written as bash reads it back ($'...\\n')."""
+    import xarray as xr
+
+    for _ in range(2):
+        rc, _, err = _cli(["modes", "--out", "x.nc", "--param", "K_dd=150000\n"], tmp_path,
+                          monkeypatch, capsys)
+        assert rc == 0, err
+    with xr.open_dataset(tmp_path / "x.nc", engine="h5netcdf") as ds:
+        lines = ds.attrs["history"].split("\n")
+    assert len(lines) == 1  # the file was replaced: its own history only
+    assert lines[0].endswith("suspension modes --out x.nc --param $'K_dd=150000\\n'")
+
+
+def test_d8_study_files_carry_their_own_name(tmp_path):
+    """newcomer-118471e D8: the study's NetCDF files were stamped with their temporary
+    name, so the package refused its own file (`suspension mc --out
+    study/results/frf_delta_0.05.nc`). They carry their name and place; a command
+    may rewrite one, and the study still takes the directory for its own."""
+    import xarray as xr
+
+    from suspension.netcdf import write_netcdf
+    from suspension.outputs import OutputDirectory, is_own_result
+    from suspension.study import _netcdf
+
+    rel = "results/frf_delta_0.05.nc"
+    target = OutputDirectory(tmp_path / "study", [rel], {}).open()
+    _netcdf(target, xr.Dataset({"x": (("i",), np.arange(3.0))}), "frf_delta_0.05.nc")
+    target.close()
+    path = tmp_path / "study" / rel
+    with xr.open_dataset(path, engine="h5netcdf") as ds:
+        assert ds.attrs["suspension_file"] == "frf_delta_0.05.nc"
+    assert is_own_result(path)
+    write_netcdf(xr.Dataset({"y": ((), 1.0)}), path)  # as `suspension mc --out` does
+    OutputDirectory(tmp_path / "study", [rel], {})  # not refused: still the package's

@@ -409,3 +409,63 @@ def test_cli_plot_never_overwrites_its_result_or_a_user_png(tmp_path):
     assert run("--plot").returncode == 0
     assert run("--plot").returncode == 0  # our own figure is replaced
     assert sorted(p.name for p in tmp_path.iterdir()) == ["frf.nc", "frf.png"]
+
+
+# -- outputs, checkpoints, environment, Dask (attack 118471e) --
+
+def test_final_write_keeps_a_file_that_appeared_during_the_write(tmp_path):
+    """The mechanism of every final write (design's report and figure too): the path is
+    checked again once the file is written, so a foreign file put there during the
+    run is kept (refused, or with recover the result saved elsewhere), one the
+    package wrote there is replaced, and overwrite replaces either."""
+    from suspension.outputs import final_write, is_own_result, markdown_writer
+
+    md = tmp_path / "d.md"
+
+    def appearing(text):
+        inner = markdown_writer(text, md)
+
+        def write(tmp):
+            inner(tmp)
+            md.write_text("the user's notes, saved meanwhile")  # the race, made certain
+        return write
+
+    with pytest.raises(OutputError, match="did not write"):
+        final_write(md, appearing("# report"))
+    assert md.read_text() == "the user's notes, saved meanwhile"
+    with pytest.raises(OutputError, match="the finished result was saved to") as info:
+        final_write(md, appearing("# report"), recover=True)
+    assert md.read_text() == "the user's notes, saved meanwhile"
+    assert info.value.recovery_path.read_text().startswith("# report")
+    info.value.recovery_path.unlink()
+    final_write(md, appearing("# report"), overwrite=True)
+    assert md.read_text().startswith("# report") and is_own_result(md)
+    final_write(md, markdown_writer("# again", md))  # its own file: replaced
+    assert md.read_text().startswith("# again")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d.md"]
+
+
+def test_the_output_lock_is_reentrant_in_its_thread_only(tmp_path):
+    """A command holds its output for the whole run and its writer takes the same lock:
+    the holding thread may take it again; any other thread (or process) is refused."""
+    import threading
+
+    from suspension.outputs import exclusive_output
+
+    out = tmp_path / "x.nc"
+    with exclusive_output(out):
+        write_netcdf(_ds(), out)  # the same thread: re-entered
+        box = {}
+
+        def other():
+            try:
+                write_netcdf(_ds(), out)
+            except OutputError as exc:
+                box["error"] = str(exc)
+
+        t = threading.Thread(target=other)
+        t.start()
+        t.join()
+        assert "another run is writing output" in box["error"]
+        assert (tmp_path / ".x.nc.lock").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["x.nc"]  # lock released
