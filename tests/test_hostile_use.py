@@ -532,11 +532,19 @@ def test_de_png_toctou(tmp_path, capsys, monkeypatch):
 def test_de_two_writers(tmp_path, capsys):
     """A second run on the same --out is refused while the first holds its lock (the
     Monte Carlo engine's output lock)."""
-    from suspension.outputs import output_lock
+    import subprocess
 
-    with output_lock(tmp_path / "d.nc"):  # the first run, as the engine would hold it
+    # the first run, in another process as it would be (the lock is re-entrant within
+    # one thread, so that a command's own writes pass it)
+    holder = subprocess.Popen([sys.executable, "-c", _HOLD_LOCK, str(tmp_path / "d.nc")],
+                              stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "held"
         rc, err = _design_cli(tmp_path, capsys)
-    assert rc == 2 and "another run is writing output" in err and str(os.getpid()) in err
+    finally:
+        holder.stdin.close()
+        holder.wait(timeout=60)
+    assert rc == 2 and "another run is writing output" in err and str(holder.pid) in err
     assert not (tmp_path / "d.nc").exists() and not (tmp_path / "d.md").exists()
 
 
@@ -753,7 +761,7 @@ with output_lock(Path(sys.argv[1])):
     sys.stdin.read()
 """
 
-_DESIGN = """
+_LOCK_DESIGN = """
 [design]
 variables = { R_front = [5000.0, 20000.0] }
 samples = 16
@@ -769,7 +777,7 @@ def test_ck_lock_vs_frf(tmp_path, monkeypatch, capsys):
 
     import xarray as xr
 
-    (tmp_path / "d.toml").write_text(_DESIGN)
+    (tmp_path / "d.toml").write_text(_LOCK_DESIGN)
     holder = subprocess.Popen([sys.executable, "-c", _HOLD_LOCK, str(tmp_path / "x.nc")],
                               stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
     try:
