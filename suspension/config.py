@@ -270,6 +270,8 @@ class Scenario:
                         raise ConfigError(f"[nonparametric]: {exc}") from None
                     raise
             return ProbabilisticModel(self.params(), full)
+        except ConfigError:  # named its table already ([nonparametric])
+            raise
         except SuspensionError as exc:
             raise ConfigError(f"[dispersions]: {exc}") from None
 

@@ -40,7 +40,7 @@ import numpy as np
 from suspension.errors import DispersionError, ParameterError
 from suspension.model import MatrixSample, matrices
 from suspension.parameters import Parameters, show
-from suspension.stochastic import BLOCK, ProbabilisticModel, check_seed
+from suspension.stochastic import BLOCK, DELTA_MIN, ProbabilisticModel, check_seed
 
 MATRICES = ("M", "R", "K")
 
@@ -52,7 +52,10 @@ def delta_bound(n: int) -> float:
 
 
 def check_delta(name: str, delta: Any, n: int, allow_zero: bool = True) -> float:
-    """Validate a dispersion of SE+ for ``n x n`` matrices."""
+    """Validate a dispersion of SE+ for ``n x n`` matrices: 0 (deterministic) or in
+    ``[DELTA_MIN, sqrt((n+1)/(n+5)))``, as :class:`ProbabilisticModel` takes its
+    deltas (below :data:`~suspension.stochastic.DELTA_MIN` the Gamma shapes ``(n + 1)
+    / (2 delta^2)`` overflow, and the spread is lost in the round-off of the mean)."""
     bound = delta_bound(n)
     if isinstance(delta, (bool, np.bool_)) or not isinstance(delta, (int, float, np.integer,
                                                                       np.floating)):
@@ -62,6 +65,11 @@ def check_delta(name: str, delta: Any, n: int, allow_zero: bool = True) -> float
     if not math.isfinite(d) or d < 0 or d >= bound or (d == 0 and not allow_zero):
         raise DispersionError(f"{name} is {d:g}; it must lie in (0, sqrt((n+1)/(n+5))) = "
                               f"(0, {bound:.6f}) for n = {n} (or be 0: deterministic)")
+    if 0 < d < DELTA_MIN:
+        raise DispersionError(
+            f"{name} is {d:g}; it must be 0 (deterministic) or at least {DELTA_MIN:g}: "
+            "below, the spread is lost in the round-off of the mean matrix and the Gamma "
+            "shape (n+1)/(2 delta^2) overflows")
     return d
 
 

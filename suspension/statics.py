@@ -101,7 +101,9 @@ def static_state(params: Parameters, K: np.ndarray, F: np.ndarray,
     """``U_S = K^-1 F`` and the springs' static compressions, from M, K already checked."""
     U = np.linalg.solve(K, F[..., None])[..., 0]
     z = np.zeros(4) if z0 is None else _road(params, z0)
-    tire = np.stack([getattr(params, f"Ln_{c}") for c in CORNERS], axis=-1) - (U[..., :4] - z)
+    # broadcast: a batch may sample some free lengths and hold the others as scalars
+    Ln = np.stack(np.broadcast_arrays(*[getattr(params, f"Ln_{c}") for c in CORNERS]), axis=-1)
+    tire = Ln - (U[..., :4] - z)
     strut = []
     for k, c in enumerate(CORNERS):
         x, y = params.corner_xy(c)

@@ -310,3 +310,173 @@ def test_every_cached_kernel_of_the_package_is_guarded():
                                                         "_terms_platform", "_terms_seat"))]
     for k in kernels:
         assert hasattr(k._cache.load_overload, "__wrapped__"), k
+
+
+# -- numerics (attack 118471e) --------------------------------------------------------
+# Each test is named after the attack case it settles (../shared/findings/attack-118471e.md).
+
+from suspension import cli  # noqa: E402
+from suspension.errors import DispersionError  # noqa: E402
+from suspension.nonlinear import NonlinearElements  # noqa: E402
+from suspension.stochastic import DELTA_MIN  # noqa: E402
+
+EPS = np.finfo(float).eps
+
+
+@pytest.mark.parametrize("which", ["delta_M", "delta_R", "delta_K"])
+@pytest.mark.parametrize("delta", [1e-200, 5e-324, 0.5 * DELTA_MIN])
+def test_np_tiny_delta(which, delta):
+    """A positive delta below DELTA_MIN is refused by name, as ProbabilisticModel
+    refuses its own (the Gamma shape (n + 1) / (2 delta^2) overflows below it)."""
+    from suspension.nonparametric import NonparametricModel
+
+    with pytest.raises(DispersionError, match=rf"{which} is .*at least 1e-12"):
+        NonparametricModel(s.Parameters.paper(), **{which: delta})
+
+
+def test_np_tiny_delta_at_the_smallest_delta_gives_the_mean_matrices_to_its_spread():
+    """At DELTA_MIN itself the germs are drawn, finite, and K departs from its mean
+    by the order of delta (Soize's dispersion: E||G - I||_F^2 = n delta^2, so each
+    entry of G - I is a few delta at most), far below any physical scale."""
+    from suspension.nonparametric import NonparametricModel
+
+    m = NonparametricModel(s.Parameters.paper(), delta_K=DELTA_MIN)
+    K = m.matrix_samples(50, seed=3).K
+    K0 = s.matrices(s.Parameters.paper())[2]
+    assert np.all(np.isfinite(K))
+    dev = np.abs(K - K0).max() / np.abs(K0).max()
+    assert 0 < dev < 100 * DELTA_MIN
+
+
+def test_np_tiny_delta_cli(tmp_path, monkeypatch, capsys):
+    (tmp_path / "s.toml").write_text(
+        "[nonparametric]\ndelta_K = 1e-200\n[monte_carlo]\nanalysis = \"frf\"\n"
+        "samples = 20\n[frequency]\nn = 40\n")
+    monkeypatch.chdir(tmp_path)
+    rc = cli.main(["mc", "--config", "s.toml", "--out", "m.nc", "--no-progress"])
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert "error: [nonparametric]: delta_K is 1e-200; it must be 0 (deterministic) or at " \
+           "least 1e-12" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.toml"]
+
+
+# A batch that samples only free lengths has matrices of one platform (free lengths
+# enter only the static force) and a static state per sample: every analysis must
+# take it and give, sample by sample, what the scalar runs give.
+FREE_LENGTH_T = np.linspace(0.0, 0.5, 51)
+
+
+def _free_length_mean(name: str) -> s.Parameters:
+    return s.Parameters.paper().with_seat() if name == "L_seat" else s.Parameters.paper()
+
+
+def _free_length_batch(name: str) -> s.Parameters:
+    return s.ProbabilisticModel(_free_length_mean(name), {name: 0.1}).sample(4, seed=1)
+
+
+def _per_sample(fn, P: s.Parameters) -> np.ndarray:
+    return np.stack([np.asarray(fn(P.sample(i))) for i in range(P.n_samples)])
+
+
+def _assert_per_sample(fn, P: s.Parameters, steps: int = 1) -> np.ndarray:
+    """``fn(P)`` against the scalar runs: the same matrices, solved one platform at a
+    time (BLAS may round a batched product otherwise: steps x eps of the scale)."""
+    batch, ref = np.asarray(fn(P)), _per_sample(fn, P)
+    assert batch.shape == ref.shape
+    np.testing.assert_allclose(batch, ref, rtol=0,
+                               atol=64 * steps * EPS * np.abs(ref).max())
+    return ref
+
+
+@pytest.mark.parametrize("name", ["Ln_dd", "L_td", "L_seat"])
+def test_num_freelength_equilibrium(name):
+    P = _free_length_batch(name)
+    assert s.equilibrium(P).U.shape == (4, len(P.dof_names))
+    U = _assert_per_sample(lambda p: s.equilibrium(p).U, P)
+    _assert_per_sample(lambda p: s.equilibrium(p).tire_compression_m, P)
+    _assert_per_sample(lambda p: s.equilibrium(p).strut_compression_m, P)
+    assert np.ptp(U, axis=0).max() > 1e-3  # the free length moves the platform
+
+
+@pytest.mark.parametrize("name", ["Ln_dd", "L_td", "L_seat"])
+def test_num_freelength_transient(name):
+    P = _free_length_batch(name)
+    t = FREE_LENGTH_T
+    road = np.column_stack([0.01 * np.sin(20 * t)] * 4)
+    _assert_per_sample(lambda p: s.transient(p, t, U0="static", loads={"F_dd": 1e3}).U, P,
+                       t.size)
+    _assert_per_sample(lambda p: s.transient(p, t, z0=road, derivatives=True).ddU, P, t.size)
+    U = _assert_per_sample(lambda p: s.transient(
+        p, t, U0="static", dU0={"u_ss": 0.3}, model="nonlinear",
+        elements=NonlinearElements(tire_lift_off=True)).U, P, t.size)
+    assert np.ptp(U, axis=0).max() > 1e-3
+
+
+@pytest.mark.parametrize("name", ["Ln_dd", "L_td", "L_seat"])
+def test_num_freelength_frf_and_modes(name):
+    """Free lengths do not enter M, R, K: the dynamic answers are the nominal
+    platform's for every sample, one row per sample."""
+    P = _free_length_batch(name)
+    H = _assert_per_sample(lambda p: s.frf(p, [0.5, 2.0, 9.0], load={"F_dd": 1.0}).H, P)
+    f = _assert_per_sample(lambda p: s.modes(p).freqs_hz, P)
+    nominal = _free_length_mean(name)
+    np.testing.assert_array_equal(H, np.broadcast_to(
+        s.frf(nominal, [0.5, 2.0, 9.0], load={"F_dd": 1.0}).H, H.shape))
+    np.testing.assert_array_equal(f, np.broadcast_to(s.modes(nominal).freqs_hz, f.shape))
+
+
+@pytest.mark.parametrize("name", ["Ln_dd", "L_td", "L_seat"])
+def test_num_freelength_ride(name, tmp_path, monkeypatch, capsys):
+    P = _free_length_batch(name)
+    ride = s.RideAnalysis("C", 20.0, seat_xy_m=(1.0, 0.3), rattle_space_m=0.1, floor=True)
+    batch = ride.evaluate(P)[0][:, 0, :]
+    ref = _per_sample(lambda p: ride.evaluate(p)[0][0, 0, :], P)
+    np.testing.assert_allclose(batch, ref, rtol=64 * EPS)
+    if name != "Ln_dd":
+        return
+    monkeypatch.chdir(tmp_path)  # the attack's command line
+    assert cli.main(["mc", "--out", "m.nc", "--analysis", "ride", "--samples", "20",
+                     "--no-progress", "--delta", "Ln_dd=0.1", "--replace-deltas"]) == 0
+    assert (tmp_path / "m.nc").is_file()
+
+
+def test_num_freelength_transient_cli(tmp_path, monkeypatch):
+    (tmp_path / "s.toml").write_text('[initial]\nU0 = "static"\n')
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["mc", "--config", "s.toml", "--out", "m.nc", "--analysis", "transient",
+                     "--samples", "20", "--no-progress", "--delta", "Ln_dd=0.1",
+                     "--replace-deltas", "--t-end", "1", "--dt", "0.01"]) == 0
+
+
+@pytest.mark.parametrize("analysis", ["frf", "modal", "transient", "nonlinear", "ride"])
+def test_num_freelength_monte_carlo_matches_the_samples_run_one_by_one(analysis):
+    """The engine on a model whose only uncertain parameters are free lengths: each
+    kept response is the scalar run of its sample's parameters."""
+    m = s.ProbabilisticModel(s.Parameters.paper(), {"Ln_dd": 0.1, "L_td": 0.1})
+    t = FREE_LENGTH_T
+    a = {"frf": s.FrequencyAnalysis(np.geomspace(0.5, 20.0, 8)),
+         "modal": s.ModalAnalysis(),
+         "transient": s.TransientAnalysis(t, U0="static", loads={"F_dd": 1e3}),
+         "nonlinear": s.TransientAnalysis(t, U0="static", dU0={"u_ss": 0.2}, model="nonlinear"),
+         "ride": s.RideAnalysis("C", 20.0)}[analysis]
+    r = s.monte_carlo(m, a, 12, seed=2, keep_responses=True)
+    P = m.mean.replace(**{v: r.samples[:, j] for j, v in enumerate(r.variables)})
+    ref = _per_sample(lambda p: a.evaluate(p)[0][0], P)
+    np.testing.assert_allclose(r.responses, ref, rtol=0,
+                               atol=64 * t.size * EPS * np.abs(ref).max())
+
+
+def test_de_freelength_scatter(tmp_path, monkeypatch, capsys):
+    """The design of the attack no longer crashes in the static state (whether a
+    design with no dynamic scatter is reported or refused is the design's rule)."""
+    (tmp_path / "s.toml").write_text(
+        "[design]\nvariables = { R_front = [2e3, 4e4] }\nsamples = 5\nstarts = 1\n"
+        "[dispersions]\nLn_dd = 0.1\n")
+    monkeypatch.chdir(tmp_path)
+    rc = cli.main(["design", "--config", "s.toml", "--out", "d.nc"])
+    err = capsys.readouterr().err
+    assert rc in (0, 2) and "Traceback" not in err
+    if rc == 2:
+        assert err.count("\n") == 1
