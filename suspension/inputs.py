@@ -1,4 +1,5 @@
-"""Loads and road inputs given as constants or as time series on a grid."""
+"""Loads and road inputs given as constants or as time series on a grid, and the
+uniform time grid itself (:func:`check_time_grid`)."""
 
 from __future__ import annotations
 
@@ -55,3 +56,26 @@ def check_series(arg: str, series: np.ndarray, k: int, T: int, n: int | None) ->
         )
     if not np.all(np.isfinite(series)):
         raise InputError(f"{arg} holds a non-finite value; every entry must be finite")
+
+
+def check_time_grid(t: Any) -> tuple[np.ndarray, float]:
+    """Validate a uniform, strictly increasing time grid; return it and its step."""
+    t = real_array("t", t, InputError, "a 1-D array of times in s")
+    if t.ndim != 1 or t.size < 2:
+        raise InputError(f"t has shape {t.shape}; it must be 1-D with at least 2 times")
+    if not np.all(np.isfinite(t)):
+        raise InputError("t holds a non-finite value; every time must be finite")
+    steps = np.diff(t)
+    if np.any(steps <= 0):
+        k = int(np.argmax(steps <= 0))
+        raise InputError(
+            f"t is not strictly increasing: t[{k}] = {t[k]:g} s, t[{k + 1}] = {t[k + 1]:g} s"
+        )
+    dt = (t[-1] - t[0]) / (t.size - 1)
+    worst = float(np.max(np.abs(steps - dt)))
+    if worst > 1e-6 * dt:
+        raise InputError(
+            f"t is not uniform: steps vary by up to {worst:.3g} s around dt = {dt:.6g} s; "
+            "the exact discretisation needs a uniform grid (relative tolerance 1e-6)"
+        )
+    return t, dt

@@ -43,6 +43,7 @@ import numpy as np
 
 from suspension._generated import VARIANTS
 from suspension.errors import InputError, ParameterError
+from suspension.inputs import check_time_grid
 from suspension.parameters import Parameters, corner_values, real_array, show
 
 CORNERS = ("dd", "di", "td", "ti")
@@ -437,11 +438,16 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
     atol = real("atol", atol, "> 0 (an absolute tolerance: m, rad, m/s, rad/s)",
                 lambda v: v > 0)
     max_steps = integer("max_steps", max_steps, 1)
+    t, _ = check_time_grid(t)
     model = _Model(params, elements)
     inputs = _Inputs(params, t, loads, z0, dz0)
     n, d = model.n, model.d
+    # the compiled kernel indexes these arrays as given: a wrong shape must stop here
+    x0 = _state_rows("x0", x0, n, 2 * d, "[q, dq] of every sample")
     if static is None:
         static = static_state(params, elements, loads)
+    else:
+        static = _state_rows("static", static, n, d, "the static q of every sample")
     zero = np.zeros((n, d))
     _, _, G0, defl0, _ = model.terms(static, zero, inputs.at(t[0]))
     model.static_strut = _columns(defl0[:4], n)
@@ -567,6 +573,17 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
             Y[:, k, 2 * d:] = rhs(t[k], Y[:, k, :2 * d])[:, d:]
     return Y, NonlinearHistory(airborne_s=airborne, peak_stop_force_N=peak_stop,
                                max_travel_m=travel, n_steps=int(steps.max()))
+
+
+def _state_rows(name: str, value: Any, n: int, width: int, what: str) -> np.ndarray:
+    """``value`` as ``(n, width)`` floats: given so, or one row ``(width,)`` or
+    ``(1, width)`` for every sample; anything else is an :class:`InputError`."""
+    a = real_array(name, value, InputError, f"an array ({n}, {width}) of {what}")
+    if a.shape not in ((width,), (1, width), (n, width)):
+        raise InputError(f"{name} has shape {a.shape}; it must be ({n}, {width}) ({what}) "
+                         f"or ({width},), one row for every sample")
+    # (a non-finite state is the integration's to report: "diverged in sample i")
+    return a if a.shape == (n, width) else np.broadcast_to(a.reshape(1, width), (n, width))
 
 
 def _diverged(params: Parameters, i: int) -> ParameterError:

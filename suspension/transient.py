@@ -23,6 +23,7 @@ from suspension.errors import InputError
 from suspension.model import (_check_params, as_vector, check_conditioning, force, matrices,
                               road_input_matrices)
 from suspension.parameters import UNIT_OF, Parameters, real_array, show
+from suspension.inputs import check_time_grid
 from suspension.inputs import time_input as _time_input
 from suspension.statics import static_state
 from suspension._parallel import for_chunks, n_threads
@@ -101,29 +102,6 @@ class TransientResult:
             coords["corner"] = ["dd", "di", "td", "ti"]
             attrs.update(model="nonlinear", integration_steps=h.n_steps)
         return xr.Dataset(data, coords=coords, attrs=attrs)
-
-
-def check_time_grid(t: Any) -> tuple[np.ndarray, float]:
-    """Validate a uniform, strictly increasing time grid; return it and its step."""
-    t = real_array("t", t, InputError, "a 1-D array of times in s")
-    if t.ndim != 1 or t.size < 2:
-        raise InputError(f"t has shape {t.shape}; it must be 1-D with at least 2 times")
-    if not np.all(np.isfinite(t)):
-        raise InputError("t holds a non-finite value; every time must be finite")
-    steps = np.diff(t)
-    if np.any(steps <= 0):
-        k = int(np.argmax(steps <= 0))
-        raise InputError(
-            f"t is not strictly increasing: t[{k}] = {t[k]:g} s, t[{k + 1}] = {t[k + 1]:g} s"
-        )
-    dt = (t[-1] - t[0]) / (t.size - 1)
-    worst = float(np.max(np.abs(steps - dt)))
-    if worst > 1e-6 * dt:
-        raise InputError(
-            f"t is not uniform: steps vary by up to {worst:.3g} s around dt = {dt:.6g} s; "
-            "the exact discretisation needs a uniform grid (relative tolerance 1e-6)"
-        )
-    return t, dt
 
 
 def _initial(arg: str, value: Any, n: int | None, static: np.ndarray,

@@ -480,3 +480,42 @@ def test_de_freelength_scatter(tmp_path, monkeypatch, capsys):
     assert rc in (0, 2) and "Traceback" not in err
     if rc == 2:
         assert err.count("\n") == 1
+
+
+@pytest.mark.parametrize("kernel", [False, None])
+@pytest.mark.parametrize("x0, message", [
+    (np.zeros((1, 3)), r"x0 has shape \(1, 3\); it must be \(1, 14\)"),
+    (np.zeros((2, 14)), r"x0 has shape \(2, 14\); it must be \(1, 14\)"),  # wrote past Y
+    (np.zeros((1, 14, 1)), r"x0 has shape \(1, 14, 1\)"),
+    (np.zeros((1, 14), complex), "x0 is .*; it must be an array"),
+    ("static", "x0 is 'static'; it must be an array"),
+])
+def test_nl_x0_shape(x0, message, kernel):
+    """A wrong initial state is refused by name before either route runs (the
+    compiled kernel indexed it as given: a SystemError, or a corrupted heap)."""
+    from suspension.nonlinear import integrate
+
+    with pytest.raises(InputError, match=message):
+        integrate(s.Parameters.paper(), np.linspace(0.0, 1.0, 101), x0, kernel=kernel)
+
+
+@pytest.mark.parametrize("t, message", [
+    ([0.0], "at least 2 times"), ([1.0, 0.0], "not strictly increasing"),
+    ([0.0, np.inf], "non-finite"), ([0.0, 0.1, 0.3], "not uniform")])
+def test_nl_x0_shape_and_the_time_grid_too(t, message):
+    from suspension.nonlinear import integrate
+
+    with pytest.raises(InputError, match=message):
+        integrate(s.Parameters.paper(), t, np.zeros(14))
+
+
+def test_nl_x0_shape_one_row_serves_every_sample():
+    from suspension.nonlinear import integrate
+
+    P = s.ProbabilisticModel.paper(0.05).sample(3, seed=1)
+    t = np.linspace(0.0, 0.2, 21)
+    x0 = np.zeros(14)
+    x0[4] = 0.1
+    Y, _ = integrate(P, t, x0)
+    Y3, _ = integrate(P, t, np.tile(x0, (3, 1)))
+    np.testing.assert_array_equal(Y, Y3)
