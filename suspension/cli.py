@@ -346,6 +346,8 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
     print(f"Sobol' indices, N = {r.n_base}, {r.n_base * (len(r.variables) + 2)} runs:")
     for name in scalars:
         top = ", ".join(f"{v} ST={st:.3f}+-{c:.3f}" for v, _, _, st, c in r.ranking(name)[:4])
+        if np.all(np.isnan(r.indices[name].ST)):
+            top = "undefined: it does not vary over the design (indices NaN in the file)"
         print(f"  {name}: {top}")
     local_kinds = ("frequency", "peak", "peak_frequency")
     local_q = [n for n in scalars if n.split(":")[0] in local_kinds]

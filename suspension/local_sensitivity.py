@@ -43,7 +43,9 @@ class LocalSensitivity:
     gradient : ndarray (q, p)
         ``dy/dp`` in the quantities' units per parameter unit.
     elasticity : ndarray (q, p)
-        ``(p / y) dy/dp``: the relative change of y per relative change of p.
+        ``(p / y) dy/dp``: the relative change of y per relative change of p; NaN
+        (undefined) for a quantity whose value ``y`` is 0, and :meth:`ranking` lists
+        NaN last.
     """
 
     quantities: tuple[str, ...]
@@ -198,9 +200,15 @@ def local_sensitivity(params: Parameters, quantities, load: Any = None,
     values = np.array(values)
     gradient = np.array(grads)
     with np.errstate(divide="ignore", invalid="ignore"):
-        elasticity = np.where(values[:, None] != 0, gradient * p0[None, :] / values[:, None], 0.0)
+        elasticity = _elasticity(values, gradient, p0)
     return LocalSensitivity(quantities=tuple(q for q, _, _ in parsed), parameters=params.names,
                             values=values, gradient=gradient, elasticity=elasticity)
+
+
+def _elasticity(values: np.ndarray, gradient: np.ndarray, p0: np.ndarray) -> np.ndarray:
+    """``(p / y) dy/dp``; NaN for a quantity whose value is 0, where it is undefined
+    (0 would read as "insensitive to p")."""
+    return np.where(values[:, None] != 0, gradient * p0[None, :] / values[:, None], np.nan)
 
 
 #: Relative step of the central differences (about the cube root of the round-off).
@@ -228,7 +236,7 @@ def _finite_differences(params: Parameters, analysis) -> LocalSensitivity:
     points = list(analysis.points)
     names = [c if len(points) == 1 else f"{c}@{pt}" for pt in points for c in analysis.components]
     with np.errstate(divide="ignore", invalid="ignore"):
-        elasticity = np.where(values[:, None] != 0, gradient * p0[None, :] / values[:, None], 0.0)
+        elasticity = _elasticity(values, gradient, p0)
     return LocalSensitivity(quantities=tuple(names), parameters=params.names, values=values,
                             gradient=gradient, elasticity=elasticity)
 

@@ -165,7 +165,10 @@ def monte_carlo(
     percentiles : sequence of float
         Percentiles (0..100) to report; the band's two are added.
     bins : int
-        Histogram bins per point for the streaming percentile estimate.
+        Histogram bins per point for the streaming percentile estimate (without kept
+        responses): within one bin width of the exact percentile where both order
+        statistics it interpolates lie inside the edges (see
+        :meth:`suspension.statistics.StreamingStats.percentiles`).
     stop_rtol : float, optional
         Stop early once conv(N) has settled: its relative spread over the last
         tenth of the samples (at least one block) is below ``stop_rtol``.

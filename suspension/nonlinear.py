@@ -431,6 +431,15 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
     Y : ndarray (n, T, 2d) or (n, T, 3d)
         ``[q, dq]`` (and ``ddq`` with ``derivatives``) at every time of ``t``.
     NonlinearHistory
+
+    Raises
+    ------
+    InputError
+        ``t`` is not a uniform increasing grid, or ``x0`` (``static``) is not
+        ``(n, 2d)`` (``(n, d)``) or one row for every sample.
+    ResourceError
+        ``Y`` would not fit in memory (:func:`memory_estimate`, checked before it is
+        allocated), or its allocation failed.
     """
     from suspension.validate import integer, real
 
@@ -440,8 +449,11 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
     max_steps = integer("max_steps", max_steps, 1)
     t, _ = check_time_grid(t)
     model = _Model(params, elements)
-    inputs = _Inputs(params, t, loads, z0, dz0)
     n, d = model.n, model.d
+    need = check_memory(n, t.size, d, derivatives, road_series=_varies(z0) or _varies(dz0),
+                        road_per_sample=_varies(z0, per_sample=True)
+                        or _varies(dz0, per_sample=True))
+    inputs = _within_memory(need, lambda: _Inputs(params, t, loads, z0, dz0))
     # the compiled kernel indexes these arrays as given: a wrong shape must stop here
     x0 = _state_rows("x0", x0, n, 2 * d, "[q, dq] of every sample")
     if static is None:
@@ -454,8 +466,8 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
     x_ref = np.concatenate([static, zero], axis=1)
     _check_start_outside_stops(model, x0, inputs)
     if _use_kernel(kernel, params):
-        return _integrate_compiled(model, inputs, t, x0, x_ref, G0, rtol, atol,
-                                   derivatives, max_steps)
+        return _within_memory(need, lambda: _integrate_compiled(
+            model, inputs, t, x0, x_ref, G0, rtol, atol, derivatives, max_steps))
 
     def rhs(time, x: np.ndarray, details: bool = False):
         out = model.accelerations(x[:, :d], x[:, d:], inputs.at(time), details)
@@ -468,7 +480,7 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
         out[:, d:] = model.accelerations(x[:, :d], x[:, d:], inputs.at(time))
 
     rows = 3 * d if derivatives else 2 * d
-    Y = np.empty((n, t.size, rows))
+    Y = _within_memory(need, lambda: np.empty((n, t.size, rows)))
     x = np.array(x0, dtype=float, order="C")  # a copy (x0 may be a broadcast view)
     k1, D, stop = rhs(t[0], x, True)
     Y[:, 0, :2 * d] = x
@@ -573,6 +585,65 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
             Y[:, k, 2 * d:] = rhs(t[k], Y[:, k, :2 * d])[:, d:]
     return Y, NonlinearHistory(airborne_s=airborne, peak_stop_force_N=peak_stop,
                                max_travel_m=travel, n_steps=int(steps.max()))
+
+
+def memory_estimate(n: int, T: int, d: int, derivatives: bool, road_series: bool,
+                    road_per_sample: bool = False) -> int:
+    """Bytes :func:`integrate` holds at its peak for ``n`` samples on ``T`` times: the
+    result (``[q, dq]``, with ``ddq``: ``n x T x 3d`` floats) and, with a road that
+    varies in time, the road and its rate per sample (the compiled route's copies, or
+    the pair the NumPy loop interpolates from: 8 floats per sample and time) and the
+    road's copy and rate differentiated on the grid (per sample for a road given per
+    sample). Checked against tracemalloc's peak in ``tests/test_hostile_use.py``."""
+    rows = 3 * d if derivatives else 2 * d
+    shared = 8 if road_series and not road_per_sample else 0
+    per_time = rows + (8 if road_series else 0) + (8 if road_per_sample else 0)
+    return 8 * (n * T * per_time + (4 + shared) * T) + 32_000_000
+
+
+def check_memory(n: int, T: int, d: int, derivatives: bool, road_series: bool,
+                 road_per_sample: bool = False) -> int:
+    """Refuse (:class:`~suspension.errors.ResourceError`) an integration whose
+    :func:`memory_estimate` exceeds the memory available, before allocating it."""
+    from suspension.outputs import require_memory
+
+    return require_memory(
+        memory_estimate(n, T, d, derivatives, road_series, road_per_sample),
+        "this nonlinear transient needs",
+        f"{n} sample{'s' if n != 1 else ''} x {T} times x {3 * d if derivatives else 2 * d} "
+        "values" + (", a road varying in time" if road_series else ""),
+        "shorten or coarsen the time grid, or give fewer samples at a time (the Monte "
+        "Carlo engine's batch_size)")
+
+
+def _within_memory(need: int, call):
+    """``call()``; a MemoryError (the estimate fitted what the system reports
+    available, but this process may use less: a ulimit, a container's limit) becomes
+    a :class:`~suspension.errors.ResourceError` with the estimate."""
+    from suspension.errors import ResourceError
+    from suspension.outputs import size_text
+
+    try:
+        return call()
+    except MemoryError as exc:
+        if isinstance(exc, ResourceError):
+            raise
+        raise ResourceError(
+            f"this nonlinear transient needs about {size_text(need)} of memory and an "
+            "allocation failed: this process may use less than the system reports "
+            "available (a ulimit or a container's limit); shorten or coarsen the time "
+            "grid, or give fewer samples at a time") from None
+
+
+def _varies(value: Any, per_sample: bool = False) -> bool:
+    """Whether an input is given as a time series (a callable, or 2-D or more), or
+    with ``per_sample`` as one series per sample (a callable may return those)."""
+    if callable(value):
+        return True
+    try:
+        return np.ndim(value) >= (3 if per_sample else 2)
+    except (TypeError, ValueError):  # ragged: _Inputs refuses it by name
+        return False
 
 
 def _state_rows(name: str, value: Any, n: int, width: int, what: str) -> np.ndarray:
@@ -774,4 +845,4 @@ def casadi_rhs(params: Parameters, elements: NonlinearElements = NonlinearElemen
 
 
 __all__ = ["NonlinearElements", "NonlinearHistory", "StartInStopWarning", "casadi_rhs",
-           "integrate", "static_state"]
+           "check_memory", "integrate", "memory_estimate", "static_state"]

@@ -73,21 +73,24 @@ def _parse(spec: Any, DOF_NAMES: tuple[str, ...] = DOF_NAMES) -> tuple[str, str,
 
 def refine_peak(f: np.ndarray, mag: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Peak of ``mag`` (..., n_f) over the grid ``f``, refined by a parabola through
-    the three points around the grid maximum in (log f, log mag)."""
+    the three points around the grid maximum in (log f, log mag); the grid maximum
+    itself where one of the three is not positive (a 0 Hz end of the grid, a zero
+    magnitude), whose logarithm is -inf."""
     i = np.argmax(mag, axis=-1)
     i = np.clip(i, 1, f.size - 2)
-    x = np.log(f)
-    take = lambda a, k: np.take_along_axis(a, (i + k)[..., None], axis=-1)[..., 0]  # noqa: E731
-    y0, y1, y2 = (np.log(take(mag, k)) for k in (-1, 0, 1))
-    x0, x1, x2 = x[i - 1], x[i], x[i + 1]
-    denom = (x0 - x1) * (x0 - x2) * (x1 - x2)
-    a = (x2 * (y1 - y0) + x1 * (y0 - y2) + x0 * (y2 - y1)) / denom
-    b = (x2**2 * (y0 - y1) + x1**2 * (y2 - y0) + x0**2 * (y1 - y2)) / denom
-    ok = (a < 0) & np.isfinite(a)
-    xv = np.where(ok, -b / (2 * np.where(ok, a, -1.0)), x1)
-    xv = np.clip(xv, x0, x2)
-    c = y1 - a * x1**2 - b * x1
-    yv = np.where(ok, a * xv**2 + b * xv + c, y1)
+    with np.errstate(divide="ignore", invalid="ignore"):  # -inf: the parabola is NaN, not used
+        x = np.log(f)
+        take = lambda a, k: np.take_along_axis(a, (i + k)[..., None], axis=-1)[..., 0]  # noqa: E731
+        y0, y1, y2 = (np.log(take(mag, k)) for k in (-1, 0, 1))
+        x0, x1, x2 = x[i - 1], x[i], x[i + 1]
+        denom = (x0 - x1) * (x0 - x2) * (x1 - x2)
+        a = (x2 * (y1 - y0) + x1 * (y0 - y2) + x0 * (y2 - y1)) / denom
+        b = (x2**2 * (y0 - y1) + x1**2 * (y2 - y0) + x0**2 * (y1 - y2)) / denom
+        ok = (a < 0) & np.isfinite(a)
+        xv = np.where(ok, -b / (2 * np.where(ok, a, -1.0)), x1)
+        xv = np.clip(xv, x0, x2)
+        c = y1 - a * x1**2 - b * x1
+        yv = np.where(ok, a * xv**2 + b * xv + c, y1)
     return np.exp(xv), np.exp(yv)
 
 

@@ -14,6 +14,14 @@ standardised, then
 
 with ``V`` the variance of ``[f_A, f_B]``; confidence intervals by bootstrap
 over the base samples (``z * std`` of the resampled estimates, as SALib).
+
+A quantity that does not vary over the design (its standard deviation at most
+:data:`ROUND_OFF_RTOL`, 2.2e-8, of its magnitude: a natural frequency, or the static
+compliance, when only dampers are uncertain) has ``V = 0`` up to round-off: its
+indices are undefined, not zero
+(zeros would read as "no variable matters" of a quantity that varies). They are
+NaN, with their intervals, at each such point, and :func:`sobol_indices` warns
+(:class:`ConstantQuantityWarning`) naming the quantity (SALib 1.6 reports 0 there).
 ``tests/test_sensitivity.py`` checks them against SALib and the Ishigami
 function's analytic indices.
 """
@@ -176,6 +184,7 @@ def estimate(A: np.ndarray, B: np.ndarray, AB: np.ndarray, bootstrap: int = 200,
     trailing = A.shape[1:]
     scale = np.concatenate([A, B, AB.reshape((-1,) + trailing)])
     mu, sd = scale.mean(axis=0), scale.std(axis=0)
+    flat = constant_to_round_off(scale, sd)
     sd = np.where(sd > 0, sd, 1.0)
     a, b, ab = ((A - mu) / sd).reshape(n, -1), ((B - mu) / sd).reshape(n, -1), \
         ((AB - mu) / sd).reshape(d, n, -1)
@@ -213,8 +222,31 @@ def estimate(A: np.ndarray, B: np.ndarray, AB: np.ndarray, bootstrap: int = 200,
 
     z = norm.ppf(0.5 + confidence / 2)
     shape = (d,) + trailing
+    if flat.any():  # undefined, not zero: no variable can explain a variance of 0
+        s1[:, :, flat.reshape(-1)] = np.nan
+        st[:, :, flat.reshape(-1)] = np.nan
     return Indices(S1=s1[0].reshape(shape), S1_conf=(z * s1[1:].std(axis=0, ddof=1)).reshape(shape),
                    ST=st[0].reshape(shape), ST_conf=(z * st[1:].std(axis=0, ddof=1)).reshape(shape))
+
+
+#: A quantity whose standard deviation over the design is at most this share of its
+#: magnitude is constant to round-off: 1e8 float spacings, the round-off of a modal sum
+#: over an eigenvector basis of condition number 1e8, the largest the FRF solver trusts
+#: (``suspension.frf``); a natural frequency when only dampers are uncertain spreads by
+#: 0 to 40 spacings. A real spread this small needs dispersions below about 1e-8.
+ROUND_OFF_RTOL = 1e8 * np.finfo(float).eps
+
+
+class ConstantQuantityWarning(UserWarning):
+    """A quantity does not vary over the design: its Sobol' indices are undefined (NaN)."""
+
+
+def constant_to_round_off(Y: np.ndarray, sd: np.ndarray | None = None) -> np.ndarray:
+    """Per point of the outputs ``Y`` ``(runs, ...)``: whether their standard deviation
+    is at most :data:`ROUND_OFF_RTOL` of their largest magnitude, so that their
+    variance (the denominator of every index) is zero or round-off."""
+    sd = Y.std(axis=0) if sd is None else sd
+    return sd <= ROUND_OFF_RTOL * np.abs(Y).max(axis=0)
 
 
 def _evaluate_rows(model: ProbabilisticModel, quantities: Quantities, values: np.ndarray,
@@ -297,6 +329,8 @@ def sobol_indices(
     Returns
     -------
     SobolResult
+        Indices NaN (undefined) where a quantity does not vary over the design,
+        with a :class:`ConstantQuantityWarning`.
     """
     if not isinstance(model, ProbabilisticModel):
         raise TypeError(f"model is a {type(model).__name__}; it must be a ProbabilisticModel")
@@ -353,12 +387,30 @@ def sobol_indices(
         Y = np.concatenate([p[name] for p in parts])
         A, B, AB = split_design(Y, d)
         ix = estimate(A, B, AB, bootstrap=bootstrap, confidence=confidence, rng=rng)
+        _warn_undefined(name, ix.ST, quantities.coords(name), np.isfinite(Y).all(axis=0))
         out[name] = Indices(ix.S1, ix.S1_conf, ix.ST, ix.ST_conf, quantities.coords(name))
     return SobolResult(variables=names, indices=out, n_base=int(n_base),
                        confidence=float(confidence), seed=seed,
                        attrs={**model.attrs(), "model_variant": model.mean.variant,
                               "n_runs": int(n_base) * (d + 2), "bootstrap": int(bootstrap),
                               "design": "Saltelli (SALib), scrambled Sobol' sequence"})
+
+
+def _warn_undefined(name: str, ST: np.ndarray, coords: np.ndarray | None,
+                    finite: np.ndarray) -> None:
+    """Warn of the points where the indices are NaN because the quantity is constant
+    (not because a model run gave NaN)."""
+    undefined = (np.isnan(ST[0]) if ST.ndim > 1 else np.isnan(ST[:1])) & finite
+    if not undefined.any():
+        return
+    if coords is None:
+        where = ""
+    else:
+        where = (f" at {int(undefined.sum())} of its {undefined.size} points ("
+                 f"{coords[undefined][0]:.6g} the first)")
+    warnings.warn(f"{name} does not vary over the design{where} (its spread is round-off at "
+                  "most): no variable explains it, and its Sobol' indices are NaN there, "
+                  "undefined rather than 0", ConstantQuantityWarning, stacklevel=3)
 
 
 def _memory_estimate(q: Quantities, n: int, d: int, bootstrap: int, batch: int) -> int:

@@ -6,9 +6,12 @@ blocks in the same order gives the same bits whatever process computed each
 block. Percentiles are exact when the responses are kept; otherwise they are
 estimated from a histogram per point with fixed edges (set from the first
 block, widened by half its spread on each side) plus two open end bins
-bounded by the running minimum and maximum. The estimate interpolates
-linearly inside a bin, so its error is at most one bin width,
-``(hi - lo) / bins``, for quantiles that fall inside the edges.
+bounded by the running minimum and maximum. The estimate follows NumPy's
+definition (linear interpolation between two order statistics), each order
+statistic placed in the bin that holds it, so its error is at most one bin
+width, ``(hi - lo) / bins``, where both order statistics fall inside the edges,
+and at most the open end bin's extent where one does not (see
+:meth:`StreamingStats.percentiles`); the 0th and 100th are exact.
 
 A block's statistics are computed in scratch arrays that each thread keeps
 from block to block (:class:`_Scratch`): fresh temporaries the size of a block
@@ -194,27 +197,56 @@ class StreamingStats:
         return np.sqrt(self.var)
 
     def percentiles(self, q: np.ndarray) -> np.ndarray:
-        """Histogram estimate of percentiles ``q`` (0..100): shape ``(len(q), ...)``."""
+        """Histogram estimate of percentiles ``q`` (0..100): shape ``(len(q), ...)``.
+
+        NumPy's percentile (its linear method) interpolates between the order
+        statistics of ranks ``j = floor((N - 1) q / 100)`` and ``j + 1`` (from 0) with
+        the weight ``(N - 1) q / 100 - j``; here each of the two is estimated in the
+        bin that holds it (found from the cumulative counts), and the estimates are
+        interpolated with the same weight. An order statistic and its estimate share
+        a bin, so each is off by at most that bin's extent, and so is their
+        interpolation: at most one bin width ``(hi - lo) / bins`` when both lie
+        inside the edges, at most the open end bin's extent (``lo - min`` or ``max -
+        hi``) otherwise. Ranks 0 and N - 1 are the exact minimum and maximum.
+        """
         if self.hist is None:
             raise ValueError("no histogram was accumulated")
         hist = self.hist.astype(np.int64, copy=False)
-        bins = hist.shape[-1] - 2
-        width = (self.hi - self.lo) / bins
         cum = np.cumsum(hist, axis=-1)
+        quantiles = np.true_divide(np.atleast_1d(q), 100)  # as NumPy divides them
         out = []
-        for qk in np.atleast_1d(q):
-            rank = qk / 100.0 * self.n
-            idx = np.argmax(cum >= max(rank, 1e-12), axis=-1)
-            below = np.take_along_axis(cum, idx[..., None], axis=-1)[..., 0]
-            count = np.take_along_axis(hist, idx[..., None], axis=-1)[..., 0]
-            frac = np.where(count > 0, (rank - (below - count)) / np.maximum(count, 1), 0.0)
-            inner_left = self.lo + (idx - 1) * width
-            left = np.where(idx == 0, self.min, np.where(idx == bins + 1, self.hi, inner_left))
-            right = np.where(idx == 0, np.minimum(self.lo, self.max),
-                             np.where(idx == bins + 1, self.max, inner_left + width))
-            est = left + np.clip(frac, 0.0, 1.0) * (right - left)
+        for qk in quantiles:
+            virtual = (self.n - 1) * qk
+            j = int(np.floor(virtual))
+            if j >= self.n - 1:  # the top: NumPy takes the last one (q = 100)
+                j, weight = self.n - 1, 0.0
+            else:
+                weight = float(virtual - j)
+            est = self._order_statistic(j, hist, cum)
+            if weight > 0:
+                est = est + weight * (self._order_statistic(j + 1, hist, cum) - est)
             out.append(np.clip(est, self.min, self.max))
         return np.stack(out)
+
+    def _order_statistic(self, j: int, hist: np.ndarray, cum: np.ndarray) -> np.ndarray:
+        """Estimate of the order statistic of rank ``j`` (from 0) at every point: in its
+        bin, at the middle of its share of the bin's count (the bins' samples spread
+        evenly), the bin cut to the envelope ``[min, max]``."""
+        if j == 0:
+            return self.min
+        if j == self.n - 1:
+            return self.max
+        bins = hist.shape[-1] - 2
+        width = (self.hi - self.lo) / bins
+        r = j + 1  # 1-based: the bin where the cumulative count first reaches r
+        idx = np.argmax(cum >= r, axis=-1)
+        count = np.take_along_axis(hist, idx[..., None], axis=-1)[..., 0]
+        before = np.take_along_axis(cum, idx[..., None], axis=-1)[..., 0] - count
+        inner = self.lo + (idx - 1) * width
+        left = np.where(idx == 0, self.min, np.where(idx == bins + 1, self.hi, inner))
+        right = np.where(idx == 0, self.lo, np.where(idx == bins + 1, self.max, inner + width))
+        left, right = np.maximum(left, self.min), np.minimum(right, self.max)
+        return left + (r - before - 0.5) / np.maximum(count, 1) * (right - left)
 
 
 def conv_curve(energies: np.ndarray, chunk: int = 1 << 16) -> np.ndarray:

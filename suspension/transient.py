@@ -19,7 +19,8 @@ import numpy as np
 from scipy.linalg import expm
 
 from suspension._generated import DOF_NAMES, ROAD_NAMES, ROAD_RATE_NAMES
-from suspension.errors import InputError
+from suspension.errors import InputError, ResourceError
+from suspension.outputs import require_memory, size_text
 from suspension.model import (_check_params, as_vector, check_conditioning, force, matrices,
                               road_input_matrices)
 from suspension.parameters import UNIT_OF, Parameters, real_array, show
@@ -180,6 +181,12 @@ def transient(
     TransientResult
         ``U`` of shape ``(n, n_times, d)``, or ``(n_times, d)`` for one platform.
 
+    Raises
+    ------
+    ResourceError
+        The response would not fit in memory (:func:`memory_estimate`, checked
+        before it is allocated), or its allocation failed.
+
     Examples
     --------
     The paper's release case: tire damping zero, from ``U(0) = 0``.
@@ -216,6 +223,8 @@ def transient(
     else:
         dZ_series, dZ = _time_input("dz0", dz0, ROAD_RATE_NAMES, t, n)
     Kz, Rz = road_input_matrices(params)
+    need = check_memory(n or 1, t.size, len(params.dof_names), derivatives,
+                        stepped=L_series or Z_series or dZ_series)
 
     # Forcing f = F - (F_S if dynamic part), as constants (.., d) or series (.., T, d).
     def road(mat: np.ndarray, value: np.ndarray) -> np.ndarray:
@@ -263,7 +272,7 @@ def transient(
             C[:, 2 * NDOF:] = A[:, NDOF:]  # x* is a rest state: ddU = A_lower (x - x*)
         offset = np.zeros((batch, rows))
         offset[:, :NDOF] = x_eq[:, :NDOF]
-        Y = _powers_response(Phi, C, x0 - x_eq, offset, t.size)
+        Y = _within_memory(need, lambda: _powers_response(Phi, C, x0 - x_eq, offset, t.size))
     else:
         def forcing(sl: slice) -> np.ndarray:
             """The forcing of the samples ``sl`` over the whole grid, (m, T, d)."""
@@ -282,7 +291,8 @@ def transient(
             f += f_const[sl, None, :]
             return f
 
-        Y = _stepped_response(A, B, dt, x0, forcing, t.size, M3, R3, K3, derivatives)
+        Y = _within_memory(need, lambda: _stepped_response(A, B, dt, x0, forcing, t.size, M3,
+                                                           R3, K3, derivatives))
 
     def shaped(a: np.ndarray) -> np.ndarray:
         return a if n is not None else a[0]
@@ -292,6 +302,62 @@ def transient(
     ddU = shaped(Y[..., 2 * NDOF:]) if derivatives else None
     return TransientResult(t=t, U=U, dU=dU, ddU=ddU, U_static=U_static, part=part,
                            dof_names=params.dof_names)
+
+
+def memory_estimate(batch: int, T: int, d: int, derivatives: bool, stepped: bool) -> int:
+    """Bytes the linear transient of ``batch`` samples on ``T`` times holds at its peak:
+    the result (U, with dU and ddU: ``batch x T x 3d`` floats, rounded up to whole
+    blocks of steps) and the work arrays beside it. With constant inputs
+    (:func:`_powers_response`) those are the block start states, ``2d + 1`` floats per
+    block of 32 steps; with inputs that vary (:func:`_stepped_response`) each thread's
+    chunk of samples holds its forcing, the forced response, their product temporaries
+    and (with derivatives) the accelerations' terms, per sample ``T (6d + 4 + 2d)``
+    floats or so. ``tests/test_hostile_use.py`` checks it against the peak tracemalloc
+    measures."""
+    ns, block = 2 * d, 32
+    nb = -(-T // block)
+    Tp = nb * block
+    rows = 3 * d if derivatives else d
+    out = batch * Tp * rows
+    small = batch * ns * ns * 8 + 4 * T  # A, B, Phi, its powers, G0, G1; the grid's checks
+    if not stepped:
+        work = batch * nb * (ns + 1) + batch * (ns + 1) * block * rows
+    else:
+        threads = min(n_threads(), max(1, batch // 16))
+        budget = min(_STEP_ENTRIES, max(_MIN_STEP_ENTRIES, out // (4 * n_threads())))
+        sub = min(max(1, budget // (Tp * (2 * ns + d))), -(-batch // threads))
+        sc = ns if derivatives else d
+        per_sample = Tp * (2 * ns + d + sc + d + 4 + (2 * d if derivatives else 0))
+        work = threads * sub * per_sample
+    return 8 * (out + work + small) + 32_000_000
+
+
+def check_memory(batch: int, T: int, d: int, derivatives: bool, stepped: bool) -> int:
+    """Refuse (:class:`~suspension.errors.ResourceError`) a linear transient whose
+    :func:`memory_estimate` exceeds the memory available, before allocating it."""
+    need = memory_estimate(batch, T, d, derivatives, stepped)
+    return require_memory(
+        need, "this transient needs",
+        f"{batch} sample{'s' if batch != 1 else ''} x {T} times x "
+        f"{3 * d if derivatives else d} values" + (", inputs varying in time" if stepped else ""),
+        "shorten or coarsen the time grid, or give fewer samples at a time (the Monte "
+        "Carlo engine's batch_size)")
+
+
+def _within_memory(need: int, solve):
+    """``solve()``; a MemoryError (the estimate fitted what the system reports
+    available, but this process may use less: a ulimit, a container's limit) becomes
+    a :class:`~suspension.errors.ResourceError` with the estimate."""
+    try:
+        return solve()
+    except MemoryError as exc:
+        if isinstance(exc, ResourceError):
+            raise
+        raise ResourceError(
+            f"this transient needs about {size_text(need)} of memory and an allocation "
+            "failed: this process may use less than the system reports available (a "
+            "ulimit or a container's limit); shorten or coarsen the time grid, or give "
+            "fewer samples at a time") from None
 
 
 def _nonlinear(params, t, U0, dU0, loads, z0, dz0, part, derivatives, elements, rtol):

@@ -519,3 +519,247 @@ def test_nl_x0_shape_one_row_serves_every_sample():
     Y, _ = integrate(P, t, x0)
     Y3, _ = integrate(P, t, np.tile(x0, (3, 1)))
     np.testing.assert_array_equal(Y, Y3)
+
+
+@pytest.mark.parametrize("delta, seed, n", [(0.1, 2, 1000), (0.2, 8, 1000), (0.5, 1, 777)])
+def test_num_pct_hist(delta, seed, n):
+    """Histogram percentiles against np.percentile's (the kept responses). The bound
+    is derived, not fitted: NumPy interpolates, with weight g, between the order
+    statistics x_j and x_j+1 (j = floor((N - 1) q)); the estimate interpolates, with
+    the same g, between a point of the bin holding x_j and a point of the bin holding
+    x_j+1; so the error is at most (1 - g) e_j + g e_j+1, e the extent of each bin:
+    the bin width (hi - lo) / bins inside the edges (the first block's range widened
+    by half of it on each side), the open end bin (lo - min or max - hi) outside.
+    The attack found 2.9 widths with the old rule (the order statistic of rank qN,
+    not NumPy's pair)."""
+    from suspension.statistics import histogram_edges
+    from suspension.stochastic import BLOCK
+
+    m = s.ProbabilisticModel.paper(delta)
+    a = s.FrequencyAnalysis(np.geomspace(0.5, 20.0, 30))
+    levels = (0.0, 1.0, 2.5, 5.0, 25.0, 50.0, 75.0, 95.0, 97.5, 99.0, 100.0)
+    h = s.monte_carlo(m, a, n, seed=seed, percentiles=levels)
+    e = s.monte_carlo(m, a, n, seed=seed, percentiles=levels, keep_responses=True)
+    assert h.percentile_method == "histogram, bins=256" and e.percentile_method == "exact"
+    Y = np.asarray(e.responses)
+    np.testing.assert_array_equal(e.percentiles, np.percentile(Y, e.percentile_levels, axis=0))
+    lo, hi = histogram_edges(Y[:BLOCK])
+    width = (hi - lo) / 256
+    ordered = np.sort(Y, axis=0)
+
+    def extent(x):  # of the bin that holds x
+        return np.where(x < lo, lo - ordered[0], np.where(x >= hi, ordered[-1] - hi, width))
+
+    worst_inside = 0.0
+    for k, q in enumerate(h.percentile_levels):
+        virtual = (n - 1) * (q / 100)
+        j = min(int(np.floor(virtual)), n - 1)
+        g = virtual - j
+        xj, xk = ordered[j], ordered[min(j + 1, n - 1)]
+        bound = (1 - g) * extent(xj) + g * extent(xk)
+        err = np.abs(h.percentiles[k] - e.percentiles[k])
+        slack = 1e-12 * np.abs(ordered).max(axis=0)  # bin edges found by rounded arithmetic
+        assert np.all(err <= bound + slack), q
+        if q in (0.0, 100.0):
+            np.testing.assert_array_equal(h.percentiles[k], e.percentiles[k])
+        inside = (xj >= lo) & (xk < hi)
+        worst_inside = max(worst_inside, float((err / width)[inside].max(initial=0.0)))
+    assert worst_inside <= 1.0 + 1e-9
+    np.testing.assert_array_equal(h.mean, e.mean)
+
+
+def test_num_sobol_constant():
+    """The attack's case: frequency:1 does not depend on dampers; its variance over
+    the design is 0, so its indices are undefined: NaN with a warning, not zeros."""
+    from suspension.quantities import Quantities
+    from suspension.sensitivity import ConstantQuantityWarning, sobol_indices
+
+    m = s.ProbabilisticModel(s.Parameters.paper(), {"R_dd": 0.2, "R_di": 0.2})
+    with pytest.warns(ConstantQuantityWarning, match="frequency:1 does not vary"):
+        r = sobol_indices(m, Quantities(["frequency:1"]), n_base=64, seed=1, bootstrap=20)
+    ix = r.indices["frequency:1"]
+    for a in (ix.S1, ix.S1_conf, ix.ST, ix.ST_conf):
+        assert np.all(np.isnan(a))
+    assert "NaN" in str(r.to_xarray()["sobol_index"].values) or np.isnan(
+        r.to_xarray()["sobol_index"].values).all()
+
+
+def test_num_sobol_constant_only_where_constant():
+    """A curve constant at one point only (the static compliance at 0 Hz does not
+    depend on dampers: its spread is the modal sum's round-off, tens of float
+    spacings) is NaN there alone, and a varying quantity computed beside it keeps
+    its indices to the bit."""
+    from suspension.quantities import Quantities
+    from suspension.sensitivity import ConstantQuantityWarning, sobol_indices
+
+    m = s.ProbabilisticModel(s.Parameters.paper(), {"R_dd": 0.2, "R_di": 0.2})
+    f = np.array([0.0, 0.5, 1.0])
+    alone = sobol_indices(m, Quantities(["peak:u_dd"], freqs_hz=f), n_base=64, seed=1,
+                          bootstrap=20)
+    with pytest.warns(ConstantQuantityWarning, match=r"frf:u_dd does not vary over the "
+                                                     r"design at 1 of its 3 points \(0 the"):
+        r = sobol_indices(m, Quantities(["peak:u_dd", "frf:u_dd"], freqs_hz=f), n_base=64,
+                          seed=1, bootstrap=20)
+    for field in ("S1", "S1_conf", "ST", "ST_conf"):
+        np.testing.assert_array_equal(getattr(r.indices["peak:u_dd"], field),
+                                      getattr(alone.indices["peak:u_dd"], field))
+    ST = r.indices["frf:u_dd"].ST
+    assert np.all(np.isnan(ST[:, 0])) and np.all(np.isfinite(ST[:, 1:]))
+    assert np.all(ST[:, 1:] > 0.1)  # the dampers matter near the resonances
+
+
+def test_num_sobol_constant_local_elasticities_of_a_zero_quantity_are_undefined():
+    """(p / y) dy/dp at y = 0 is undefined: NaN, ranked last, never 0."""
+    from suspension.local_sensitivity import local_sensitivity
+
+    p = s.Parameters.paper()
+    # a load pattern of zeros: the response is exactly 0, and so is its gradient
+    loc = local_sensitivity(p, ["frf:u_dd@0.5"], load={"F_dd": 0.0})
+    assert loc.values[0] == 0
+    assert np.all(np.isnan(loc.elasticity[0]))
+    assert np.isnan(loc.ranking("frf:u_dd@0.5")[0][1])
+
+
+def test_num_sobol_constant_peak_on_a_grid_from_0_hz():
+    """A peak quantity on a grid that starts at 0 Hz: the log-parabola refinement
+    cannot use log(0); where the maximum is next to it, the grid maximum is the
+    answer (no RuntimeWarning, no NaN)."""
+    from suspension.quantities import refine_peak
+
+    f = np.array([0.0, 1.0, 2.0, 3.0])
+    mag = np.array([[1.0, 3.0, 2.0, 1.0], [0.0, 2.0, 1.0, 0.5]])
+    peak_f, peak = refine_peak(f, mag)
+    np.testing.assert_array_equal(peak_f, [1.0, 1.0])
+    np.testing.assert_allclose(peak, [3.0, 2.0], rtol=4 * EPS)  # exp(log(y)) rounds
+
+
+@pytest.fixture
+def little_memory(monkeypatch):
+    """The memory the system reports available, set to 50 MB."""
+    import suspension.outputs
+
+    monkeypatch.setattr(suspension.outputs, "available_memory_bytes", lambda: 50_000_000)
+
+
+@pytest.mark.parametrize("case", ["api", "road", "monte_carlo"])
+def test_num_memory_linear_transient(little_memory, case):
+    """Refused by the estimate, with a ResourceError naming it, before the result is
+    allocated (the attack: 52 GB asked of NumPy, a raw MemoryError)."""
+    from suspension.errors import ResourceError
+
+    t = np.linspace(0.0, 100.0, 100_001)  # 20 samples x 7 DOFs: 112 MB of result
+    m = s.ProbabilisticModel.paper(0.05)
+    with pytest.raises(ResourceError, match=r"needs about .* of memory \(.*100001 .*more than "
+                                            r"the 50 MB available"):
+        if case == "monte_carlo":
+            s.monte_carlo(m, s.TransientAnalysis(t), 20, seed=1)
+        else:
+            road = np.zeros((t.size, 4)) if case == "road" else None
+            s.transient(m.sample(20, seed=1), t, z0=road)
+
+
+def test_num_memory_linear_transient_allocation_failure_is_a_resource_error(monkeypatch):
+    """Where the estimate fits what the system reports but not what the process may
+    use (a ulimit, a container), the failed allocation is a ResourceError too."""
+    from suspension.errors import ResourceError
+
+    def refuse(*args, **kwargs):
+        raise MemoryError("Unable to allocate")
+
+    # the module (suspension.transient, the attribute, is the function)
+    monkeypatch.setattr(sys.modules["suspension.transient"], "_powers_response", refuse)
+    with pytest.raises(ResourceError, match="this transient needs about .* allocation failed"):
+        s.transient(s.Parameters.paper(), np.linspace(0.0, 1.0, 11))
+
+
+@pytest.mark.parametrize("kind", ["constant", "road", "derivatives", "road derivatives"])
+def test_num_memory_linear_transient_estimate_bounds_the_peak(kind):
+    """The estimate is what the solver holds (tracemalloc sees every NumPy buffer):
+    never below the peak, and not inflated (at most 1.6 times it beyond the 32 MB
+    allowance)."""
+    import tracemalloc
+
+    from suspension.transient import memory_estimate
+
+    n, T = 40, 10_001
+    t = np.linspace(0.0, 10.0, T)
+    P = s.ProbabilisticModel.paper(0.05).sample(n, seed=1)
+    road = np.column_stack([0.01 * np.sin(3 * t)] * 4) if "road" in kind else None
+    deriv = "derivatives" in kind
+    s.transient(P, t[:101], z0=None if road is None else road[:101], derivatives=deriv)
+    tracemalloc.start()
+    try:
+        base = tracemalloc.get_traced_memory()[0]
+        r = s.transient(P, t, z0=road, derivatives=deriv)
+        peak = tracemalloc.get_traced_memory()[1] - base
+    finally:
+        tracemalloc.stop()
+    del r
+    est = memory_estimate(n, T, 7, deriv, stepped=road is not None)
+    assert peak <= est
+    assert est - 32_000_000 <= 1.6 * peak
+
+
+@pytest.mark.parametrize("how", ["transient", "integrate", "monte_carlo"])
+def test_nl_grid_huge(little_memory, how):
+    from suspension.errors import ResourceError
+    from suspension.nonlinear import integrate
+
+    t = np.linspace(0.0, 1000.0, 1_000_001)  # 1 sample x 14 states: 112 MB of result
+    p = s.Parameters.paper()
+    with pytest.raises(ResourceError, match=r"needs about .* of memory .*more than the 50 MB"):
+        if how == "transient":
+            s.transient(p, t, model="nonlinear")
+        elif how == "integrate":
+            integrate(p, t, np.zeros(14))
+        else:
+            s.monte_carlo(s.ProbabilisticModel.paper(0.05), s.TransientAnalysis(
+                t, model="nonlinear"), 20, seed=1)
+
+
+@pytest.mark.parametrize("kernel", [False, True])
+def test_nl_grid_huge_allocation_failure_is_a_resource_error(monkeypatch, kernel):
+    """The attack's case (under a 3.5 GB address-space cap that MemAvailable does not
+    show): the failed allocation of the result is a ResourceError with the estimate."""
+    import suspension.nonlinear
+    from suspension.errors import ResourceError
+
+    real_empty = np.empty
+
+    def empty(shape, *args, **kwargs):  # the result's allocation fails, others pass
+        if isinstance(shape, tuple) and len(shape) == 3 and shape[1] == 1001:
+            raise MemoryError("Unable to allocate")
+        return real_empty(shape, *args, **kwargs)
+
+    monkeypatch.setattr(suspension.nonlinear.np, "empty", empty)
+    with pytest.raises(ResourceError, match="nonlinear transient needs about .* allocation "
+                                            "failed"):
+        suspension.nonlinear.integrate(s.Parameters.paper(), np.linspace(0.0, 1.0, 1001),
+                                       np.zeros(14), kernel=kernel)
+
+
+@pytest.mark.parametrize("road", [False, True])
+def test_nl_grid_huge_estimate_bounds_the_peak(road):
+    import tracemalloc
+
+    from suspension.nonlinear import NonlinearElements, integrate, memory_estimate, static_state
+
+    n, T = 40, 2001
+    t = np.linspace(0.0, 0.2, T)
+    P = s.ProbabilisticModel.paper(0.05).sample(n, seed=1)
+    z0 = np.column_stack([0.01 * np.sin(30 * t)] * 4) if road else None
+    q = static_state(P, NonlinearElements())
+    x0 = np.concatenate([q, np.zeros_like(q)], axis=1)
+    x0[:, 11] = 0.3
+    integrate(P, t[:11], x0, static=q)  # the kernel compiled and loaded
+    tracemalloc.start()
+    try:
+        base = tracemalloc.get_traced_memory()[0]
+        Y, _ = integrate(P, t, x0, static=q, z0=z0)
+        peak = tracemalloc.get_traced_memory()[1] - base
+    finally:
+        tracemalloc.stop()
+    del Y
+    est = memory_estimate(n, T, 7, False, road_series=road)
+    assert peak <= est
+    assert est - 32_000_000 <= 1.6 * peak
