@@ -78,7 +78,9 @@ def n_threads() -> int:
 
 
 def for_chunks(fn: Callable[[slice], None], n: int, min_chunk: int = 1) -> None:
-    """Call ``fn(slice)`` over contiguous chunks covering ``range(n)``, in threads."""
+    """Call ``fn(slice)`` over contiguous chunks covering ``range(n)``, in threads,
+    each under the caller's NumPy floating-point error handling (``np.errstate``
+    is per thread: a worker would otherwise warn where the caller chose not to)."""
     global _POOL
     k = min(n_threads(), max(1, n // max(1, min_chunk)))
     if k <= 1:  # told to use one thread: BLAS too
@@ -88,8 +90,16 @@ def for_chunks(fn: Callable[[slice], None], n: int, min_chunk: int = 1) -> None:
     if _POOL is None or _POOL._max_workers < k:  # type: ignore[attr-defined]
         _POOL = ThreadPoolExecutor(max_workers=k, thread_name_prefix="suspension")
     bounds = [n * i // k for i in range(k + 1)]
+    import numpy as np
+
+    handling = np.geterr()
+
+    def run(sl: slice) -> None:
+        with np.errstate(**handling):
+            fn(sl)
+
     with _blas_single_thread():
-        futures = [_POOL.submit(fn, slice(a, b)) for a, b in zip(bounds[:-1], bounds[1:])]
+        futures = [_POOL.submit(run, slice(a, b)) for a, b in zip(bounds[:-1], bounds[1:])]
         for f in futures:
             f.result()
 

@@ -11,6 +11,7 @@ modes) fall back to direct solves, which ``method="direct"`` uses throughout.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from collections.abc import Sequence
 from typing import Any, Literal
@@ -18,8 +19,8 @@ from typing import Any, Literal
 import numpy as np
 
 from suspension._generated import DOF_NAMES, ROAD_NAMES
-from suspension.errors import InputError
-from suspension.model import (_check_params, as_vector, check_conditioning, matrices,
+from suspension.errors import InputError, ParameterError
+from suspension.model import (_check_params, _largest, as_vector, check_conditioning, matrices,
                               road_input_matrices)
 from suspension.parameters import UNIT_OF, Parameters, real_array, show
 from suspension._parallel import for_chunks
@@ -143,6 +144,15 @@ def frf(
         ``H`` of shape ``(n, n_freqs, d)``, or ``(n_freqs, d)`` for one platform
         (``d = len(params.dof_names)``, or ``len(dofs)``).
 
+    Raises
+    ------
+    InputError
+        A frequency whose ``(2 pi f)^2`` times the largest entry of M overflows.
+    ParameterError
+        An ill-conditioned platform (:func:`~suspension.model.check_conditioning`), or
+        a response that is not finite (an undamped natural frequency hit exactly),
+        naming the frequency and the sample.
+
     Examples
     --------
     >>> r = frf(Parameters.paper(), [0.0, 1.0, 10.0], load=PAPER_LOAD)
@@ -196,7 +206,7 @@ def frf(
             else:
                 H[sl] = _direct(M[sl], R[sl], K[sl], f0[sl], f1[sl], w)
 
-    for_chunks(part, batch, min_chunk=8)
+    _solve(params, f_hz, M, lambda: for_chunks(part, batch, min_chunk=8), lambda: H)
     if pick is None and dofs is not None:
         H = H[:, :, index]
     if output == "velocity":
@@ -205,6 +215,44 @@ def frf(
         H *= -(w**2)[:, None]
     return FrequencyResult(freqs_hz=f_hz, H=H if n is not None else H[0], output=output,
                            dof_names=tuple(names), input_unit=input_unit)
+
+
+def _solve(params: Parameters, f_hz: np.ndarray, M: np.ndarray, solve, result) -> None:
+    """Run ``solve()`` (it fills ``result()``, the FRF, samples first) and refuse, with
+    the package's errors, what floating point cannot answer: a frequency whose
+    ``(2 pi f)^2``, or its product with the largest mass, overflows (checked first),
+    a singular dynamic stiffness and a response that is not finite (an undamped
+    natural frequency hit exactly). Floating-point warnings are not raised meanwhile,
+    in any thread: each case is checked and named instead."""
+    w_max = 2 * np.pi * float(f_hz.max())
+    with np.errstate(over="ignore", invalid="ignore"):
+        w2, w2m = w_max * w_max, w_max * w_max * float(np.abs(M).max())
+    if not (np.isfinite(w2) and np.isfinite(w2m)):
+        m_max = float(np.abs(M).max())
+        limit = math.sqrt(np.finfo(float).max / max(1.0, m_max)) / (2 * np.pi)
+        raise InputError(
+            f"freqs_hz holds {f_hz.max():g} Hz, where (2 pi f)^2 times the largest entry of M "
+            f"({m_max:.3g}) overflows the float range; frequencies must stay below "
+            f"{limit:.3g} Hz")
+    try:
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            solve()
+    except np.linalg.LinAlgError:
+        raise ParameterError(
+            "the dynamic stiffness K - w^2 M + i w R is singular at one of the frequencies: "
+            "an undamped natural frequency of the platform (no damper acts on that mode); "
+            "add damping or leave that frequency out") from None
+    H = result()
+    for s0 in range(0, H.shape[0], 16):  # a few samples at a time: no mask of H's size
+        bad = ~np.isfinite(H[s0:s0 + 16])
+        if bad.any():
+            i, k = (int(v) for v in np.argwhere(bad)[0][:2])
+            where = "" if params.n_samples is None else f" in sample {s0 + i}"
+            raise ParameterError(
+                f"the frequency response is not finite at {f_hz[k]:g} Hz{where}: an undamped "
+                "natural frequency of the platform (no damper acts on that mode) or a "
+                f"response beyond the float range; {_largest(params, s0 + i)}; add damping "
+                "or leave that frequency out")
 
 
 def _check_dofs(dofs: Any, names: tuple[str, ...]) -> tuple[str, ...]:
@@ -331,10 +379,14 @@ def frf_matrix(params: Parameters, freqs_hz: Any, inputs: str = "loads",
         M, R, K = (np.broadcast_to(a, (n, nd, nd)) for a in (M, R, K))
         eye = np.broadcast_to(np.eye(nd), (n, nd, nd))
         H = np.empty((n, w.size, nd, nd), dtype=complex)
-        for s0 in range(0, n, 64):
-            sl = slice(s0, min(n, s0 + 64))
-            H[sl] = np.swapaxes(_modal(M[sl], R[sl], K[sl], eye[sl], np.zeros_like(eye[sl]), w),
-                                -1, -2)
+
+        def solve() -> None:
+            for s0 in range(0, n, 64):
+                sl = slice(s0, min(n, s0 + 64))
+                H[sl] = np.swapaxes(_modal(M[sl], R[sl], K[sl], eye[sl], np.zeros_like(eye[sl]),
+                                           w), -1, -2)
+
+        _solve(params, f_hz, M, solve, lambda: H)
         names = params.load_names
     if output == "velocity":
         H = H * (1j * w)[:, None, None]
@@ -481,5 +533,5 @@ def road_frf(params: Parameters, freqs_hz: Any, backend: str = "numpy",
             _modal(M[sl], R[sl], K[sl], Kz[sl], Rz[sl], w,
                    None if outputs is None else outputs[sl], out=H[sl])  # written in place
 
-    for_chunks(part, batch, min_chunk=8)
+    _solve(params, f_hz, M, lambda: for_chunks(part, batch, min_chunk=8), lambda: H)
     return H

@@ -19,10 +19,10 @@ import numpy as np
 from scipy.linalg import expm
 
 from suspension._generated import DOF_NAMES, ROAD_NAMES, ROAD_RATE_NAMES
-from suspension.errors import InputError, ResourceError
+from suspension.errors import InputError, ParameterError, ResourceError
 from suspension.outputs import require_memory, size_text
-from suspension.model import (_check_params, as_vector, check_conditioning, force, matrices,
-                              road_input_matrices)
+from suspension.model import (_check_params, _largest, as_vector, check_conditioning, force,
+                              matrices, road_input_matrices)
 from suspension.parameters import UNIT_OF, Parameters, real_array, show
 from suspension.inputs import check_time_grid
 from suspension.inputs import time_input as _time_input
@@ -272,7 +272,7 @@ def transient(
             C[:, 2 * NDOF:] = A[:, NDOF:]  # x* is a rest state: ddU = A_lower (x - x*)
         offset = np.zeros((batch, rows))
         offset[:, :NDOF] = x_eq[:, :NDOF]
-        Y = _within_memory(need, lambda: _powers_response(Phi, C, x0 - x_eq, offset, t.size))
+        Y = _solve(params, need, lambda: _powers_response(Phi, C, x0 - x_eq, offset, t.size))
     else:
         def forcing(sl: slice) -> np.ndarray:
             """The forcing of the samples ``sl`` over the whole grid, (m, T, d)."""
@@ -291,7 +291,7 @@ def transient(
             f += f_const[sl, None, :]
             return f
 
-        Y = _within_memory(need, lambda: _stepped_response(A, B, dt, x0, forcing, t.size, M3,
+        Y = _solve(params, need, lambda: _stepped_response(A, B, dt, x0, forcing, t.size, M3,
                                                            R3, K3, derivatives))
 
     def shaped(a: np.ndarray) -> np.ndarray:
@@ -344,12 +344,15 @@ def check_memory(batch: int, T: int, d: int, derivatives: bool, stepped: bool) -
         "Carlo engine's batch_size)")
 
 
-def _within_memory(need: int, solve):
-    """``solve()``; a MemoryError (the estimate fitted what the system reports
-    available, but this process may use less: a ulimit, a container's limit) becomes
-    a :class:`~suspension.errors.ResourceError` with the estimate."""
+def _solve(params: Parameters, need: int, solve) -> np.ndarray:
+    """``solve()``, the response; a MemoryError (the estimate fitted what the system
+    reports available, but this process may use less: a ulimit, a container's limit)
+    becomes a :class:`~suspension.errors.ResourceError` with the estimate, and a
+    response that leaves the float range a :class:`~suspension.errors.ParameterError`
+    (checked, not warned of, in every thread)."""
     try:
-        return solve()
+        with np.errstate(over="ignore", invalid="ignore"):
+            Y = solve()
     except MemoryError as exc:
         if isinstance(exc, ResourceError):
             raise
@@ -358,6 +361,16 @@ def _within_memory(need: int, solve):
             "failed: this process may use less than the system reports available (a "
             "ulimit or a container's limit); shorten or coarsen the time grid, or give "
             "fewer samples at a time") from None
+    for s0 in range(0, Y.shape[0], 16):  # a few samples at a time: no mask of Y's size
+        bad = ~np.isfinite(Y[s0:s0 + 16]).all(axis=(1, 2))
+        if bad.any():
+            i = s0 + int(np.argmax(bad))
+            where = "" if params.n_samples is None else f" in sample {i}"
+            raise ParameterError(
+                f"the transient response overflows{where}: the state leaves the float "
+                "range; the initial state (U0, dU0), the loads, the road and the static "
+                f"heights must stay well inside it ({_largest(params, i)})")
+    return Y
 
 
 def _nonlinear(params, t, U0, dU0, loads, z0, dz0, part, derivatives, elements, rtol):

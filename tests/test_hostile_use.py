@@ -763,3 +763,108 @@ def test_nl_grid_huge_estimate_bounds_the_peak(road):
     est = memory_estimate(n, T, 7, False, road_series=road)
     assert peak <= est
     assert est - 32_000_000 <= 1.6 * peak
+
+
+# -- D12 (newcomer 118471e) and issue 26: the solvers' own errors for absurd systems --
+
+@pytest.mark.parametrize("kwargs", [{"load": PAPER_LOAD}, {"load": PAPER_LOAD, "method": "direct"},
+                                    {"road": {"z0_dd": 1.0}, "output": "acceleration"}])
+def test_d12_frf_refuses_frequencies_whose_square_overflows(kwargs):
+    """1e160 Hz gave NaN in silence (the compiled modal sum) or an overflow warning;
+    (2 pi f)^2 M must stay finite: refused with the limit, before solving."""
+    with pytest.raises(InputError, match=r"freqs_hz holds 1e\+160 Hz, where \(2 pi f\)\^2 times "
+                                         r"the largest entry of M .*must stay below 1.69e\+151"):
+        frf(s.Parameters.paper(), [1.0, 1e160], **kwargs)
+    from suspension.frf import frf_matrix, road_frf
+
+    with pytest.raises(InputError, match="freqs_hz holds 1e"):
+        frf_matrix(s.Parameters.paper(), [1e160])
+    with pytest.raises(InputError, match="freqs_hz holds 1e"):
+        road_frf(s.Parameters.paper(), [1e160])
+    assert np.all(np.isfinite(frf(s.Parameters.paper(), [1e151], **kwargs).H))
+
+
+def test_d12_frf_names_a_response_that_is_not_finite(monkeypatch):
+    """An undamped natural frequency hit exactly gives 1 / 0 in the modal sum and a
+    singular dynamic stiffness in the direct solve: the package's error, naming the
+    frequency and the sample (the undamped resonance itself cannot be hit to the bit
+    from a frequency in Hz, so the solver's result is made infinite here)."""
+    from suspension.errors import ParameterError
+
+    frf_module = sys.modules["suspension.frf"]  # (suspension.frf is the function)
+
+    real = frf_module._modal
+    P = s.ProbabilisticModel.paper(0.05).sample(20, seed=1)
+    K19 = s.matrices(P.sample(19))[2][0, 0]
+
+    def undamped(M, R, K, *args, out=None, **kwargs):  # sample 19, the second frequency
+        real(M, R, K, *args, out=out, **kwargs)
+        out[K[:, 0, 0] == K19, 1] = np.inf
+        return out
+
+    monkeypatch.setattr(frf_module, "_modal", undamped)
+    with pytest.raises(ParameterError, match=r"frequency response is not finite at 2 Hz in "
+                                             r"sample 19: an undamped natural frequency"):
+        frf(P, [1.0, 2.0], load=PAPER_LOAD)
+
+    def singular(*args, **kwargs):
+        raise np.linalg.LinAlgError("Singular matrix")
+
+    monkeypatch.setattr(frf_module, "_modal", singular)
+    with pytest.raises(ParameterError, match="dynamic stiffness .* is singular"):
+        frf(P, [1.0, 2.0], load=PAPER_LOAD)
+
+
+# Found by Hypothesis (tests/test_properties.py, the absurd platforms): free lengths of
+# 1e299 m over a soft diagonal gave a static state beyond the float range, NaN in
+# equilibrium(check=False) and a RuntimeWarning (or NaN) in the transient.
+# (exponents e: each parameter times 10^e, or 10^e where the paper's value is 0)
+ABSURD_FREE_LENGTHS = [{"K_di": 3.0, "e_d": 3.0, "L_dd": 299.0},
+                       {"Ln_ti": 14.3, "Ln_td": 14.3, "L_dd": 300.0, "K_arb_t": 14.3}]
+
+
+@pytest.mark.parametrize("exponents", ABSURD_FREE_LENGTHS)
+def test_d12_static_state_overflow_is_a_parameter_error(exponents):
+    import warnings
+
+    from suspension.errors import ParameterError
+
+    nominal = s.Parameters.paper().to_dict()
+    p = s.Parameters.paper().replace(**{k: nominal[k] * 10.0**e if nominal[k] else 10.0**e
+                                        for k, e in exponents.items()})
+    t = np.linspace(0.0, 0.2, 201)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for call in (lambda: s.equilibrium(p, check=False), lambda: s.transient(p, t),
+                     lambda: s.transient(p, t, U0="static", part="dynamic")):
+            with pytest.raises(ParameterError, match="the static state overflows: .*the "
+                                                     "largest parameter"):
+                call()
+
+
+@pytest.mark.parametrize("kwargs", [{"U0": [1e307] * 7}, {"dU0": [1e307] * 7}])
+def test_d12_transient_response_overflow_is_a_parameter_error(kwargs):
+    """An initial state near the float limit: the exact discretisation's products
+    overflow (inf - inf = NaN, a RuntimeWarning in a worker thread); named instead,
+    in every thread (for_chunks gives the workers the caller's floating-point
+    handling)."""
+    import warnings
+
+    from suspension.errors import ParameterError
+
+    P = s.ProbabilisticModel.paper(0.05).sample(40, seed=1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ParameterError, match=r"transient response overflows in sample 0: "
+                                                 r"the state leaves the float range; the "
+                                                 r"initial state"):
+            s.transient(P, np.linspace(0.0, 0.2, 201), derivatives=True, **kwargs)
+
+
+def test_d12_threads_take_the_callers_floating_point_handling():
+    from suspension._parallel import for_chunks
+
+    seen = []
+    with np.errstate(over="ignore", invalid="raise"):
+        for_chunks(lambda sl: seen.append(np.geterr()), 64, min_chunk=8)
+    assert seen and all(e["over"] == "ignore" and e["invalid"] == "raise" for e in seen)

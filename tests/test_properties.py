@@ -145,6 +145,10 @@ def test_parameters_refuse_exactly_the_bad_values(case):
 # found by Hypothesis: dampers of 1e9 N s/m give a real eigenvalue of +3e-9 (round-off of
 # one near 0), whose product with its partner was negative (sqrt of it in the modes)
 @example({"M_dd": 0.0, "R_dd": 9.0, "R_di": 9.0}, False)
+# found by Hypothesis: free lengths of 1e299 m over a soft diagonal put the static state
+# beyond the float range (NaN in the equilibrium, a RuntimeWarning in the transient)
+@example({"K_di": 3.0, "e_d": 3.0, "L_dd": 299.0}, False)
+@example({"Ln_ti": 14.3, "Ln_td": 14.3, "L_dd": 300.0, "K_arb_t": 14.3}, False)
 def test_absurd_but_valid_platforms_are_refused_or_finite(exponents, zero_damping):
     """Scale some parameters by 10**e (|e| <= 300): every solver either refuses the
     platform with its own error or answers with finite numbers, never NaN."""
