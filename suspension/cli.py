@@ -18,6 +18,7 @@ import argparse
 import shlex
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -327,7 +328,7 @@ def _cmd_mc(args: argparse.Namespace) -> int:
 def _cmd_sensitivity(args: argparse.Namespace) -> int:
     from suspension.local_sensitivity import local_sensitivity
     from suspension.quantities import Quantities
-    from suspension.sensitivity import sobol_indices
+    from suspension.sensitivity import ConstantQuantityWarning, sobol_indices
 
     sc = _scenario(args)
     out = _outputs(args)
@@ -338,9 +339,17 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
                    transient_kwargs={"U0": sc.U0, "dU0": sc.dU0, "loads": sc.loads or None,
                                      "z0": sc.road or None, "part": sc.part,
                                      **sc.transient_model()})
-    r = sobol_indices(model, q, n_base=sc.n_base, seed=sc.sens_seed, bootstrap=sc.bootstrap,
-                      backend=sc.backend, scheduler=args.scheduler, address=args.address,
-                      n_workers=args.workers, progress=False if args.no_progress else None)
+    with warnings.catch_warnings(record=True) as undefined:  # one line each, below
+        warnings.simplefilter("always", ConstantQuantityWarning)
+        r = sobol_indices(model, q, n_base=sc.n_base, seed=sc.sens_seed,
+                          bootstrap=sc.bootstrap, backend=sc.backend,
+                          scheduler=args.scheduler, address=args.address,
+                          n_workers=args.workers, progress=False if args.no_progress else None)
+    for w in undefined:
+        if issubclass(w.category, ConstantQuantityWarning):
+            print(f"suspension sensitivity: note: {w.message}", file=sys.stderr)
+        else:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     ds = r.to_xarray()
     scalars = [n for n in q.names if not q.is_curve(n)]
     print(f"Sobol' indices, N = {r.n_base}, {r.n_base * (len(r.variables) + 2)} runs:")

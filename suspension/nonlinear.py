@@ -394,6 +394,9 @@ def static_state(params: Parameters, elements: NonlinearElements, loads=None,
     return q
 
 
+# Overflow is checked, not warned of: a state that leaves the float range is the
+# divergence both routes report by name ("diverged in sample i").
+@np.errstate(over="ignore", invalid="ignore")
 def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
               elements: NonlinearElements = NonlinearElements(), loads=None, z0=None,
               dz0=None, rtol: float = 1e-8, atol: float = 1e-10,
@@ -466,8 +469,8 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
     x_ref = np.concatenate([static, zero], axis=1)
     _check_start_outside_stops(model, x0, inputs)
     if _use_kernel(kernel, params):
-        return _within_memory(need, lambda: _integrate_compiled(
-            model, inputs, t, x0, x_ref, G0, rtol, atol, derivatives, max_steps))
+        return _finite(params, *_within_memory(need, lambda: _integrate_compiled(
+            model, inputs, t, x0, x_ref, G0, rtol, atol, derivatives, max_steps)))
 
     def rhs(time, x: np.ndarray, details: bool = False):
         out = model.accelerations(x[:, :d], x[:, d:], inputs.at(time), details)
@@ -583,8 +586,19 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
     if derivatives:
         for k in range(t.size):
             Y[:, k, 2 * d:] = rhs(t[k], Y[:, k, :2 * d])[:, d:]
-    return Y, NonlinearHistory(airborne_s=airborne, peak_stop_force_N=peak_stop,
-                               max_travel_m=travel, n_steps=int(steps.max()))
+    return _finite(params, Y, NonlinearHistory(airborne_s=airborne, peak_stop_force_N=peak_stop,
+                                               max_travel_m=travel, n_steps=int(steps.max())))
+
+
+def _finite(params: Parameters, Y: np.ndarray, history: NonlinearHistory):
+    """``Y, history``, or the divergence of the first sample with a non-finite value
+    (the accelerations of a state near the float limit may overflow after every step
+    was accepted), checked a few samples at a time."""
+    for s0 in range(0, Y.shape[0], 16):
+        bad = ~np.isfinite(Y[s0:s0 + 16]).all(axis=(1, 2))
+        if bad.any():
+            raise _diverged(params, s0 + int(np.argmax(bad)))
+    return Y, history
 
 
 def memory_estimate(n: int, T: int, d: int, derivatives: bool, road_series: bool,

@@ -423,6 +423,9 @@ def sobol_bars(result, quantities: Sequence[str], top: int = 8, ncols: int = 3):
         ax.set_title(q, fontsize=10)
         ax.set_xlabel("Sobol' index")
         ax.grid(alpha=0.3, axis="x")
+        if np.all(np.isnan(result.indices[q].ST)):  # NaN: no bar, which would read as 0
+            ax.text(0.5, 0.5, "undefined: the quantity\ndoes not vary over the design",
+                    transform=ax.transAxes, ha="center", va="center", fontsize=9)
     for ax in axes.flat[n:]:
         ax.axis("off")
     axes[0][0].legend(fontsize=8, loc="lower right")

@@ -868,3 +868,38 @@ def test_d12_threads_take_the_callers_floating_point_handling():
     with np.errstate(over="ignore", invalid="raise"):
         for_chunks(lambda sl: seen.append(np.geterr()), 64, min_chunk=8)
     assert seen and all(e["over"] == "ignore" and e["invalid"] == "raise" for e in seen)
+
+
+@pytest.mark.parametrize("kernel", [False, True])
+def test_d12_nonlinear_overflow_is_the_named_divergence_on_both_routes(kernel):
+    """Velocities of 1e150: the NumPy loop raised an overflow RuntimeWarning where the
+    compiled route reported the divergence; both name it now."""
+    import warnings
+
+    from suspension.errors import ParameterError
+    from suspension.nonlinear import integrate, static_state
+
+    p = s.Parameters.paper()
+    q = static_state(p, NonlinearElements())
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ParameterError, match="nonlinear integration diverged"):
+            integrate(p, np.linspace(0.0, 0.1, 11), np.concatenate([q, np.full_like(q, 1e150)],
+                                                                    axis=1), static=q,
+                      kernel=kernel)
+
+
+def test_num_sobol_constant_cli(tmp_path, monkeypatch, capsys):
+    """Only a free length uncertain: every dynamic quantity is constant; the command
+    says so, one line per quantity, and the file holds NaN (never 0)."""
+    import xarray as xr
+
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["sensitivity", "--n-base", "32", "--out", "o.nc", "--no-progress",
+                     "--delta", "Ln_dd=0.1", "--replace-deltas", "--plot"]) == 0
+    out, err = capsys.readouterr()
+    notes = [line for line in err.splitlines() if line.startswith("suspension sensitivity: note:")]
+    assert notes and len(notes) == len(err.splitlines())
+    assert "  frequency:1: undefined: it does not vary over the design" in out
+    with xr.open_dataset(tmp_path / "o.nc") as ds:
+        assert np.all(np.isnan(ds["sobol_index"].values))
