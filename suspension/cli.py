@@ -15,9 +15,12 @@ says how far a Monte Carlo run got and how to resume it.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import os
 import shlex
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -29,7 +32,15 @@ from suspension import provenance, signals
 from suspension.errors import ConfigError, SuspensionError
 from suspension.parameters import UNITS
 from suspension.netcdf import write_netcdf
-from suspension.outputs import atomic_write, check_output_file
+from suspension.outputs import (
+    check_output_file,
+    exclusive_output,
+    final_write,
+    is_own_result,
+    markdown_writer,
+    png_metadata,
+    seal,
+)
 
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
@@ -132,12 +143,26 @@ def _backend(sc: cfg.Scenario, why: dict[str, tuple[str, str]]) -> set[str]:
     return {"[monte_carlo] backend"}
 
 
+class _Run:
+    """What the running command holds until it returns (see :func:`main`): its
+    output, locked (:func:`suspension.outputs.exclusive_output`), and whether
+    ``--overwrite`` was given, for the final writes' checks."""
+
+    held: contextlib.ExitStack | None = None
+    overwrite: bool = False
+
+
 def _outputs(args: argparse.Namespace) -> Path:
-    """Check ``--out`` (and the figure beside it with ``--plot``) before computing."""
+    """Check ``--out`` (and the figure beside it with ``--plot``) before computing, and
+    hold it for the rest of the command: another run on the same output, whatever
+    its command, is refused until this one returns."""
     out = check_output_file(args.out, overwrite=args.overwrite)
-    if getattr(args, "plot", False):
-        for png in _figure_paths(args, out):
-            _check_figure_path(png, args.overwrite, out)
+    figures = _figure_paths(args, out) if getattr(args, "plot", False) else []
+    for png in figures:
+        _check_figure_path(png, args.overwrite, out)
+    if _Run.held is not None:
+        _Run.held.enter_context(exclusive_output(out, overwrite=args.overwrite,
+                                                 companions=figures))
     return out
 
 
@@ -148,33 +173,6 @@ def _figure_paths(args: argparse.Namespace, out: Path) -> list[Path]:
     return paths
 
 
-#: The PNG text chunk that marks a figure as written by this package, at its path.
-_PNG_MARK = "suspension-file"
-
-
-def _png_mark(path: Path) -> str | None:
-    """The file name a PNG's ``suspension-file`` text chunk records, if any."""
-    import struct
-
-    try:
-        with open(path, "rb") as f:
-            if f.read(8) != b"\x89PNG\r\n\x1a\n":
-                return None
-            while True:
-                head = f.read(8)
-                if len(head) < 8:
-                    return None
-                length, kind = struct.unpack(">I4s", head)
-                if kind == b"IDAT" or length > 1 << 20:
-                    return None
-                data = f.read(length)
-                f.read(4)
-                if kind == b"tEXt" and data.startswith(_PNG_MARK.encode() + b"\x00"):
-                    return data.split(b"\x00", 1)[1].decode("latin-1")
-    except OSError:
-        return None
-
-
 def _check_figure_path(png: Path, overwrite: bool, out: Path | None = None) -> None:
     """A figure replaces only a figure this package wrote at that path (or overwrite),
     and never the result it goes with."""
@@ -183,25 +181,39 @@ def _check_figure_path(png: Path, overwrite: bool, out: Path | None = None) -> N
             f"--plot would write its figure {png} over the result {out}; give --out a "
             "NetCDF name such as result.nc")
     check_output_file(png, overwrite=True, what="figure")
-    if png.exists() and not overwrite and _png_mark(png) != png.name:
+    if png.exists() and not overwrite and not is_own_result(png):
         raise suspension.errors.OutputError(
             f"figure {png} holds a file that suspension did not write; choose another --out "
             "or pass --overwrite")
 
 
-def _write_figure(fig, out: Path) -> Path:
+def _write_figure(fig, out: Path, recover: bool = False) -> Path:
+    """The figure beside ``out``, its path checked again first: a foreign file that
+    appeared during the run is kept (with ``recover``, for a figure of a long run, the
+    figure is saved elsewhere and the error says where)."""
     png = out.with_suffix(".png")
-    try:
-        return atomic_write(png, lambda tmp: fig.savefig(
-            tmp, dpi=150, bbox_inches="tight", format="png", metadata={_PNG_MARK: png.name}))
+
+    def save(tmp: Path) -> None:
+        metadata, mark = png_metadata(tmp, png)
+        fig.savefig(tmp, dpi=150, bbox_inches="tight", format="png", metadata=metadata)
+        seal(tmp, mark)
+
+    try:  # checked again: a file that appeared at png during the run is kept
+        return final_write(png, save, overwrite=_Run.overwrite, what="figure",
+                           recover=recover)
     finally:
         from suspension import plots
 
         plots._pyplot().close(fig)
 
 
+def _shown(text: Any) -> str:
+    """Text for the terminal: a file name that is not UTF-8 as ``\\xNN`` escapes."""
+    return os.fsencode(str(text)).decode("utf-8", "backslashreplace")
+
+
 def _done(written: list[Path], what: str) -> None:
-    print(f"{what}; wrote {', '.join(str(p) for p in written)}")
+    print(_shown(f"{what}; wrote {', '.join(str(p) for p in written)}"))
 
 
 # -- commands -----------------------------------------------------------------
@@ -212,9 +224,9 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     progress = False if args.no_progress else None
     s = run_paper_study(args.out, n_samples=args.samples, seed=args.seed, progress=progress,
                         overwrite=args.overwrite)
-    print(f"paper study done in {s.elapsed_s:.1f} s: {len(s.files)} files in {s.out}/ "
-          f"(report: {s.out / 'report.md'}); Figs. 7-8 reading matching the paper: "
-          f"{s.matching_reading}")
+    print(_shown(f"paper study done in {s.elapsed_s:.1f} s: {len(s.files)} files in {s.out}/ "
+                 f"(report: {s.out / 'report.md'}); Figs. 7-8 reading matching the paper: "
+                 f"{s.matching_reading}"))
     return 0
 
 
@@ -371,7 +383,7 @@ def _cmd_mc(args: argparse.Namespace) -> int:
         progress=False if args.no_progress else None, scheduler=args.scheduler,
         address=args.address, n_workers=args.workers, overwrite=args.overwrite,
         checkpoint_s=args.checkpoint_s,
-        log=lambda line: print(f"suspension mc: {line}", file=sys.stderr))
+        log=lambda line: print(_shown(f"suspension mc: {line}"), file=sys.stderr))
     written = [out]
     if args.plot:
         from suspension import plots
@@ -394,7 +406,7 @@ def _cmd_mc(args: argparse.Namespace) -> int:
 def _cmd_sensitivity(args: argparse.Namespace) -> int:
     from suspension.local_sensitivity import local_sensitivity
     from suspension.quantities import Quantities
-    from suspension.sensitivity import sobol_indices
+    from suspension.sensitivity import ConstantQuantityWarning, sobol_indices
 
     sc = _scenario(args)
     local_q = _compose_sensitivity(sc)
@@ -406,14 +418,24 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
                    transient_kwargs={"U0": sc.U0, "dU0": sc.dU0, "loads": sc.loads or None,
                                      "z0": sc.road or None, "part": sc.part,
                                      **sc.transient_model()})
-    r = sobol_indices(model, q, n_base=sc.n_base, seed=sc.sens_seed, bootstrap=sc.bootstrap,
-                      backend=sc.backend, scheduler=args.scheduler, address=args.address,
-                      n_workers=args.workers, progress=False if args.no_progress else None)
+    with warnings.catch_warnings(record=True) as undefined:  # one line each, below
+        warnings.simplefilter("always", ConstantQuantityWarning)
+        r = sobol_indices(model, q, n_base=sc.n_base, seed=sc.sens_seed,
+                          bootstrap=sc.bootstrap, backend=sc.backend,
+                          scheduler=args.scheduler, address=args.address,
+                          n_workers=args.workers, progress=False if args.no_progress else None)
+    for w in undefined:
+        if issubclass(w.category, ConstantQuantityWarning):
+            print(f"suspension sensitivity: note: {w.message}", file=sys.stderr)
+        else:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     ds = r.to_xarray()
     scalars = [n for n in q.names if not q.is_curve(n)]
     print(f"Sobol' indices, N = {r.n_base}, {r.n_base * (len(r.variables) + 2)} runs:")
     for name in scalars:
         top = ", ".join(f"{v} ST={st:.3f}+-{c:.3f}" for v, _, _, st, c in r.ranking(name)[:4])
+        if np.all(np.isnan(r.indices[name].ST)):
+            top = "undefined: it does not vary over the design (indices NaN in the file)"
         print(f"  {name}: {top}")
     if local_q:
         f = sc.freqs()  # the peaks are sought where the Sobol' part's are: on [frequency]
@@ -514,6 +536,8 @@ def _cmd_comfort(args: argparse.Namespace) -> int:
     from suspension.ride import RideAnalysis
 
     sc = _scenario(args)
+    if getattr(args, "record", None) is not None or sc.record.get("file"):
+        return _comfort_of_record(args, sc)
     _linear_only(sc, "the ride measures")
     # a distribution when the scenario gives a scatter: of the parameters, of the
     # matrices (SE+), or both (the generalised model)
@@ -567,7 +591,7 @@ def _cmd_comfort(args: argparse.Namespace) -> int:
             resume=args.resume, progress=False if args.no_progress else None,
             scheduler=args.scheduler, address=args.address, n_workers=args.workers,
             overwrite=args.overwrite, checkpoint_s=args.checkpoint_s,
-            log=lambda line: print(f"suspension comfort: {line}", file=sys.stderr))
+            log=lambda line: print(_shown(f"suspension comfort: {line}"), file=sys.stderr))
         uncertain = ", ".join([*model.variables,
                                *(["random matrices (SE+)"] if sc.nonparametric else [])])
         print(f"{r.n_samples} samples ({uncertain} uncertain), "
@@ -579,12 +603,19 @@ def _cmd_comfort(args: argparse.Namespace) -> int:
         for bound, words in REACTIONS[:-1]:
             print(f"  P(a_w >= {bound:g} m/s^2, worse than '{words}') = {np.mean(a_w >= bound):.3f}")
     else:
+        from suspension.ride import measure_long_name
+
         sp = road_spectra(p, sc.road_class, sc.speed_mps, sc.seat_xy_m, responses=("seat",),
                           backend=sc.backend)
+        units = dict(zip(ride.components, ride.units))
         ds = xr.Dataset(
-            {**{f"{k}_nominal": ((), v) for k, v in nominal.items()},
-             "psd_weighted_nominal": (("frequency",),
-                                      np.abs(wk(sp.freqs_hz)) ** 2 * sp.seat_acceleration[0])},
+            {**{f"{k}_nominal": ((), v, {"long_name": f"{measure_long_name(k)}, nominal "
+                                                     "platform", "units": units[k]})
+                for k, v in nominal.items()},
+             "psd_weighted_nominal": (
+                 ("frequency",), np.abs(wk(sp.freqs_hz)) ** 2 * sp.seat_acceleration[0],
+                 {"long_name": "one-sided PSD of the Wk-weighted vertical acceleration at the "
+                               "seat, nominal platform", "units": "m2 s-4 Hz-1"})},
             coords={"frequency": sp.freqs_hz},
             attrs={"road_class": sc.road_class, "speed_mps": sc.speed_mps,
                    "seat_xy_m": list(sc.seat_xy_m),
@@ -598,50 +629,247 @@ def _cmd_comfort(args: argparse.Namespace) -> int:
     return 0
 
 
+#: Options of ``comfort`` that a record's evaluation cannot honour.
+_RIDE_ONLY = (("road_class", "--road-class"), ("speed", "--speed"), ("delta", "--delta"),
+              ("samples", "--samples"), ("seed", "--seed"), ("sampler", "--sampler"),
+              ("batch_size", "--batch-size"), ("param", "--param"), ("variant", "--variant"),
+              ("address", "--address"), ("workers", "--workers"))
+
+
+def _comfort_of_record(args: argparse.Namespace, sc: cfg.Scenario) -> int:
+    """ISO 2631-1 evaluation of a test drive's record ([record], --record, --channel)."""
+    from suspension.comfort import reaction
+    from suspension.records import read_record, record_channels
+
+    given = [flag for attr, flag in _RIDE_ONLY if getattr(args, attr, None)]
+    given += ["--resume"] if args.resume else []
+    given += ["--scheduler dask"] if args.scheduler != "local" else []
+    if given:
+        raise ConfigError(f"{given[0]} applies to the ride measures on an ISO 8608 road, not to "
+                          "a recorded drive (--record / [record] file): remove it")
+    if sc.dispersions or sc.nonparametric:
+        raise ConfigError("[dispersions] and [nonparametric] apply to the ride measures on an "
+                          "ISO 8608 road; a recorded drive is evaluated as measured: remove "
+                          "them or [record] file")
+    table = dict(sc.record)
+    path = args.record if args.record is not None else table["file"]
+    channels = {**record_channels(table), **dict(args.channel or [])}
+    if not channels:
+        raise ConfigError("no channel is mapped to an axis: give [record] z = \"<channel>\" "
+                          "(and x, y, rx, ...) or --channel z=<channel>")
+    out = _outputs(args)
+    rec = read_record(path, channels, time=table.get("time"), units=table.get("units"),
+                      resample_hz=table.get("resample_hz"), window_s=table.get("window_s"))
+    res = rec.evaluate(table.get("evaluation", "comfort"), table.get("location", "seat"),
+                       skip_s=float(table.get("skip_s", 0.0)))
+    print(f"{rec.source}: {rec.duration_s:g} s at {rec.fs_hz:g} Hz"
+          + (f" ({rec.resampled})" if rec.resampled else "")
+          + f"; ISO 2631-1 {res.evaluation} at the {res.location}:")
+    for ax, r in res.axes.items():
+        vdv_unit = r.unit.replace("^2", "^1.75")
+        verdict = ("basic method sufficient" if r.basic_method_sufficient
+                   else "basic method not sufficient: " + "; ".join(r.reasons()))
+        print(f"  {ax:2s} ({rec.channels[ax]}, {r.weighting}, k = {res.factors[ax]:g}): a_w "
+              f"{float(r.a_w):.4g} {r.unit}, VDV {float(r.vdv):.4g} {vdv_unit}, MTVV "
+              f"{float(r.mtvv):.4g} {r.unit}, crest factor {float(r.crest_factor):.3g}; "
+              f"{verdict}")
+    words = f" ({reaction(float(res.a_v_mps2))})" if res.evaluation == "comfort" else ""
+    print(f"  total: a_v = {float(res.a_v_mps2):.4g} m/s^2{words}, VDV = "
+          f"{float(res.vdv_total_mps175):.4g} m/s^1.75")
+    ds = res.to_xarray({"record_file": rec.source, "resampled": rec.resampled or "no",
+                        "channels": ", ".join(f"{a}={c}" for a, c in rec.channels.items()),
+                        "channel_units": ", ".join(f"{a}={u}" for a, u in rec.units.items())})
+    written = [write_netcdf(ds, out, overwrite=args.overwrite, recover=True)]
+    if args.plot:
+        from suspension import record_plots
+
+        written.append(_write_figure(record_plots.record_measures(rec, res), out))
+    _done(written, "record evaluated")
+    return 0
+
+
+def _cmd_road(args: argparse.Namespace) -> int:
+    """ISO 8608 classification of a measured profile ([profile], --classify)."""
+    from suspension.profiles import ISO8608_BAND_CPM, classify, read_profile, to_xarray
+
+    data: dict[str, Any] = cfg.read(args.config) if args.config else {}
+    other = [t for t in data if t != "profile"]
+    if other:
+        raise ConfigError(f"[{other[0]}] does not apply to road --classify, which reads only "
+                          "[profile]: use a scenario file without it")
+    sc = cfg.parse(data)
+    table = dict(sc.profile)
+    path = args.classify if args.classify is not None else table.get("file")
+    if path is None:
+        raise ConfigError("no profile to classify: give --classify FILE or [profile] file")
+    out = _outputs(args)
+    prof = read_profile(path, distance=table.get("distance"), tracks=table.get("tracks"),
+                        units=table.get("units"), lateral_m=table.get("lateral_m", (0.0,)),
+                        distance_window_m=table.get("distance_window_m"))
+    results = classify(prof, table.get("band_cpm", ISO8608_BAND_CPM))
+    print(f"{prof.source}: {prof.distance_m[-1] - prof.distance_m[0]:.6g} m at "
+          f"{prof.spacing_m:.4g} m; ISO 8608:")
+    for r in results:
+        lo, hi = r.fitted_band_cpm
+        print(f"  {r.track}: class {r.road_class}, Gd(n0) = {1e6 * r.gd0_m3:.4g}e-6 m^3 "
+              f"(+- {100 * r.gd0_rel_se:.2g} %), w = {r.waviness:.3f} +- {r.waviness_se:.2g}, "
+              f"fitted over {lo:.3g}-{hi:.3g} cycles/m")
+    ds = to_xarray(results, {"profile_file": prof.source})
+    written = [write_netcdf(ds, out, overwrite=args.overwrite)]
+    if args.plot:
+        from suspension import record_plots
+
+        written.append(_write_figure(record_plots.profile_classification(results), out))
+    _done(written, "profile classified")
+    return 0
+
+
+def _axis_channel(text: str) -> tuple[str, str]:
+    if "=" not in text:
+        raise argparse.ArgumentTypeError(f"{text!r} is not AXIS=CHANNEL")
+    axis, name = (part.strip() for part in text.split("=", 1))
+    if axis not in ("x", "y", "z", "rx", "ry", "rz") or not name:
+        raise argparse.ArgumentTypeError(f"{text!r}: AXIS is one of x, y, z, rx, ry, rz and "
+                                         "CHANNEL a channel name")
+    return axis, name
+
+
+def _record_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--record", metavar="FILE",
+                   help="evaluate a test drive's accelerations (CSV, NetCDF or ASAM MDF4) by "
+                        "ISO 2631-1 in the time domain instead of the ride measures: a_w, "
+                        "VDV, MTVV, crest factor per axis and the total values (default: the "
+                        "scenario's [record] file, else none)")
+    p.add_argument("--channel", metavar="AXIS=CHANNEL", type=_axis_channel, action="append",
+                   help="with --record: the file's channel of an axis (x, y, z in m/s^2; rx, "
+                        "ry, rz in rad/s^2), added to the scenario's [record] mapping; "
+                        "repeatable (default: the scenario's [record] x, y, z, ... only)")
+
+
+def _road_parser(sub) -> None:
+    p = sub.add_parser("road", help="ISO 8608 classification of a measured road profile",
+                       description="Classify a measured road profile (CSV of distance and "
+                       "elevations, or OpenCRG) by ISO 8608: Welch displacement PSD over "
+                       "spatial frequency, the fitted Gd(n0) (m^3) and waviness w over "
+                       "0.011-2.83 cycles/m with their standard errors, the class A-H; "
+                       "written to NetCDF, --plot draws the PSD over the classes ([profile]).")
+    p.add_argument("--classify", metavar="FILE",
+                   help="the profile to classify (default: the scenario's [profile] file)")
+    p.add_argument("--config", metavar="FILE",
+                   help="TOML scenario file whose [profile] table maps the file's columns or "
+                        "lateral positions (default: none)")
+    p.add_argument("--out", default="road.nc", metavar="FILE",
+                   help="NetCDF output file (default %(default)s); a file that suspension "
+                        "did not write is not replaced without --overwrite")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace a file at --out that suspension did not write")
+    p.add_argument("--plot", action="store_true",
+                   help="also write a PNG figure beside --out (its name with .png)")
+    p.set_defaults(func=_cmd_road)
+
+
 def _cmd_design(args: argparse.Namespace) -> int:
     """Robust design of the springs and dampers ([design]), with the deterministic
     design beside it, an out-of-sample rating and, optionally, the Pareto front."""
-    from suspension.design import VARIABLES, optimise, pareto, rate, report
-    from suspension.outputs import markdown_mark
+    import time
 
+    from suspension.design import check_memory, optimise, pareto, rate, report
+
+    t0 = time.perf_counter()
     sc = _scenario(args)
     _linear_only(sc, "the design")
-    why = {"[comfort]": ("the design's roads are its [design] cases, its a_w the plate's at "
-                         "the CG, its limits [design] tire_load_limit and travel_limit_m",
-                         "remove it")}
-    if sc.variant != "platform":
-        why["[model] variant"] = ("the design problem is the platform's (variant 'platform')",
-                                  "remove it")
+    why = {"[comfort]": ("the design's roads are its [design] cases, its a_w at the plate's "
+                         "CG or the occupant, its limits [design] tire_load_limit and "
+                         "travel_limit_m", "remove it")}
     sc.compose("design", {"design", "ride"},
-               {"[parameters]", "[dispersions]", "[design]"} | _dynamics(sc, False)
-               | ({"[model] variant"} if sc.variant == "platform" else set()),
+               {"[model] variant", "[parameters]", "[dispersions]", "[nonparametric]",
+                "[design]"} | _dynamics(sc, False),
                "robust design of the springs and dampers", why)
-    problem = sc.design_problem()
+    problem, starts, limits = sc.design_run()
+    if not problem.has_scatter:
+        raise ConfigError("[dispersions] makes every variable deterministic (all delta = 0) and "
+                          "there is no [nonparametric]: a robust design has no scatter to be "
+                          "robust against; give dispersions (e.g. paper = 0.05) or "
+                          "[nonparametric] delta_K")
+    if args.plot and limits is None:
+        raise ConfigError("--plot draws the comfort / road-holding front of [design] pareto; "
+                          "give pareto = [tire-load limits] or leave out --plot")
     out = _outputs(args)
-    md = check_output_file(out.with_suffix(".md"), overwrite=args.overwrite)
-    starts = sc.design.get("starts", 2)
+    md = out.with_suffix(".md")
+    if md.name == out.name:
+        raise suspension.errors.OutputError(
+            f"--out {out}: the design writes its NetCDF result at --out and its markdown "
+            "report beside it, with .md; give --out a NetCDF name such as design.nc")
+    md = check_output_file(md, overwrite=args.overwrite, what="report")
+    check_memory(problem)
+    progress = False if args.no_progress else None
+    log = None if args.no_progress else (
+        lambda line: print(f"suspension design: {line}", file=sys.stderr))
+    seat = "the occupant" if problem.model.mean.has_seat else "the plate's CG"
     print(f"robust design: {len(problem.names)} variables, {problem.n_samples} samples, "
-          f"{len(problem.cases)} road case(s), {starts} start(s)", file=sys.stderr)
-    robust = optimise(problem, robust=True, starts=starts)
-    deterministic = optimise(problem, robust=False, starts=starts)
-    p0 = problem.model.mean
-    paper = {v: float(getattr(p0, VARIABLES[v][0])) for v in problem.names}
+          f"{len(problem.cases)} road case(s), {starts} start(s), a_w at {seat}, scatter: "
+          f"{problem.scatter_text(short=True)}", file=sys.stderr)
+    args.written = written = []
+    robust = optimise(problem, robust=True, starts=starts, progress=progress, log=log)
+    deterministic = optimise(problem, robust=False, starts=starts, progress=progress, log=log)
+    if log is not None:
+        log("rating the robust, deterministic and nominal designs out of sample (Monte "
+            "Carlo, 1000 fresh samples each)")
     ratings = rate(problem, {"robust": robust.design, "deterministic": deterministic.design,
-                             "paper": paper})
-    front = pareto(problem, sc.design["pareto"], starts=1) if sc.design.get("pareto") else None
-    text, ds = report(problem, robust, deterministic, ratings, front)
-    write_netcdf(ds, out, overwrite=args.overwrite, recover=True)
-    atomic_write(md, lambda tmp: Path(tmp).write_text(text + "\n" + markdown_mark(md.name)))
-    written = [out, md]
-    if args.plot and front is not None:
+                             "nominal": {}}, progress=progress)
+    front = pareto(problem, limits, starts=1, progress=progress, log=log) if limits else None
+    text, ds = report(problem, robust, deterministic, ratings, front,
+                      nominal="the scenario's nominal parameters")
+    written.append(write_netcdf(ds, out, overwrite=args.overwrite, recover=True))
+    written.append(final_write(md, markdown_writer(text, md), overwrite=args.overwrite,
+                               what="report", recover=True))
+    if args.plot:
         from suspension import plots
 
-        written.append(_write_figure(plots.design_front(front), out))
+        written.append(_write_figure(plots.design_front(front), out, recover=True))
     for name, r in (("robust", robust), ("deterministic", deterministic)):
         print(f"{name}: " + ", ".join(f"{k} = {v:.5g}" for k, v in r.design.items())
-              + f"; objective {r.objective:.4f} m/s^2, feasible {r.feasible}, "
-              f"active: {', '.join(r.active) or 'none'}")
-    _done(written, f"design done in {robust.elapsed_s + deterministic.elapsed_s:.1f} s")
+              + f"; objective {r.objective:.4f} m/s^2, "
+              + ("feasible, converged" if r.feasible and r.converged else
+                 f"feasible but NOT converged (IPOPT: {r.status}): the best point reached"
+                 if r.feasible else f"infeasible: the least-violating design (IPOPT: {r.status})")
+              + f"; active: {', '.join(r.active) or 'none'}")
+    _done(written, f"design done in {time.perf_counter() - t0:.1f} s")
+    return 0
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    """``suspension export --fmu FILE``: the platform as an FMI 2.0 FMU (suspension.fmi)."""
+    from suspension.fmi import export_fmu
+
+    data: dict[str, Any] = cfg.read(args.config) if args.config else {}
+    # what the export honours: the model, its parameters and elements, the seat point
+    honoured = {"model": None, "parameters": None, "nonlinear": None, "comfort": {"seat_xy_m"}}
+    for table, content in data.items():
+        keys = honoured.get(table, ()) if table in honoured else ()
+        if table not in honoured or (keys is not None and isinstance(content, dict)
+                                     and set(content) - keys):
+            what = (f"[{table}]" if table not in honoured
+                    else f"[{table}] {sorted(set(content) - keys)[0]}")
+            raise ConfigError(f"{what} is not used by suspension export, which takes [model], "
+                              "[parameters], [nonlinear] and [comfort] seat_xy_m; remove it")
+    model = data.setdefault("model", {}) if isinstance(data.get("model", {}), dict) else {}
+    if args.variant is not None:
+        model["variant"] = args.variant
+    if args.dynamics is not None:
+        model["dynamics"] = args.dynamics
+    for name, value in args.param or []:
+        data.setdefault("parameters", {})[name] = value
+    sc = cfg.parse(data)
+    params = sc.params()
+    elements = sc.transient_model().get("elements")
+    seat_xy = (0.0, 0.0) if params.has_seat else sc.seat_xy_m
+    r = export_fmu(args.fmu, params, dynamics=sc.dynamics, elements=elements,
+                   seat_xy_m=seat_xy, seat_h_m=args.seat_h, overwrite=args.overwrite)
+    print(f"FMI 2.0 FMU (Model Exchange and Co-Simulation) of the {sc.dynamics} "
+          f"{params.variant}: {r.n_states} states, {len(r.inputs)} inputs, "
+          f"{r.n_event_indicators} event indicators; compiled by {r.compiler} for "
+          f"{r.platform} in {r.compile_s:.1f} s; wrote {r.path}")
     return 0
 
 
@@ -890,17 +1118,47 @@ def build_parser() -> argparse.ArgumentParser:
     _run_options(p)
     _dask_options(p)
     _progress_option(p)
+    _record_options(p)
     p.set_defaults(func=_cmd_comfort)
+
+    _road_parser(sub)
 
     p = sub.add_parser("design", help="robust design of the springs and dampers",
                        description="Choose the suspension stiffness and damping per axle (and "
                        "the anti-roll bars) that minimise the risk (mean + k std) of a_w over "
                        "the parts' scatter, with chance constraints on road holding and "
-                       "working space ([design], [dispersions]); IPOPT with CasADi's exact "
-                       "gradients; writes NetCDF, a markdown report beside it and, with "
-                       "--plot and [design] pareto, the trade-off figure.")
+                       "working space ([design], [dispersions], [nonparametric]; a_w at the "
+                       "occupant for the variant platform+seat); IPOPT with CasADi's exact "
+                       "gradients, a line per start on stderr; writes NetCDF, a markdown "
+                       "report beside it (its name with .md) and, with --plot and [design] "
+                       "pareto, the trade-off figure.")
     _common(p, "design.nc")
+    _progress_option(p)
     p.set_defaults(func=_cmd_design)
+
+    p = sub.add_parser("export", help="the platform as an FMI 2.0 FMU (Model Exchange and "
+                       "Co-Simulation)",
+                       description="Write the linear (or, with --dynamics nonlinear, the "
+                       "nonlinear) platform as an FMI 2.0 Functional Mock-up Unit for Model "
+                       "Exchange and Co-Simulation: inputs the loads (N, N m) and the road "
+                       "elevation (m) and rate (m/s) under each tire, outputs the DOFs (m, rad), "
+                       "the seat accelerations (m/s^2), the tire loads (N) and strut travels "
+                       "(m), every parameter an FMU parameter; compiled here with $CC, cc, gcc "
+                       "or clang (see suspension.fmi).")
+    _scenario_options(p)
+    p.add_argument("--fmu", default="platform.fmu", metavar="FILE",
+                   help="the .fmu file to write (default %(default)s); a file that suspension "
+                        "did not write is not replaced without --overwrite")
+    p.add_argument("--dynamics", choices=("linear", "nonlinear"), default=None,
+                   help="the model (default: the scenario's [model] dynamics, else 'linear'); "
+                        "nonlinear: finite rotations and the scenario's [nonlinear] elements")
+    p.add_argument("--seat-h", type=float, default=0.0, metavar="METERS",
+                   help="height of the seat point above the plate's CG, m, for the lateral and "
+                        "longitudinal seat accelerations (default %(default)s); the point is "
+                        "the scenario's [comfort] seat_xy_m, or the seat of platform+seat")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace a file at --fmu that suspension did not write")
+    p.set_defaults(func=_cmd_export)
 
     p = sub.add_parser("derive", help="regenerate or check generated/ (source checkouts)",
                        description="Regenerate generated/ (NumPy and CasADi code) from the "
@@ -918,6 +1176,11 @@ def _interrupted(args: argparse.Namespace, argv: list[str], exc: KeyboardInterru
     if args.command == "paper":
         return (f"interrupted; the files finished so far stay in {args.out} (listed in its "
                 "manifest); run again to replace them")
+    if args.command == "design":
+        done = getattr(args, "written", None)
+        return ("interrupted; " + (f"{', '.join(map(str, done))} written before, the rest not"
+                                   if done else "nothing was written (the design writes its "
+                                   "files only when it has finished)"))
     if isinstance(exc, RunInterrupted):
         if exc.checkpoint is None:
             return f"interrupted after {exc.n_done} of {exc.n_total} samples; nothing was saved"
@@ -933,24 +1196,27 @@ def main(argv: list[str] | None = None) -> int:
     provenance.set_command(argv)  # the files' history records the command
     with signals.handling():
         try:
-            from suspension._parallel import configured_threads
+            from suspension._parallel import check_thread_settings
 
-            configured_threads()  # a bad SUSPENSION_THREADS: one line, exit 2
-            return args.func(args)
+            check_thread_settings()  # a bad SUSPENSION_THREADS, NUMBA_NUM_THREADS: one line
+            with contextlib.ExitStack() as held:  # the output, locked until the command ends
+                _Run.held, _Run.overwrite = held, bool(getattr(args, "overwrite", False))
+                return args.func(args)
         except KeyboardInterrupt as exc:
-            print(f"suspension {args.command}: {_interrupted(args, argv, exc)}", file=sys.stderr)
+            print(_shown(f"suspension {args.command}: {_interrupted(args, argv, exc)}"),
+                  file=sys.stderr)
             return EXIT_INTERRUPTED
         except BaseException as exc:
             if signals.requested():  # a library turned the interruption into its own error
-                print(f"suspension {args.command}: {_interrupted(args, argv, KeyboardInterrupt())}",
-                      file=sys.stderr)
+                print(_shown(f"suspension {args.command}: "
+                             f"{_interrupted(args, argv, KeyboardInterrupt())}"), file=sys.stderr)
                 return EXIT_INTERRUPTED
             if isinstance(exc, SuspensionError):
-                print(f"suspension {args.command}: error: {exc}", file=sys.stderr)
+                print(_shown(f"suspension {args.command}: error: {exc}"), file=sys.stderr)
                 return EXIT_USAGE
             if isinstance(exc, OSError):  # disk full, permission denied: one line
                 where = f" {exc.filename}" if getattr(exc, "filename", None) else ""
-                print(f"suspension {args.command}: error:{where} {exc.strerror or exc}",
+                print(_shown(f"suspension {args.command}: error:{where} {exc.strerror or exc}"),
                       file=sys.stderr)
                 return EXIT_USAGE
             if isinstance(exc, MemoryError):
@@ -959,6 +1225,7 @@ def main(argv: list[str] | None = None) -> int:
                 return EXIT_USAGE
             raise
         finally:
+            _Run.held, _Run.overwrite = None, False
             provenance.set_command(None)
 
 

@@ -67,6 +67,27 @@ Every table and key is optional; anything not given takes the paper's value::
     seat_xy_m = [0.0, 0.0]   # seat on the plate, from the CG (x forward, y left)
     rattle_space_m = 0.08    # optional: suspension working space, m
 
+    [record]            # suspension comfort --record: a test drive's accelerations
+    file = "drive.mf4"  # CSV, NetCDF or ASAM MDF4 (or --record FILE)
+    z = "AccZ_Seat"     # the channel of each axis: x, y, z (m/s^2), rx, ry, rz (rad/s^2)
+    x = "AccX_Seat"
+    time = "time"       # CSV / NetCDF: the time column (MDF: each channel's own)
+    units = { AccX_Seat = "g" }  # declare or replace a channel's unit
+    resample_hz = 500.0 # resample explicitly (jitter, mixed rates)
+    window_s = [10.0, 70.0]      # evaluate this part of the record
+    skip_s = 0.0        # start left out of the measures
+    evaluation = "comfort"       # or "health" (ISO 2631-1 multiplying factors)
+    location = "seat"   # "seat", "backrest", "feet", "standing"
+
+    [profile]           # suspension road --classify: ISO 8608 class of a measured profile
+    file = "road.csv"   # CSV (distance and elevation columns, units in the header) or .crg
+    distance = "distance"
+    tracks = ["left", "right"]   # CSV: elevation columns (default all others)
+    units = { left = "mm" }
+    lateral_m = [-0.8, 0.8]      # OpenCRG: lateral positions of the tracks, m
+    band_cpm = [0.011, 2.83]     # fitted band, cycles/m (ISO 8608's)
+    distance_window_m = [0.0, 5000.0]
+
     [nonparametric]     # Soize's random matrices (SE+) around the mean model, or around
     delta_K = 0.2       # each sample of [dispersions] (the generalised model); each
     delta_M = 0.0       # in [0, sqrt((n+1)/(n+5))) = [0, 0.816) for the platform
@@ -75,13 +96,14 @@ Every table and key is optional; anything not given takes the paper's value::
     [design]            # suspension design: robust design of springs and dampers
     variables = { K_front = [5e4, 4e5], R_front = [2e3, 4e4] }  # bounds, SI units
     cases = [["C", 20.0, 1.0]]   # [ISO 8608 class, speed m/s, weight], one or more
-    samples = 500       # common random samples ([dispersions]: the parts' scatter)
+    samples = 500       # common random samples ([dispersions], [nonparametric]: the scatter)
     seed = 1
     k = 1.645           # risk = mean + k std, for a_w and every constraint
     tire_load_limit = 0.3        # RMS dynamic / static tire load, every wheel
     travel_limit_m = 0.02        # RMS strut travel, every corner
-    starts = 2
+    starts = 2          # IPOPT runs per optimisation, 1 to 1000
     pareto = [0.22, 0.25, 0.3]   # optional: tire-load limits of an epsilon-constraint sweep
+                                 # (a_w is the occupant's with [model] variant = "platform+seat")
 
     [monte_carlo]
     analysis = "frf"    # "frf", "transient", "modal" or "ride" ([comfort] road)
@@ -166,6 +188,7 @@ from __future__ import annotations
 
 import math
 import os
+import stat
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -206,6 +229,12 @@ _SCHEMA: dict[str, dict[str, tuple]] = {
                 "rattle_space_m": (_NUMBER,)},
     "sensitivity": {"quantities": (list,), "n_base": (int,), "seed": (int,),
                     "bootstrap": (int,), "band_hz": (list,), "local": (bool,)},
+    "record": {"file": (str,), "time": (str,), **dict.fromkeys(("x", "y", "z", "rx", "ry", "rz"),
+                                                                 (str,)),
+               "units": (dict,), "resample_hz": (_NUMBER,), "window_s": (list,),
+               "skip_s": (_NUMBER,), "evaluation": (str,), "location": (str,)},
+    "profile": {"file": (str,), "distance": (str,), "tracks": (list,), "units": (dict,),
+                "lateral_m": (list,), "band_cpm": (list,), "distance_window_m": (list,)},
 }
 _ALL_PARAMETERS = PARAMETER_NAMES + SEAT_PARAMETER_NAMES
 _FREE_TABLES = {"parameters": _ALL_PARAMETERS, "dispersions": ("paper",) + _ALL_PARAMETERS,
@@ -327,6 +356,8 @@ class Scenario:
     speed_mps: float = 20.0
     seat_xy_m: tuple[float, float] = (0.0, 0.0)
     rattle_space_m: float | None = None
+    record: dict[str, Any] = field(default_factory=dict)
+    profile: dict[str, Any] = field(default_factory=dict)
     #: The settings the file and the command line gave (names of :data:`SETTINGS`), and
     #: for those from the command line the option that gave them (for the messages).
     given: tuple[str, ...] = ()
@@ -403,6 +434,24 @@ class Scenario:
             raise ConfigError(f"[design] cases: {exc}; each case is [class, speed_mps, "
                               "weight]") from None
 
+    def design_run(self):
+        """The ``[design]`` problem with its ``starts`` (default 2) and ``pareto``
+        tire-load limits (None without), every value checked before anything runs."""
+        from suspension.design import check_limits, check_starts
+
+        problem = self.design_problem()
+        try:
+            starts = check_starts(self.design.get("starts", 2))
+        except SuspensionError as exc:
+            raise ConfigError(f"[design] {exc}") from None
+        limits = None
+        if "pareto" in self.design:
+            try:
+                limits = check_limits(self.design["pareto"], "pareto")
+            except SuspensionError as exc:
+                raise ConfigError(f"[design] {exc}") from None
+        return problem, starts, limits
+
     @property
     def dof_names(self) -> tuple[str, ...]:
         return VARIANTS[self.variant].dof_names
@@ -439,6 +488,8 @@ class Scenario:
                         raise ConfigError(f"[nonparametric]: {exc}") from None
                     raise
             return ProbabilisticModel(self.params(), full)
+        except ConfigError:  # named its table already ([parameters], --param, [nonparametric])
+            raise
         except SuspensionError as exc:
             raise ConfigError(f"[dispersions]: {exc}") from None
 
@@ -554,7 +605,9 @@ def parse(data: dict[str, Any]) -> Scenario:
 
 
 def _assign(sc: Scenario, table: str, key: str, value: Any, where: str) -> None:
-    if table == "sensitivity":
+    if table in ("record", "profile"):  # checked as a whole in _check_io_tables
+        getattr(sc, table)[key] = value
+    elif table == "sensitivity":
         if key == "quantities":
             if not value or not all(isinstance(v, str) for v in value):
                 raise ConfigError(f"{where} is {_show(value)}; it must be a non-empty array of "
@@ -690,6 +743,7 @@ def _validate(sc: Scenario) -> None:
     if not 0 <= lo < hi:
         raise ConfigError(f"[sensitivity] band_hz is [{lo:g}, {hi:g}]; it must satisfy "
                           "0 <= start < end (Hz)")
+    _check_io_tables(sc)
     # Values that need the model: checked now so that a run never starts on a bad file.
     sc.model()
     if sc.nonlinear and sc.dynamics != "nonlinear":
@@ -709,6 +763,22 @@ def _validate(sc: Scenario) -> None:
                                   "dynamics = 'nonlinear'")
         except (SuspensionError, ValueError) as exc:
             raise ConfigError(f"[sensitivity] quantities: {exc}") from None
+
+
+def _check_io_tables(sc: Scenario) -> None:
+    """The [record] and [profile] tables, by the readers' own rules."""
+    from suspension.profiles import check_profile_table
+    from suspension.records import check_record_table
+
+    for table, check in (("record", check_record_table), ("profile", check_profile_table)):
+        content = getattr(sc, table)
+        for key in ("window_s", "band_cpm", "distance_window_m", "lateral_m", "tracks"):
+            if key in content and not content[key]:
+                raise ConfigError(f"[{table}] {key} is empty")
+        try:
+            check(content)
+        except SuspensionError as exc:
+            raise ConfigError(f"[{table}] {exc}") from None
 
 
 def _points(window: tuple[float, float], grid, n: int) -> int:
@@ -744,22 +814,40 @@ def read(path: str | Path) -> dict[str, Any]:
     if not isinstance(path, (str, os.PathLike)):
         raise ConfigError(f"scenario file is {_show(path)}; it must be a path")
     path = Path(path)
+    shown = "'" + os.fsencode(str(path)).decode("utf-8", "backslashreplace") + "'"
+    try:  # non-blocking: opening a FIFO must not wait for a writer; then see what it is
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    except FileNotFoundError:
+        raise ConfigError(f"scenario file {shown} does not exist") from None
+    except (OSError, ValueError) as exc:  # a NUL byte in the name, permissions, ...
+        why = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        raise ConfigError(f"scenario file {shown} cannot be read: {why}") from None
     try:
-        exists = path.is_file()
-    except (OSError, ValueError):  # e.g. a NUL byte in the name
-        exists = False
-    if not exists:
-        raise ConfigError(f"scenario file {str(path)!r} does not exist")
+        mode = os.fstat(fd).st_mode
+        if not stat.S_ISREG(mode):
+            kind = ("a directory" if stat.S_ISDIR(mode) else
+                    "a FIFO (named pipe)" if stat.S_ISFIFO(mode) else
+                    "a character device" if stat.S_ISCHR(mode) else
+                    "a block device" if stat.S_ISBLK(mode) else
+                    "a socket" if stat.S_ISSOCK(mode) else "not a regular file")
+            raise ConfigError(f"scenario file {shown} is {kind}; give a TOML file (a "
+                              "regular file, such as scenario.toml)")
+        with os.fdopen(os.dup(fd), "rb") as f:
+            try:
+                raw = f.read()
+            except OSError as exc:
+                raise ConfigError(f"scenario file {shown} cannot be read: "
+                                  f"{exc.strerror}") from None
+    finally:
+        os.close(fd)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        data = tomllib.loads(raw.decode("utf-8"))
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"scenario file {str(path)!r} is not valid TOML: {exc}") from None
+        raise ConfigError(f"scenario file {shown} is not valid TOML: {exc}") from None
     except UnicodeDecodeError:
-        raise ConfigError(f"scenario file {str(path)!r} is not a text file") from None
+        raise ConfigError(f"scenario file {shown} is not a text file") from None
     except RecursionError:
-        raise ConfigError(f"scenario file {str(path)!r} nests arrays or tables too deeply") from None
-    except OSError as exc:
-        raise ConfigError(f"scenario file {str(path)!r} cannot be read: {exc.strerror}") from None
+        raise ConfigError(f"scenario file {shown} nests arrays or tables too deeply") from None
     return data
 
 

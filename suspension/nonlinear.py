@@ -61,6 +61,7 @@ import numpy as np
 
 from suspension._generated import VARIANTS
 from suspension.errors import InputError, ParameterError
+from suspension.inputs import check_time_grid
 from suspension.parameters import Parameters, corner_values, real_array, show
 
 CORNERS = ("dd", "di", "td", "ti")
@@ -459,6 +460,9 @@ def static_state(params: Parameters, elements: NonlinearElements, loads=None,
     return q
 
 
+# Overflow is checked, not warned of: a state that leaves the float range is the
+# divergence both routes report by name ("diverged in sample i").
+@np.errstate(over="ignore", invalid="ignore")
 def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
               elements: NonlinearElements = NonlinearElements(), loads=None, z0=None,
               dz0=None, rtol: float = 1e-8, atol: float = 1e-10,
@@ -496,6 +500,15 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
     Y : ndarray (n, T, 2d) or (n, T, 3d)
         ``[q, dq]`` (and ``ddq`` with ``derivatives``) at every time of ``t``.
     NonlinearHistory
+
+    Raises
+    ------
+    InputError
+        ``t`` is not a uniform increasing grid, or ``x0`` (``static``) is not
+        ``(n, 2d)`` (``(n, d)``) or one row for every sample.
+    ResourceError
+        ``Y`` would not fit in memory (:func:`memory_estimate`, checked before it is
+        allocated), or its allocation failed.
     """
     from suspension.validate import integer, real
 
@@ -503,13 +516,21 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
     atol = real("atol", atol, "> 0 (an absolute tolerance: m, rad, m/s, rad/s)",
                 lambda v: v > 0)
     max_steps = integer("max_steps", max_steps, 1)
+    t, _ = check_time_grid(t)
     use_kernel = _use_kernel(kernel, params)
     params, random = _random_parts(params)
     model = _Model(params, elements, random)
-    inputs = _Inputs(params, t, loads, z0, dz0)
     n, d = model.n, model.d
+    need = check_memory(n, t.size, d, derivatives, road_series=_varies(z0) or _varies(dz0),
+                        road_per_sample=_varies(z0, per_sample=True)
+                        or _varies(dz0, per_sample=True))
+    inputs = _within_memory(need, lambda: _Inputs(params, t, loads, z0, dz0))
+    # the compiled kernel indexes these arrays as given: a wrong shape must stop here
+    x0 = _state_rows("x0", x0, n, 2 * d, "[q, dq] of every sample")
     if static is None:
         static = static_state(params, elements, loads)
+    else:
+        static = _state_rows("static", static, n, d, "the static q of every sample")
     zero = np.zeros((n, d))
     _, _, G0, defl0, _ = model.terms(static, zero, inputs.at(t[0]))
     model.static_strut = _columns(defl0[:4], n)
@@ -517,8 +538,8 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
     x_ref = np.concatenate([static, zero], axis=1)
     _check_start_outside_stops(model, x0, inputs)
     if use_kernel:
-        return _integrate_compiled(model, inputs, t, x0, x_ref, G0, rtol, atol,
-                                   derivatives, max_steps)
+        return _finite(params, *_within_memory(need, lambda: _integrate_compiled(
+            model, inputs, t, x0, x_ref, G0, rtol, atol, derivatives, max_steps)))
 
     def rhs(time, x: np.ndarray, details: bool = False):
         out = model.accelerations(x[:, :d], x[:, d:], inputs.at(time), details)
@@ -531,7 +552,7 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
         out[:, d:] = model.accelerations(x[:, :d], x[:, d:], inputs.at(time))
 
     rows = 3 * d if derivatives else 2 * d
-    Y = np.empty((n, t.size, rows))
+    Y = _within_memory(need, lambda: np.empty((n, t.size, rows)))
     x = np.array(x0, dtype=float, order="C")  # a copy (x0 may be a broadcast view)
     k1, D, stop = rhs(t[0], x, True)
     Y[:, 0, :2 * d] = x
@@ -634,8 +655,89 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
     if derivatives:
         for k in range(t.size):
             Y[:, k, 2 * d:] = rhs(t[k], Y[:, k, :2 * d])[:, d:]
-    return Y, NonlinearHistory(airborne_s=airborne, peak_stop_force_N=peak_stop,
-                               max_travel_m=travel, n_steps=int(steps.max()))
+    return _finite(params, Y, NonlinearHistory(airborne_s=airborne, peak_stop_force_N=peak_stop,
+                                               max_travel_m=travel, n_steps=int(steps.max())))
+
+
+def _finite(params: Parameters, Y: np.ndarray, history: NonlinearHistory):
+    """``Y, history``, or the divergence of the first sample with a non-finite value
+    (the accelerations of a state near the float limit may overflow after every step
+    was accepted), checked a few samples at a time."""
+    for s0 in range(0, Y.shape[0], 16):
+        bad = ~np.isfinite(Y[s0:s0 + 16]).all(axis=(1, 2))
+        if bad.any():
+            raise _diverged(params, s0 + int(np.argmax(bad)))
+    return Y, history
+
+
+def memory_estimate(n: int, T: int, d: int, derivatives: bool, road_series: bool,
+                    road_per_sample: bool = False) -> int:
+    """Bytes :func:`integrate` holds at its peak for ``n`` samples on ``T`` times: the
+    result (``[q, dq]``, with ``ddq``: ``n x T x 3d`` floats) and, with a road that
+    varies in time, the road and its rate per sample (the compiled route's copies, or
+    the pair the NumPy loop interpolates from: 8 floats per sample and time) and the
+    road's copy and rate differentiated on the grid (per sample for a road given per
+    sample). Checked against tracemalloc's peak in ``tests/test_hostile_use.py``."""
+    rows = 3 * d if derivatives else 2 * d
+    shared = 8 if road_series and not road_per_sample else 0
+    per_time = rows + (8 if road_series else 0) + (8 if road_per_sample else 0)
+    return 8 * (n * T * per_time + (4 + shared) * T) + 32_000_000
+
+
+def check_memory(n: int, T: int, d: int, derivatives: bool, road_series: bool,
+                 road_per_sample: bool = False) -> int:
+    """Refuse (:class:`~suspension.errors.ResourceError`) an integration whose
+    :func:`memory_estimate` exceeds the memory available, before allocating it."""
+    from suspension.outputs import require_memory
+
+    return require_memory(
+        memory_estimate(n, T, d, derivatives, road_series, road_per_sample),
+        "this nonlinear transient needs",
+        f"{n} sample{'s' if n != 1 else ''} x {T} times x {3 * d if derivatives else 2 * d} "
+        "values" + (", a road varying in time" if road_series else ""),
+        "shorten or coarsen the time grid, or give fewer samples at a time (the Monte "
+        "Carlo engine's batch_size)")
+
+
+def _within_memory(need: int, call):
+    """``call()``; a MemoryError (the estimate fitted what the system reports
+    available, but this process may use less: a ulimit, a container's limit) becomes
+    a :class:`~suspension.errors.ResourceError` with the estimate."""
+    from suspension.errors import ResourceError
+    from suspension.outputs import size_text
+
+    try:
+        return call()
+    except MemoryError as exc:
+        if isinstance(exc, ResourceError):
+            raise
+        raise ResourceError(
+            f"this nonlinear transient needs about {size_text(need)} of memory and an "
+            "allocation failed: this process may use less than the system reports "
+            "available (a ulimit or a container's limit); shorten or coarsen the time "
+            "grid, or give fewer samples at a time") from None
+
+
+def _varies(value: Any, per_sample: bool = False) -> bool:
+    """Whether an input is given as a time series (a callable, or 2-D or more), or
+    with ``per_sample`` as one series per sample (a callable may return those)."""
+    if callable(value):
+        return True
+    try:
+        return np.ndim(value) >= (3 if per_sample else 2)
+    except (TypeError, ValueError):  # ragged: _Inputs refuses it by name
+        return False
+
+
+def _state_rows(name: str, value: Any, n: int, width: int, what: str) -> np.ndarray:
+    """``value`` as ``(n, width)`` floats: given so, or one row ``(width,)`` or
+    ``(1, width)`` for every sample; anything else is an :class:`InputError`."""
+    a = real_array(name, value, InputError, f"an array ({n}, {width}) of {what}")
+    if a.shape not in ((width,), (1, width), (n, width)):
+        raise InputError(f"{name} has shape {a.shape}; it must be ({n}, {width}) ({what}) "
+                         f"or ({width},), one row for every sample")
+    # (a non-finite state is the integration's to report: "diverged in sample i")
+    return a if a.shape == (n, width) else np.broadcast_to(a.reshape(1, width), (n, width))
 
 
 def _diverged(params: Parameters, i: int) -> ParameterError:
@@ -838,4 +940,4 @@ def casadi_rhs(params: Parameters, elements: NonlinearElements = NonlinearElemen
 
 
 __all__ = ["NonlinearElements", "NonlinearHistory", "StartInStopWarning", "casadi_rhs",
-           "integrate", "static_state"]
+           "check_memory", "integrate", "memory_estimate", "static_state"]
