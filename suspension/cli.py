@@ -347,11 +347,11 @@ def _cmd_mc(args: argparse.Namespace) -> int:
                   "transient": _TRANSIENT | {"[time] conv_window_s", "[loads]", "[road]"},
                   "modal": set(), "ride": {"[comfort]"}}[sc.analysis]
                | _dynamics(sc, sc.analysis == "transient"))
-    if sc.analysis == "frf" and sc.keep_responses:
+    if sc.keep_responses or not sc.keep_complex:  # (false: no complex H is kept, as asked)
         honours.add("[monte_carlo] keep_complex")
     else:
-        why["[monte_carlo] keep_complex"] = ("it chooses whether kept FRFs keep their complex "
-                                             "H, and this run keeps none",
+        why["[monte_carlo] keep_complex"] = ("it asks the kept FRFs to keep their complex H, "
+                                             "and this run keeps none",
                                              "set keep_responses = true, or remove it")
     sc.compose(f"mc --analysis {sc.analysis}",
                {"mc", "montecarlo", "backend", sc.analysis, f"mc:{sc.analysis}"},
@@ -413,11 +413,17 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
     out = _outputs(args)
     model = sc.model(default_paper_delta=0.05)
     load, road = sc.frf_inputs()
-    q = Quantities(list(sc.quantities), freqs_hz=sc.freqs(), load=load or None, road=road,
-                   output=sc.output, band_hz=sc.band_hz, t=sc.times(), variant=sc.variant,
-                   transient_kwargs={"U0": sc.U0, "dU0": sc.dU0, "loads": sc.loads or None,
-                                     "z0": sc.road or None, "part": sc.part,
-                                     **sc.transient_model()})
+    kinds = {name.split(":")[0] for name in sc.quantities}
+    settings: dict[str, Any] = {}  # only what the quantities use (Quantities refuses the rest)
+    if kinds & set(_FRF_KINDS):
+        settings.update(freqs_hz=sc.freqs(), load=load or None, road=road, output=sc.output)
+    if "rms" in kinds:
+        settings["band_hz"] = sc.band_hz
+    if kinds & set(_TRANSIENT_KINDS):
+        settings.update(t=sc.times(), transient_kwargs={
+            "U0": sc.U0, "dU0": sc.dU0, "loads": sc.loads or None, "z0": sc.road or None,
+            "part": sc.part, **sc.transient_model()})
+    q = Quantities(list(sc.quantities), variant=sc.variant, **settings)
     with warnings.catch_warnings(record=True) as undefined:  # one line each, below
         warnings.simplefilter("always", ConstantQuantityWarning)
         r = sobol_indices(model, q, n_base=sc.n_base, seed=sc.sens_seed,
@@ -651,6 +657,10 @@ def _comfort_of_record(args: argparse.Namespace, sc: cfg.Scenario) -> int:
         raise ConfigError("[dispersions] and [nonparametric] apply to the ride measures on an "
                           "ISO 8608 road; a recorded drive is evaluated as measured: remove "
                           "them or [record] file")
+    sc.compose("comfort --record", {"record"}, {"[record]"},
+               "the ISO 2631-1 evaluation of a recorded drive, which has no model",
+               {"[model]": ("the record is measured, not computed", "remove it"),
+                "[parameters]": ("the record is measured, not computed", "remove it")})
     table = dict(sc.record)
     path = args.record if args.record is not None else table["file"]
     channels = {**record_channels(table), **dict(args.channel or [])}

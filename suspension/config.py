@@ -149,6 +149,12 @@ What a setting bears on decides whether a command must honour or refuse it:
   alone: ``[time] conv_window_s`` and ``[frequency] conv_band_hz`` (the window of
   conv(N), Eq. 12); ``[monte_carlo] backend`` bears on every command that evaluates
   the model through a backend (all but ``design``, whose optimisation is CasADi's).
+  ``[record]`` and ``[profile]`` are the inputs of ``comfort --record`` and ``road
+  --classify`` (a recorded drive has no model: it refuses the platform's tables; ``road
+  --classify`` and ``export`` take only their own tables and refuse every other);
+* **an option on the command line** is meant for that run: it is honoured or refused
+  even where the same key in the file would be left alone (``mc --analysis modal
+  --t-end 2`` is refused).
 
 A value equal to what a command does is honoured (``dynamics = "linear"`` by ``frf``,
 ``keep_responses = true`` by ``comfort``); a value that asks for something the command
@@ -157,11 +163,11 @@ of discomfort need the responses). The matrix, honoured (H), refused (R), left a
 (.)::
 
     setting               model modes transient frf  mc            sensitivity    comfort design
-    [model] variant         H     H      H       H    H             H               H     platform
+    [model] variant         H     H      H       H    H             H               H      H
     [model] dynamics = nl   R     R      H       R    transient     transient q.    R      R
     [parameters]            H     H      H       H    H             H               H      H
     [dispersions]           R     R      R       R    H             H               H      H
-    [nonparametric]         R     R      R       R    H             H (germ groups) H      R
+    [nonparametric]         R     R      R       R    H             H (germ groups) H      H
     [loads], [road]         R     R      H       H    frf, transient FRF, transient q. R   R
     [initial], [time]       .     .      H (1)   .    transient     transient q.    .      .
     [frequency]             .     .      .       H(1) frf           FRF q.          .      .
@@ -170,14 +176,17 @@ of discomfort need the responses). The matrix, honoured (H), refused (R), left a
     [design]                .     .      .       .    .             .               .      H
     [monte_carlo] backend   H     H      H (3)   H    H (3)         H (3)           H      .
     [monte_carlo] others    .     .      .       .    H (4)         .               H (5)  .
+    [record], [profile]     .     .      .       .    .             .               (6)    .
 
     (1) conv_window_s, conv_band_hz: left alone (the Monte Carlo's).
     (2) band_hz with an rms quantity; local = true with a frequency, peak or
         peak_frequency quantity, a load pattern (no [road]) and displacement output.
     (3) "casadi" is refused with dynamics = "nonlinear" (integrated by NumPy/Numba).
-    (4) keep_complex with analysis = "frf" and keep_responses = true.
+    (4) keep_complex with analysis = "frf" (true needs keep_responses = true).
     (5) with [dispersions] or [nonparametric] (a distribution); keep_responses = true;
         analysis and keep_complex are left alone.
+    (6) [record] file makes comfort evaluate that recorded drive (comfort --record),
+        which takes [record] alone and refuses the platform's tables.
 
 ``tests/test_composition.py`` runs every command with every setting and checks that
 each one either changes the result or is refused (or, for a table left alone, that the
@@ -249,7 +258,7 @@ SETTINGS: tuple[str, ...] = (
     "[parameters]", "[dispersions]", *(f"[nonparametric] {k}" for k in _SCHEMA["nonparametric"]),
     "[loads]", "[road]", *(f"[initial] {k}" for k in _SCHEMA["initial"]),
     *(f"[{t}] {k}" for t in ("time", "frequency", "comfort", "sensitivity", "design",
-                             "monte_carlo") for k in _SCHEMA[t]),
+                             "monte_carlo", "record", "profile") for k in _SCHEMA[t]),
 )
 
 #: What each setting bears on: ``"every"`` (the platform, its scatter, its inputs: every
@@ -264,7 +273,7 @@ BEARS_ON: dict[str, str] = {
     "[frequency]": "frf", "[frequency] conv_band_hz": "mc:frf", "[comfort]": "ride",
     "[sensitivity]": "sensitivity", "[design]": "design", "[monte_carlo]": "montecarlo",
     "[monte_carlo] analysis": "mc", "[monte_carlo] keep_complex": "mc:frf",
-    "[monte_carlo] backend": "backend",
+    "[monte_carlo] backend": "backend", "[record]": "record", "[profile]": "profile",
 }
 
 #: The commands that can take each setting (for the messages' "what to do").
@@ -274,7 +283,7 @@ TAKEN_BY: dict[str, str] = {
     "[nonlinear]": "transient, mc --analysis transient and sensitivity with transient "
                    "quantities (with [model] dynamics = 'nonlinear')",
     "[dispersions]": "mc, sensitivity, comfort and design",
-    "[nonparametric]": "mc, sensitivity and comfort",
+    "[nonparametric]": "mc, sensitivity, comfort and design",
     "[loads]": "frf, transient, mc (frf, transient) and sensitivity with FRF or transient "
                "quantities",
     "[road]": "frf, transient, mc (frf, transient) and sensitivity with FRF or transient "
@@ -386,8 +395,10 @@ class Scenario:
         """
         why = why or {}
         for setting in self.given:
-            if bears_on(setting) not in runs | {"every"} or _declared(setting, honours):
+            if _declared(setting, honours):
                 continue
+            if bears_on(setting) not in runs | {"every"} and setting not in self.origins:
+                continue  # a table of another analysis, from a (shared) scenario file
             origin = self.origins.get(setting)
             label = setting + (f" ({origin})" if origin else "")
             reason, todo = next((why[k] for k in (setting, setting.split(" ")[0]) if k in why),

@@ -23,7 +23,7 @@ user-defined quantity of a batch of parameter samples.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -161,9 +161,39 @@ class Quantities:
             raise InputError("airborne, stop_force and max_travel exist only for the "
                              "nonlinear model: give transient_kwargs={'model': 'nonlinear', "
                              "'elements': NonlinearElements(...)}")
+        self._refuse_unused({k for _, k, _ in parsed})
         object.__setattr__(self, "freqs_hz", f)
         object.__setattr__(self, "t", t)
         object.__setattr__(self, "_parsed", parsed)
+
+    def _refuse_unused(self, kinds: set[str]) -> None:
+        """A setting no quantity uses is refused, not ignored: the FRF settings without an
+        FRF quantity (peak, peak_frequency, rms, frf), ``band_hz`` without an rms one, the
+        transient settings without a transient one (transient_peak, airborne, ...)."""
+        frf_q = kinds & {"peak", "peak_frequency", "rms", "frf"}
+        transient_q = kinds & {"transient_peak", *NONLINEAR_KINDS}
+        paper_load = isinstance(self.load, Mapping) and dict(self.load) == dict(PAPER_LOAD)
+        unused = [
+            ("freqs_hz", self.freqs_hz is not None and not frf_q, "the FRF quantities' grid"),
+            ("load", self.load is not None and not paper_load and not frf_q,
+             "the FRF quantities' load pattern"),
+            ("road", self.road is not None and not frf_q, "the FRF quantities' road input"),
+            ("output", self.output != "displacement" and not frf_q,
+             "the FRF quantities' output"),
+            ("band_hz", tuple(float(b) for b in self.band_hz) != (4.0, 20.0)
+             and "rms" not in kinds, "the band of the rms quantities"),
+            ("t", self.t is not None and not transient_q, "the transient quantities' times"),
+            ("transient_kwargs", bool(self.transient_kwargs) and not transient_q,
+             "the transient quantities' settings"),
+        ]
+        for name, given, what in unused:
+            if given:
+                raise InputError(f"{name} is given, and no quantity uses it: it is {what}, and "
+                                 f"the quantities are {', '.join(self._spec_names())}; "
+                                 "remove it or add such a quantity")
+
+    def _spec_names(self) -> list[str]:
+        return [str(s if isinstance(s, str) else s[0]) for s in self.specs]
 
     @property
     def names(self) -> tuple[str, ...]:

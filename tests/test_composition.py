@@ -145,6 +145,23 @@ ROWS = {
     "[monte_carlo] confidence": (0.9, {}, None),
     "[monte_carlo] stop_rtol": (0.5, {}, "stop_rtol"),
     "[monte_carlo] backend": ("casadi", {}, "casadi"),
+    # the inputs of comfort --record and road --classify: never read by these columns
+    "[record] file": ("drive.csv", {}, None),
+    "[record] time": ("t", {}, None),
+    **{f"[record] {a}": (f"Acc_{a}", {}, None) for a in ("x", "y", "z", "rx", "ry", "rz")},
+    "[record] units": ({"Acc_z": "g"}, {}, None),
+    "[record] resample_hz": (500.0, {}, None),
+    "[record] window_s": ([1.0, 2.0], {}, None),
+    "[record] skip_s": (1.0, {}, None),
+    "[record] evaluation": ("comfort", {}, None),
+    "[record] location": ("seat", {}, None),
+    "[profile] file": ("road.csv", {}, None),
+    "[profile] distance": ("d", {}, None),
+    "[profile] tracks": (["l"], {}, None),
+    "[profile] units": ({"l": "mm"}, {}, None),
+    "[profile] lateral_m": ([-0.8, 0.8], {}, None),
+    "[profile] band_cpm": ([0.011, 2.83], {}, None),
+    "[profile] distance_window_m": ([0.0, 100.0], {}, None),
 }
 
 #: what a setting needs beside it in its own run (not in the run it is compared with):
@@ -221,18 +238,21 @@ RULE = {
                         _BASE | {"[dispersions]", "[nonparametric] delta_M",
                                  "[nonparametric] delta_R", "[nonparametric] delta_K"}
                         | _COMFORT | _BACKEND),
-    # [nonparametric] in a design: refused here; a branch that makes the design act on
-    # the random matrices turns these cells into "acts" (both are accepted below)
-    "design": (_COMFORT | _DESIGN, {"[parameters]", "[dispersions]"} | _DESIGN),
+    "design": (_COMFORT | _DESIGN,
+               _BASE | {"[dispersions]", "[nonparametric] delta_M", "[nonparametric] delta_R",
+                        "[nonparametric] delta_K"} | _DESIGN),
 }
-#: cells where either outcome is the rule's (see "design" above)
-EITHER = {("design", f"[nonparametric] delta_{m}") for m in "MRK"}
+#: cells where either outcome would be the rule's (none since the design takes random
+#: matrices: trust-design's branch)
+EITHER: set = set()
 #: cells where the setting acts and physics gives the same result: undamped natural
 #: frequencies do not depend on R (as with a dispersion of a damper, which the paper's
 #: modal study samples); they must run and give that same result
 NO_EFFECT = {("mc modal", "[nonparametric] delta_R")}
-#: cells that do not exist: the mc columns are defined by their analysis
-SKIP = {(c, "[monte_carlo] analysis") for c in COLUMNS if c.startswith("mc ")}
+#: cells that do not exist: the mc columns are defined by their analysis; [record] file
+#: turns comfort into the evaluation of that record (tests/test_record_cli.py)
+SKIP = ({(c, "[monte_carlo] analysis") for c in COLUMNS if c.startswith("mc ")}
+        | {(c, "[record] file") for c in ("comfort", "comfort nominal")})
 
 
 def expected(column: str, row: str) -> str:
@@ -358,13 +378,32 @@ def _run(tmp_path, capsys, monkeypatch, column: str, scenario: dict, name: str) 
                sorted(p.name for p in work.iterdir() if p.name != "s.toml"), spied)
 
 
-def _same(a: Run, b: Run, column: str) -> bool:
+def _same(a: Run, b: Run, column: str, rtol: float = 0.0) -> bool:
+    """The same result: bit for bit, or with ``rtol`` within that fraction of each
+    array's scale (a setting that acts changes a result by far more than round-off: a
+    random matrix ignored can still move the last bits, through a static state solved
+    from other round-off, and must not pass for one that acts)."""
     if COLUMNS[column][0] == "model":
         return a.stdout == b.stdout
     if a.data.keys() != b.data.keys():
         return False
-    return all(a.data[k].dtype == b.data[k].dtype and a.data[k].shape == b.data[k].shape
-               and a.data[k].tobytes() == b.data[k].tobytes() for k in a.data)
+    for k in a.data:
+        x, y = a.data[k], b.data[k]
+        if x.dtype != y.dtype or x.shape != y.shape:
+            return False
+        if rtol and x.dtype.kind == "f" and x.size:
+            if not np.array_equal(np.isnan(x), np.isnan(y)):
+                return False
+            scale = max(np.nanmax(np.abs(x), initial=0.0), np.nanmax(np.abs(y), initial=0.0))
+            if np.nanmax(np.abs(x - y), initial=0.0) > rtol * scale:
+                return False
+        elif x.tobytes() != y.tobytes():
+            return False
+    return True
+
+
+#: Acting means changing a result by more than this fraction of its scale.
+ACTS_RTOL = 1e-9
 
 
 def _spy_saw(run: Run, spy: str, value) -> bool:
@@ -416,7 +455,7 @@ def check_column(column, tmp_path, capsys, monkeypatch) -> list[str]:
                 refs[key] = _run(tmp_path, capsys, monkeypatch, column, _merge(base, pre),
                                  f"ref{i}")
                 assert refs[key].rc == 0, (column, row, refs[key].stderr)
-            acted = not _same(run, refs[key], column)
+            acted = not _same(run, refs[key], column, rtol=ACTS_RTOL)
             if (column, row) in NO_EFFECT:
                 acted = not acted
         ok = (acted or refused) if (column, row) in EITHER else (
@@ -453,10 +492,62 @@ def test_the_paper_command_takes_no_scenario(capsys):
     assert exc.value.code == 2 and "--config" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("argv, label", [
+    (["mc", "--analysis", "modal", "--t-end", "2"], "[time] t_end_s (--t-end)"),
+    (["mc", "--analysis", "transient", "--n-freqs", "30"], "[frequency] n (--n-freqs)"),
+    (["sensitivity", "--f-max", "20"], "[frequency] f_max_hz (--f-max)"),
+    (["comfort", "--samples", "30"], "[monte_carlo] samples (--samples)"),
+])
+def test_an_option_on_the_command_line_is_honoured_or_refused(argv, label, tmp_path, capsys):
+    """A table of another analysis is left alone in a (shared) file, but an option on the
+    command line is meant for this run: honoured or refused, never left alone."""
+    out = tmp_path / "r.nc"
+    if argv[0] == "sensitivity":  # modal quantities only: no FRF to take --f-max
+        toml = tmp_path / "s.toml"
+        toml.write_text('[sensitivity]\nquantities = ["frequency:1"]\n')
+        argv = [*argv, "--config", str(toml)]
+    rc = cli.main([*argv, "--out", str(out), "--no-progress"])
+    err = capsys.readouterr().err
+    assert rc == 2 and label in err and err.count("\n") == 1 and not out.exists()
+
+
 def test_every_setting_of_a_scenario_is_a_row_of_the_matrix():
     from suspension.config import SETTINGS
 
     assert set(ROWS) == set(SETTINGS)
+
+
+# -- the API: what an entry point cannot honour it refuses ------------------------------
+
+@pytest.mark.parametrize("given, kinds", [
+    ({"freqs_hz": np.geomspace(0.5, 20, 10)}, ["frequency:1", "transient_peak:u_dd"]),
+    ({"road": {"z0_dd": 1.0}, "load": None}, ["frequency:1"]),
+    ({"load": {"F_ss": 1.0}}, ["transient_peak:u_dd"]),
+    ({"output": "velocity"}, ["frequency:1"]),
+    ({"band_hz": (2.0, 10.0)}, ["peak:u_dd", "frf:u_dd"]),
+    ({"t": np.linspace(0, 1, 11)}, ["peak:u_dd"]),
+    ({"transient_kwargs": {"model": "nonlinear"}}, ["peak:u_dd", "frequency:2"]),
+])
+def test_quantities_refuse_a_setting_no_quantity_uses(given, kinds):
+    from suspension.errors import InputError
+    from suspension.quantities import Quantities
+
+    with pytest.raises(InputError, match=f"{list(given)[0]} is given, and no quantity uses it"):
+        Quantities(kinds, **given)
+
+
+def test_quantities_take_the_settings_their_quantities_use():
+    from suspension.quantities import Quantities
+
+    p = suspension.Parameters.paper()
+    a = Quantities(["peak:u_dd", "rms:u_dd"], freqs_hz=np.geomspace(0.5, 20, 40))
+    b = Quantities(["peak:u_dd", "rms:u_dd"], freqs_hz=np.geomspace(0.5, 20, 40),
+                   band_hz=(2.0, 10.0), output="velocity")
+    va, vb = a.values(p), b.values(p)
+    assert va["peak:u_dd"] != vb["peak:u_dd"] and va["rms:u_dd"] != vb["rms:u_dd"]
+    c = Quantities(["transient_peak:phi_xx"], t=np.linspace(0, 0.5, 51),
+                   transient_kwargs={"dU0": [0, 0, 0, 0, 0, 0.3, 0]})
+    assert c.values(p)["transient_peak:phi_xx"][0] > 0
 
 
 # -- the combinations that act, checked against independent methods ---------------------

@@ -1872,17 +1872,24 @@ def _design_toml(extra: str) -> str:
             + extra)
 
 
-def _refused_or_acts(tmp_path, capsys, with_np: str, without_np: str):
+def _refused_or_acts(tmp_path, capsys, with_np: str, without_np: str | None):
+    """The design refuses [nonparametric] by name, or acts on it: another robust design
+    than without the matrices (``without_np``), or with no other scatter, another than
+    the deterministic design."""
     rc, out, cap = _composed(tmp_path, capsys, "design", with_np)
     if rc == 2:  # refused: by name, before anything is written
         assert cap.err.count("\n") == 1 and "[nonparametric] delta_K" in cap.err
         assert not out.exists() and not out.with_suffix(".md").exists()
         return
-    assert rc == 0, cap.err  # or acts: another robust design than without the matrices
+    assert rc == 0, cap.err
+    a = _nc_data(out)
+    if without_np is None:
+        assert a["robust_design"].tobytes() != a["deterministic_design"].tobytes()
+        return
     rc, ref, cap2 = _composed(tmp_path, capsys, "design", without_np)
     assert rc == 0, cap2.err
-    a, b = _nc_data(out), _nc_data(ref)
-    assert a.keys() != b.keys() or any(a[k].tobytes() != b[k].tobytes() for k in a)
+    b = _nc_data(ref)
+    assert a["robust_design"].tobytes() != b["robust_design"].tobytes()
 
 
 def test_de_nonparametric(tmp_path, capsys):
@@ -1892,7 +1899,5 @@ def test_de_nonparametric(tmp_path, capsys):
 
 
 def test_de_np_only(tmp_path, capsys):
-    # without the matrices the scenario has no scatter: compare with the deterministic
-    # design's (dispersions all zero)
-    _refused_or_acts(tmp_path, capsys, _design_toml("[nonparametric]\ndelta_K = 0.3\n"),
-                     _design_toml("[dispersions]\npaper = 0.0\n"))
+    # the random matrices are the only scatter: the robust design is not the nominal one
+    _refused_or_acts(tmp_path, capsys, _design_toml("[nonparametric]\ndelta_K = 0.3\n"), None)
