@@ -10,8 +10,9 @@ small base scenario; "changes the result" compares the data of its NetCDF output
 variables and coordinates, not the attributes: a file that records a setting it did not
 act on is what this test is for) or, for ``suspension model``, what it prints. Settings
 whose contract is that the result does not depend on them (the backend, the batch size,
-an early stop that cannot trigger on a few samples, the number of optimisation starts)
-are checked to reach the computation instead.
+an early stop that cannot trigger on a few samples, the number of optimisation starts),
+and the confidence level (it moves only the band, an estimate left out of the comparison:
+see DISCONTINUOUS), are checked to reach the computation instead.
 """
 
 from __future__ import annotations
@@ -142,7 +143,7 @@ ROWS = {
     "[monte_carlo] keep_responses": ({"comfort": False, None: True}, {}, None),
     "[monte_carlo] keep_samples": (False, {}, None),
     "[monte_carlo] keep_complex": (False, {"monte_carlo": {"keep_responses": True}}, None),
-    "[monte_carlo] confidence": (0.9, {}, None),
+    "[monte_carlo] confidence": (0.9, {}, "confidence"),
     "[monte_carlo] stop_rtol": (0.5, {}, "stop_rtol"),
     "[monte_carlo] backend": ("casadi", {}, "casadi"),
     # the inputs of comfort --record and road --classify: never read by these columns
@@ -344,7 +345,8 @@ def _run(tmp_path, capsys, monkeypatch, column: str, scenario: dict, name: str) 
     real_mc = suspension.monte_carlo
 
     def monte_carlo(*a, **k):
-        spied.update(batch_size=k.get("batch_size"), stop_rtol=k.get("stop_rtol"))
+        spied.update(batch_size=k.get("batch_size"), stop_rtol=k.get("stop_rtol"),
+                     confidence=k.get("confidence"))
         return real_mc(*a, **k)
 
     import suspension.design as design_mod
@@ -391,6 +393,8 @@ def _same(a: Run, b: Run, column: str, rtol: float = 0.0) -> bool:
         x, y = a.data[k], b.data[k]
         if x.dtype != y.dtype or x.shape != y.shape:
             return False
+        if rtol and k in DISCONTINUOUS:
+            continue
         if rtol and x.dtype.kind == "f" and x.size:
             if not np.array_equal(np.isnan(x), np.isnan(y)):
                 return False
@@ -402,8 +406,16 @@ def _same(a: Run, b: Run, column: str, rtol: float = 0.0) -> bool:
     return True
 
 
-#: Acting means changing a result by more than this fraction of its scale.
-ACTS_RTOL = 1e-9
+#: Estimates that jump when a sample crosses a histogram bin's edge (the streaming
+#: percentiles and the band from them): left out of "acts" (a round-off change of the
+#: responses moves them by 1e-5 of their scale), kept in the bit-for-bit comparisons.
+DISCONTINUOUS = {"percentiles", "band_low", "band_high"}
+
+#: Acting means changing a result by more than this fraction of its scale: above the
+#: noise of an ignored setting (round-off, and through it another step sequence of the
+#: adaptive nonlinear integrator, rtol 1e-8) and below the smallest change of a setting
+#: that acts here (2.5e-5: 2 N of [loads] on the nonlinear Monte Carlo's statistics).
+ACTS_RTOL = 1e-6
 
 
 def _spy_saw(run: Run, spy: str, value) -> bool:
