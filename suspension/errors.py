@@ -52,3 +52,13 @@ class ResourceError(SuspensionError, MemoryError):
 class SchedulerError(SuspensionError, RuntimeError):
     """The Dask scheduler could not be reached, is not a Dask scheduler, or was lost
     during a run."""
+
+
+class MeasurementError(InputError):
+    """A measurement file (UFF dataset 58 or NetCDF FRFs) is unreadable, incomplete or
+    inconsistent; the message names the file and the record."""
+
+
+class CalibrationError(InputError):
+    """A calibration cannot be made as asked: a free parameter the measurements cannot
+    see, too few measured values for the free parameters, a fleet too small."""
