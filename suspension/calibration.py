@@ -72,7 +72,7 @@ SE_LOG_LIMIT = 1.0
 #: of the linear interval's half-width (log units).
 PROFILE_TOLERANCE = 0.1
 #: Gauss-Hermite nodes of the fleet likelihood.
-QUADRATURE_NODES = 40
+QUADRATURE_NODES = 20
 #: Smallest positive delta the fleet fit tries (below it, delta = 0 is as good).
 DELTA_FLOOR = 1e-4
 
@@ -707,6 +707,105 @@ def marginal_log_likelihood(log_mean: float, delta: float, y: np.ndarray,
     return float(np.sum(top + np.log(np.exp(terms - top[:, None]).sum(axis=1)) + np.log(width)))
 
 
+def _log_likelihood_batch(m: np.ndarray, d: np.ndarray, Y: np.ndarray,
+                          S: np.ndarray) -> np.ndarray:
+    """:func:`marginal_log_likelihood` of ``B`` data sets at once: ``m``, ``d`` ``(B,)``
+    (every ``d > 0``), ``Y``, ``S`` ``(B, n)``; returns ``(B,)``."""
+    from scipy.special import digamma, polygamma
+
+    k = 1.0 / d**2
+    m_u = m + digamma(k) - np.log(k)
+    v_u = polygamma(1, k)
+    prec = 1 / S**2 + (1 / v_u)[:, None]
+    centre = (Y / S**2 + (m_u / v_u)[:, None]) / prec
+    width = np.sqrt(2 / prec)
+    x, w = _GH
+    u = centre[..., None] + width[..., None] * x                    # (B, n, nodes)
+    v = u - m[:, None, None]
+    log_g = (_log_c(k)[:, None, None] - k[:, None, None] * (np.expm1(v) - v)
+             - 0.5 * ((Y[..., None] - u) / S[..., None]) ** 2)
+    terms = log_g + (x**2 + np.log(w))
+    top = terms.max(axis=-1)
+    inner = top + np.log(np.exp(terms - top[..., None]).sum(axis=-1))
+    return np.sum(inner + np.log(width) - np.log(S) - 0.5 * math.log(2 * math.pi), axis=-1)
+
+
+def _null_batch(Y: np.ndarray, S: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """delta = 0: the weighted mean of ``Y`` and its log likelihood, ``(B,)`` each."""
+    w = 1 / S**2
+    m = np.sum(w * Y, axis=-1) / np.sum(w, axis=-1)
+    z = (Y - m[:, None]) / S
+    return m, np.sum(-0.5 * z * z - np.log(S) - 0.5 * math.log(2 * math.pi), axis=-1)
+
+
+def fit_gamma_laws_batch(Y: np.ndarray, S: np.ndarray, start: tuple[float, float],
+                         iterations: int = 40) -> tuple[np.ndarray, np.ndarray]:
+    """Maximum-likelihood ``(log mean, delta)`` of ``B`` data sets ``Y``, ``S`` ``(B, n)``
+    at once (the bootstrap's resamples), by damped Newton steps in
+    ``(log mean, log delta)`` from ``start = (mean, delta)`` with finite-difference
+    derivatives and step halving, each against delta = 0 at the end."""
+    B = Y.shape[0]
+    lo, hi = math.log(DELTA_FLOOR), math.log(DELTA_MAX)
+    z = np.empty((B, 2))
+    z[:, 0] = math.log(start[0])
+    z[:, 1] = math.log(min(max(start[1], 0.02), DELTA_MAX * 0.9))
+
+    def L(zz: np.ndarray) -> np.ndarray:
+        return _log_likelihood_batch(zz[:, 0], np.exp(np.clip(zz[:, 1], lo, hi)), Y, S)
+
+    f = L(z)
+    h = np.array([1e-4, 1e-3])
+    active = np.ones(B, dtype=bool)
+    for _ in range(iterations):
+        if not active.any():
+            break
+        za, fa = z[active], f[active]
+        Ya, Sa = Y[active], S[active]
+
+        def La(zz: np.ndarray) -> np.ndarray:
+            return _log_likelihood_batch(zz[:, 0], np.exp(np.clip(zz[:, 1], lo, hi)), Ya, Sa)
+
+        e0, e1 = np.array([h[0], 0.0]), np.array([0.0, h[1]])
+        fp0, fm0, fp1, fm1 = La(za + e0), La(za - e0), La(za + e1), La(za - e1)
+        fpp = La(za + e0 + e1)
+        g = np.stack([(fp0 - fm0) / (2 * h[0]), (fp1 - fm1) / (2 * h[1])], axis=1)
+        H00 = (fp0 - 2 * fa + fm0) / h[0] ** 2
+        H11 = (fp1 - 2 * fa + fm1) / h[1] ** 2
+        H01 = (fpp - fp0 - fp1 + fa) / (h[0] * h[1])
+        # Newton on -L with -H made positive definite (Levenberg shift)
+        A = np.stack([np.stack([-H00, -H01], -1), np.stack([-H01, -H11], -1)], -2)
+        eig_min = np.linalg.eigvalsh(A)[:, 0]
+        shift = np.where(eig_min > 1e-8 * np.abs(A).max(axis=(1, 2)), 0.0,
+                         1e-6 + np.abs(eig_min) * 1.5 + 1e-3 * np.abs(A).max(axis=(1, 2)))
+        A = A + shift[:, None, None] * np.eye(2)
+        step = np.linalg.solve(A, g[..., None])[..., 0]
+        t = np.ones(za.shape[0])
+        new = za.copy()
+        fnew = fa.copy()
+        pending = np.ones(za.shape[0], dtype=bool)
+        for _half in range(12):
+            trial = za[pending] + t[pending, None] * step[pending]
+            trial[:, 1] = np.clip(trial[:, 1], lo, hi)
+            ft = La(trial) if pending.all() else _log_likelihood_batch(
+                trial[:, 0], np.exp(trial[:, 1]), Ya[pending], Sa[pending])
+            ok = ft >= fa[pending] - 1e-12
+            idx = np.flatnonzero(pending)
+            new[idx[ok]], fnew[idx[ok]] = trial[ok], ft[ok]
+            pending[idx[ok]] = False
+            t[pending] *= 0.5
+            if not pending.any():
+                break
+        moved = np.abs(new - za).max(axis=1)
+        z[active], f[active] = new, fnew
+        done = (moved < 1e-9) | pending
+        active[np.flatnonzero(active)[done]] = False
+    m0, f0 = _null_batch(Y, S)
+    boundary = (f <= f0) | (z[:, 1] <= lo + 1e-9)
+    lm = np.where(boundary, m0, z[:, 0])
+    d = np.where(boundary, 0.0, np.exp(np.clip(z[:, 1], lo, hi)))
+    return lm, d
+
+
 @dataclass(frozen=True)
 class GammaFit:
     """The fleet law of one parameter: maximum likelihood and the boundary test."""
@@ -840,12 +939,14 @@ def fleet_laws(fits: Sequence[VehicleFit], confidence: float = 0.95, n_bootstrap
         for j, law in enumerate(laws):
             start = (law.mean, law.delta)
 
-            def statistic(idx: np.ndarray, j: int = j, start=start) -> np.ndarray:
-                idx = idx.astype(int)
-                g = fit_gamma_law(Y[idx, j], S[idx, j], start=start)
-                return np.array([math.log(g.mean), g.delta])
+            def statistic(idx: np.ndarray, axis: int = -1, j: int = j,
+                          start=start) -> np.ndarray:
+                idx = np.moveaxis(np.asarray(idx), axis, -1).astype(int)
+                flat = idx.reshape(-1, idx.shape[-1])
+                lm, d = fit_gamma_laws_batch(Y[flat, j], S[flat, j], start)
+                return np.stack([lm.reshape(idx.shape[:-1]), d.reshape(idx.shape[:-1])])
 
-            res = stats.bootstrap((np.arange(n, dtype=float),), statistic, vectorized=False,
+            res = stats.bootstrap((np.arange(n, dtype=float),), statistic, vectorized=True,
                                   n_resamples=n_bootstrap, confidence_level=confidence,
                                   method="BCa", rng=np.random.default_rng([seed, j]))
             lo, hi = res.confidence_interval

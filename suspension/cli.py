@@ -486,6 +486,53 @@ def _cmd_design(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_calibrate(args: argparse.Namespace) -> int:
+    """Calibrate a vehicle, or a fleet's means and deltas, from four-post-rig FRFs
+    ([calibrate]); writes NAME.toml (a scenario), NAME.md (the report with its
+    figures) and NAME.nc."""
+    import time
+
+    from suspension import calibration_report as cr
+    from suspension.outputs import markdown_mark, output_lock
+
+    sc = _scenario(args)
+    _linear_only(sc, "the calibration")
+    plan = cr.plan(sc, args.config, args.out)  # reads every file: a bad one fails now
+    for path, what in ((plan.nc, "output"), (plan.toml, "scenario"), (plan.md, "report")):
+        check_output_file(path, overwrite=args.overwrite, what=what)
+    for png in plan.figures.values():
+        _check_figure_path(png, args.overwrite)
+    t0 = time.perf_counter()
+    with output_lock(plan.toml):
+        fit = cr.run(plan, log=lambda line: print(f"suspension calibrate: {line}",
+                                                  file=sys.stderr))
+        elapsed = time.perf_counter() - t0
+        write_netcdf(cr.results_dataset(fit), plan.nc, overwrite=args.overwrite, recover=True)
+        written = [plan.nc]
+        fleet = len(plan.measurements) > 1
+        vehicles = fit.vehicles if fleet else (fit,)
+        for v in vehicles:
+            written.append(_write_figure(cr.frf_figure(v, plan.nodes), plan.figures[v.name]))
+        if fleet:
+            written.append(_write_figure(cr.fleet_figure(fit), plan.figures["fleet"]))
+        toml, md = cr.texts(plan, fit, elapsed)
+        atomic_write(plan.md, lambda tmp: Path(tmp).write_text(md + "\n" + markdown_mark(
+            plan.md.name)))
+        atomic_write(plan.toml, lambda tmp: Path(tmp).write_text(toml))
+        written += [plan.md, plan.toml]
+    for v in vehicles:
+        print(f"{v.name}: " + ", ".join(f"{n} = {x:.5g}" for n, x in zip(v.names, v.estimate))
+              + f"; {v.identifiability.message}")
+    if fleet:
+        for j, n in enumerate(fit.names):
+            print(f"fleet {n}: mean {fit.mean[j]:.5g} [{fit.ci_mean[j, 0]:.5g}, "
+                  f"{fit.ci_mean[j, 1]:.5g}] {UNITS[n]}, delta {fit.delta[j]:.3g} "
+                  f"[{fit.ci_delta[j, 0]:.3g}, {fit.ci_delta[j, 1]:.3g}], p(delta = 0) "
+                  f"{cr.p_text(fit.laws[j].p_value)}")
+    _done(written, f"calibration of {len(plan.measurements)} vehicle(s) done in {elapsed:.1f} s")
+    return 0
+
+
 def _cmd_derive(args: argparse.Namespace) -> int:
     root = Path(suspension.__file__).resolve().parent.parent
     if not (root / "derive" / "__main__.py").is_file():
@@ -742,6 +789,26 @@ def build_parser() -> argparse.ArgumentParser:
                        "--plot and [design] pareto, the trade-off figure.")
     _common(p, "design.nc")
     p.set_defaults(func=_cmd_design)
+
+    p = sub.add_parser("calibrate", help="calibrate a vehicle, or a fleet's means and deltas, "
+                       "from four-post-rig FRFs",
+                       description="Estimate the [calibrate] free parameters of each vehicle "
+                       "from its measured FRFs (UFF dataset 58 or NetCDF; weighted least "
+                       "squares, exact Jacobians, identifiability, linearised and profile "
+                       "intervals) and, for three vehicles or more, each parameter's Gamma law "
+                       "over the fleet (mean and delta, the estimation noise removed, "
+                       "bootstrap intervals, a test of delta = 0). Writes NAME.toml, a "
+                       "scenario every command reads, NAME.md, the report with its figures "
+                       "(NAME_*.png), and NAME.nc.")
+    _scenario_options(p)
+    p.add_argument("--out", default="calibration", metavar="NAME",
+                   help="output name (default %(default)s): NAME.toml, NAME.md, NAME.nc and "
+                        "the figures NAME_*.png; files that suspension did not write are not "
+                        "replaced without --overwrite")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace files at those paths that suspension did not write (never "
+                        "a directory, device or link)")
+    p.set_defaults(func=_cmd_calibrate)
 
     p = sub.add_parser("derive", help="regenerate or check generated/ (source checkouts)",
                        description="Regenerate generated/ (NumPy and CasADi code) from the "

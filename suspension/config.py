@@ -83,6 +83,18 @@ Every table and key is optional; anything not given takes the paper's value::
     starts = 2
     pareto = [0.22, 0.25, 0.3]   # optional: tire-load limits of an epsilon-constraint sweep
 
+    [calibrate]         # suspension calibrate: four-post-rig FRFs -> means and deltas
+    measurements = ["rig/veh*.uff"]   # one file per vehicle (UFF 58 or NetCDF), paths
+                                      # relative to this file, globs allowed
+    free = ["Kn_dd", "Rn_dd"]         # estimated; the rest keep [parameters]' values
+    band_hz = [0.5, 25.0]             # optional: fit only this band
+    confidence = 0.95                 # level of every interval
+    bootstrap = 999                   # resamples of the fleet's intervals (over vehicles)
+    seed = 1
+    profile = true                    # check the linear intervals by profile likelihood
+    [calibrate.sensors]               # plate points: node = [x, y], m from the CG
+    21 = [0.6, 0.5]
+
     [monte_carlo]
     analysis = "frf"    # "frf", "transient", "modal" or "ride" ([comfort] road)
     samples = 1000
@@ -144,6 +156,9 @@ _SCHEMA: dict[str, dict[str, tuple]] = {
                 "rattle_space_m": (_NUMBER,)},
     "sensitivity": {"quantities": (list,), "n_base": (int,), "seed": (int,),
                     "bootstrap": (int,), "band_hz": (list,), "local": (bool,)},
+    "calibrate": {"measurements": (list,), "free": (list,), "sensors": (dict,),
+                  "band_hz": (list,), "confidence": (_NUMBER,), "bootstrap": (int,),
+                  "seed": (int,), "profile": (bool,)},
 }
 _ALL_PARAMETERS = PARAMETER_NAMES + SEAT_PARAMETER_NAMES
 _FREE_TABLES = {"parameters": _ALL_PARAMETERS, "dispersions": ("paper",) + _ALL_PARAMETERS,
@@ -197,6 +212,8 @@ class Scenario:
     speed_mps: float = 20.0
     seat_xy_m: tuple[float, float] = (0.0, 0.0)
     rattle_space_m: float | None = None
+    #: [calibrate], validated (see :func:`_calibrate_key`); empty when not given
+    calibrate: dict[str, Any] = field(default_factory=dict)
 
     # -- building blocks of the analyses --------------------------------------
     def params(self) -> Parameters:
@@ -384,7 +401,9 @@ def parse(data: dict[str, Any]) -> Scenario:
 
 
 def _assign(sc: Scenario, table: str, key: str, value: Any, where: str) -> None:
-    if table == "sensitivity":
+    if table == "calibrate":
+        sc.calibrate[key] = _calibrate_key(key, value, where)
+    elif table == "sensitivity":
         if key == "quantities":
             if not value or not all(isinstance(v, str) for v in value):
                 raise ConfigError(f"{where} is {_show(value)}; it must be a non-empty array of "
@@ -430,6 +449,40 @@ def _assign(sc: Scenario, table: str, key: str, value: Any, where: str) -> None:
     else:
         setattr(sc, key, float(value) if isinstance(getattr(sc, key), float) and
                 not isinstance(value, bool) else value)
+
+
+def _calibrate_key(key: str, value: Any, where: str) -> Any:
+    """One validated [calibrate] value (the free names against the parameters in
+    :func:`_validate`, the files when the command reads them)."""
+    if key in ("measurements", "free"):
+        if not value or not all(isinstance(v, str) and v.strip() for v in value):
+            what = ("file names or glob patterns such as 'veh*.uff'" if key == "measurements"
+                    else "parameter names such as 'Kn_dd'")
+            raise ConfigError(f"{where} is {_show(value)}; it must be a non-empty array of {what}")
+        if len(set(value)) != len(value):
+            raise ConfigError(f"{where} names {_show(value)}: an entry twice")
+        return tuple(value)
+    if key == "sensors":
+        out = {}
+        for node, xy in value.items():
+            if not node.strip().isdigit():
+                raise ConfigError(f"[calibrate.sensors] key {node!r} is not a node number")
+            out[int(node)] = _pair(f"[calibrate.sensors] {node}", xy if isinstance(xy, list)
+                                   else [xy], "[x, y] (m from the plate's CG)")
+        return out
+    if key == "band_hz":
+        lo, hi = _pair(where, value)
+        if not 0 <= lo < hi:
+            raise ConfigError(f"{where} is [{lo:g}, {hi:g}]; it must satisfy 0 <= start < end (Hz)")
+        return (lo, hi)
+    if key == "confidence" and not 0 < value < 1:
+        raise ConfigError(f"{where} is {value!r}; it must lie in (0, 1)")
+    if key == "bootstrap" and not 100 <= value <= 100_000:
+        raise ConfigError(f"{where} is {value!r}; it must be an integer in [100, 100000] (the "
+                          "BCa intervals need at least 100 resamples)")
+    if key == "seed" and not 0 <= value <= SEED_MAX:
+        raise ConfigError(f"{where} is {value}; it must lie in [0, 2**63 - 1]")
+    return float(value) if key == "confidence" else value
 
 
 def _validate(sc: Scenario) -> None:
@@ -520,6 +573,10 @@ def _validate(sc: Scenario) -> None:
     if not 0 <= lo < hi:
         raise ConfigError(f"[sensitivity] band_hz is [{lo:g}, {hi:g}]; it must satisfy "
                           "0 <= start < end (Hz)")
+    for name in sc.calibrate.get("free", ()):
+        if name not in VARIANTS[sc.variant].parameter_names or name == "g":
+            raise ConfigError(f"[calibrate] free names {name!r}, not a parameter that can be "
+                              f"calibrated ({', '.join(n for n in VARIANTS[sc.variant].parameter_names if n != 'g')})")
     # Values that need the model: checked now so that a run never starts on a bad file.
     sc.model()
     if sc.nonlinear and sc.dynamics != "nonlinear":

@@ -96,13 +96,19 @@ def markdown_mark(name: str) -> str:
     return f"<!-- created_by: {OWNER}; suspension_file: {name} -->\n"
 
 
+def toml_mark(name: str) -> str:
+    """The last line of a scenario file the package writes (see :func:`is_own_result`)."""
+    return f"# created_by: {OWNER}; suspension_file: {name}\n"
+
+
 def is_own_result(path: str | os.PathLike) -> bool:
     """Whether ``path`` is a NetCDF file this package wrote *at this path*: its
     ``created_by`` attribute says suspension and its ``suspension_file`` attribute
     names the file (a dataset derived from a result and saved elsewhere keeps the
     attributes but not the name, and is the user's); or a markdown report ending in
-    :func:`markdown_mark` of its own name."""
-    if Path(path).suffix == ".md":
+    :func:`markdown_mark` of its own name, or a TOML scenario in :func:`toml_mark`."""
+    if Path(path).suffix in (".md", ".toml"):
+        mark = (markdown_mark if Path(path).suffix == ".md" else toml_mark)(Path(path).name)
         try:
             with open(path, "rb") as f:
                 f.seek(0, os.SEEK_END)
@@ -110,7 +116,7 @@ def is_own_result(path: str | os.PathLike) -> bool:
                 tail = f.read().decode("utf-8", "replace")
         except OSError:
             return False
-        return tail.endswith(markdown_mark(Path(path).name))
+        return tail.endswith(mark)
     try:
         import h5py
 
