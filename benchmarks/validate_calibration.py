@@ -13,7 +13,10 @@ generated code) with 1 % complex relative noise, ``Hm = H (1 + 0.01 (e1 + i e2))
   units of the standard error;
 * a fleet: per replication a new fleet of ``--vehicles`` (12) drawn from Gamma laws
   (Kn delta 0.05, Rn 0.10, R 0.08 about the paper's means), each measured with new
-  noise; coverage of the fleet means' and deltas' 95 % bootstrap intervals, bias.
+  noise; coverage of the fleet means' 95 % (studentised bootstrap) and deltas' 95 %
+  (adjusted profile likelihood; and the bootstrap's, for comparison) intervals, bias
+  ("bias/SE": the mean error over the replications in units of the mean reported
+  standard error; "(MC se)": that figure's own Monte Carlo standard error).
 
 It prints each figure with its binomial standard error. ``tests/test_calibration.py``
 runs a small version of both.
@@ -193,6 +196,9 @@ def fleet_study(replications: int, seed: int = 1, n_vehicles: int = 12,
             "mean": fit.mean, "delta": fit.delta,
             "cover_mean": (fit.ci_mean[:, 0] <= mean_true) & (mean_true <= fit.ci_mean[:, 1]),
             "cover_delta": (fit.ci_delta[:, 0] <= delta_true) & (delta_true <= fit.ci_delta[:, 1]),
+            "cover_delta_boot": ((fit.ci_delta_bootstrap[:, 0] <= delta_true)
+                                 & (delta_true <= fit.ci_delta_bootstrap[:, 1])),
+            "mean_error_fleet": np.max(np.abs(fit.mean / parts.mean(axis=0) - 1)),
             "half_mean": np.diff(np.log(fit.ci_mean), axis=1)[:, 0] / 2 / 1.96,
             "half_delta": np.diff(fit.ci_delta, axis=1)[:, 0] / 2 / 1.96,
             "kn_error": np.max(np.abs(fit.estimates[:, :4] / parts[:, :4] - 1)),
@@ -204,6 +210,8 @@ def fleet_study(replications: int, seed: int = 1, n_vehicles: int = 12,
     return {"names": FREE, "replications": replications,
             "coverage_mean": stack["cover_mean"].mean(axis=0),
             "coverage_delta": stack["cover_delta"].mean(axis=0),
+            "coverage_delta_bootstrap": stack["cover_delta_boot"].mean(axis=0),
+            "worst_mean_error_vs_fleet": float(stack["mean_error_fleet"].max()),
             "bias_mean_in_se": log_mean_err.mean(axis=0) / stack["half_mean"].mean(axis=0),
             "bias_delta_in_se": delta_err.mean(axis=0) / stack["half_delta"].mean(axis=0),
             "bias_delta_mc_se": delta_err.std(axis=0, ddof=1) / math.sqrt(replications)
@@ -247,15 +255,18 @@ def main() -> None:
         f = fleet_study(R, args.seed, args.vehicles, args.bootstrap)
         print(f"fleet of {args.vehicles}, {R} replications ({time.perf_counter() - t0:.0f} s, "
               f"{f['seconds_per_fleet']:.1f} s per fleet):")
-        print(f"  {'parameter':9s} {'cover mean':>10s} {'cover delta':>11s} {'bias mu/SE':>10s} "
-              f"{'bias d/SE':>9s} {'(MC se)':>8s} {'mean delta':>10s}")
+        print(f"  {'parameter':9s} {'cover mean':>10s} {'cover delta':>11s} {'(bootstrap)':>11s} "
+              f"{'bias mu/SE':>10s} {'bias d/SE':>9s} {'(MC se)':>8s} {'mean delta':>10s}")
         for j, n in enumerate(f["names"]):
             print(f"  {n:9s} {f['coverage_mean'][j]:10.2f} {f['coverage_delta'][j]:11.2f} "
+                  f"{f['coverage_delta_bootstrap'][j]:11.2f} "
                   f"{f['bias_mean_in_se'][j]:10.3f} {f['bias_delta_in_se'][j]:9.3f} "
                   f"{f['bias_delta_mc_se'][j]:8.3f} {f['delta_mean_estimate'][j]:10.4f}")
         print(f"  pooled coverage: means {f['coverage_mean'].mean():.3f}, deltas "
-              f"{f['coverage_delta'].mean():.3f}; worst tire-stiffness error of a vehicle "
-              f"{100 * f['worst_kn_error']:.2f} %")
+              f"{f['coverage_delta'].mean():.3f} (bootstrap's "
+              f"{f['coverage_delta_bootstrap'].mean():.3f}); worst tire-stiffness error of a "
+              f"vehicle {100 * f['worst_kn_error']:.2f} %; worst fleet mean against the fleet's "
+              f"parts' mean {100 * f['worst_mean_error_vs_fleet']:.2f} %")
 
 
 if __name__ == "__main__":

@@ -35,10 +35,12 @@ each vehicle's estimation error: vehicle ``i``'s part ``V_i ~ Gamma(mu, delta)``
 seen through ``y_i = log V_i + e_i``, ``e_i ~ N(0, s_i^2)`` (``s_i`` its linearised
 standard error), so the likelihood of ``y_i`` is the Gamma law of ``log V`` convolved
 with that error, integrated by adaptive Gauss-Hermite quadrature in log space. The
-noise is thereby not reported as ``delta``. Intervals come from the bootstrap over
-vehicles (BCa, ``scipy.stats.bootstrap``), and whether ``delta`` is distinguishable
-from 0 from the likelihood ratio on the boundary (Self and Liang: a 50:50 mixture of
-0 and chi-square(1)).
+noise is thereby not reported as ``delta``. The means' intervals come from the
+studentised bootstrap over vehicles, the deltas' from the Cox-Reid adjusted profile
+likelihood (the bootstrap's are kept beside them: for a dozen vehicles they cover
+85-93 % at a 95 % level, the adjusted profile's 92-97 %), and whether ``delta`` is
+distinguishable from 0 from the likelihood ratio on the boundary (Self and Liang: a
+50:50 mixture of 0 and chi-square(1)).
 """
 
 from __future__ import annotations
@@ -738,45 +740,59 @@ def _null_batch(Y: np.ndarray, S: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return m, np.sum(-0.5 * z * z - np.log(S) - 0.5 * math.log(2 * math.pi), axis=-1)
 
 
+_STEP = np.array([1e-4, 1e-3])  # finite-difference steps in (log mean, log delta)
+
+
+def _derivatives_batch(z: np.ndarray, f: np.ndarray, Y: np.ndarray, S: np.ndarray):
+    """Gradient ``(B, 2)`` and Hessian ``(B, 2, 2)`` of the log likelihood in
+    ``z = (log mean, log delta)`` by central differences."""
+    def L(zz):
+        return _log_likelihood_batch(zz[:, 0], np.exp(zz[:, 1]), Y, S)
+
+    h = _STEP
+    e0, e1 = np.array([h[0], 0.0]), np.array([0.0, h[1]])
+    fp0, fm0, fp1, fm1, fpp = L(z + e0), L(z - e0), L(z + e1), L(z - e1), L(z + e0 + e1)
+    g = np.stack([(fp0 - fm0) / (2 * h[0]), (fp1 - fm1) / (2 * h[1])], axis=1)
+    H00 = (fp0 - 2 * f + fm0) / h[0] ** 2
+    H11 = (fp1 - 2 * f + fm1) / h[1] ** 2
+    H01 = (fpp - fp0 - fp1 + f) / (h[0] * h[1])
+    H = np.stack([np.stack([H00, H01], -1), np.stack([H01, H11], -1)], -2)
+    return g, H
+
+
 def fit_gamma_laws_batch(Y: np.ndarray, S: np.ndarray, start: tuple[float, float],
-                         iterations: int = 40) -> tuple[np.ndarray, np.ndarray]:
+                         iterations: int = 40):
     """Maximum-likelihood ``(log mean, delta)`` of ``B`` data sets ``Y``, ``S`` ``(B, n)``
     at once (the bootstrap's resamples), by damped Newton steps in
     ``(log mean, log delta)`` from ``start = (mean, delta)`` with finite-difference
-    derivatives and step halving, each against delta = 0 at the end."""
+    derivatives and step halving, each against delta = 0 at the end.
+
+    Returns ``(log_mean, delta, se)``: ``se`` ``(B, 2)`` the standard errors of
+    ``log mean`` and ``log delta`` from the observed information (NaN for a fit on the
+    boundary delta = 0)."""
     B = Y.shape[0]
     lo, hi = math.log(DELTA_FLOOR), math.log(DELTA_MAX)
     z = np.empty((B, 2))
     z[:, 0] = math.log(start[0])
     z[:, 1] = math.log(min(max(start[1], 0.02), DELTA_MAX * 0.9))
 
-    def L(zz: np.ndarray) -> np.ndarray:
-        return _log_likelihood_batch(zz[:, 0], np.exp(np.clip(zz[:, 1], lo, hi)), Y, S)
+    def L(zz: np.ndarray, Ya: np.ndarray, Sa: np.ndarray) -> np.ndarray:
+        return _log_likelihood_batch(zz[:, 0], np.exp(np.clip(zz[:, 1], lo, hi)), Ya, Sa)
 
-    f = L(z)
-    h = np.array([1e-4, 1e-3])
+    f = L(z, Y, S)
     active = np.ones(B, dtype=bool)
     for _ in range(iterations):
         if not active.any():
             break
         za, fa = z[active], f[active]
         Ya, Sa = Y[active], S[active]
-
-        def La(zz: np.ndarray) -> np.ndarray:
-            return _log_likelihood_batch(zz[:, 0], np.exp(np.clip(zz[:, 1], lo, hi)), Ya, Sa)
-
-        e0, e1 = np.array([h[0], 0.0]), np.array([0.0, h[1]])
-        fp0, fm0, fp1, fm1 = La(za + e0), La(za - e0), La(za + e1), La(za - e1)
-        fpp = La(za + e0 + e1)
-        g = np.stack([(fp0 - fm0) / (2 * h[0]), (fp1 - fm1) / (2 * h[1])], axis=1)
-        H00 = (fp0 - 2 * fa + fm0) / h[0] ** 2
-        H11 = (fp1 - 2 * fa + fm1) / h[1] ** 2
-        H01 = (fpp - fp0 - fp1 + fa) / (h[0] * h[1])
+        g, H = _derivatives_batch(za, fa, Ya, Sa)
         # Newton on -L with -H made positive definite (Levenberg shift)
-        A = np.stack([np.stack([-H00, -H01], -1), np.stack([-H01, -H11], -1)], -2)
+        A = -H
+        scale = np.abs(A).max(axis=(1, 2))
         eig_min = np.linalg.eigvalsh(A)[:, 0]
-        shift = np.where(eig_min > 1e-8 * np.abs(A).max(axis=(1, 2)), 0.0,
-                         1e-6 + np.abs(eig_min) * 1.5 + 1e-3 * np.abs(A).max(axis=(1, 2)))
+        shift = np.where(eig_min > 1e-8 * scale, 0.0,
+                         1e-6 + np.abs(eig_min) * 1.5 + 1e-3 * scale)
         A = A + shift[:, None, None] * np.eye(2)
         step = np.linalg.solve(A, g[..., None])[..., 0]
         t = np.ones(za.shape[0])
@@ -786,8 +802,7 @@ def fit_gamma_laws_batch(Y: np.ndarray, S: np.ndarray, start: tuple[float, float
         for _half in range(12):
             trial = za[pending] + t[pending, None] * step[pending]
             trial[:, 1] = np.clip(trial[:, 1], lo, hi)
-            ft = La(trial) if pending.all() else _log_likelihood_batch(
-                trial[:, 0], np.exp(trial[:, 1]), Ya[pending], Sa[pending])
+            ft = L(trial, Ya[pending], Sa[pending])
             ok = ft >= fa[pending] - 1e-12
             idx = np.flatnonzero(pending)
             new[idx[ok]], fnew[idx[ok]] = trial[ok], ft[ok]
@@ -800,10 +815,113 @@ def fit_gamma_laws_batch(Y: np.ndarray, S: np.ndarray, start: tuple[float, float
         done = (moved < 1e-9) | pending
         active[np.flatnonzero(active)[done]] = False
     m0, f0 = _null_batch(Y, S)
-    boundary = (f <= f0) | (z[:, 1] <= lo + 1e-9)
+    boundary = (f <= f0) | (z[:, 1] <= lo + 1e-6)
     lm = np.where(boundary, m0, z[:, 0])
     d = np.where(boundary, 0.0, np.exp(np.clip(z[:, 1], lo, hi)))
-    return lm, d
+    se = np.full((B, 2), np.nan)
+    inside = ~boundary & (z[:, 1] < hi - 1e-6)
+    if inside.any():
+        _, H = _derivatives_batch(z[inside], f[inside], Y[inside], S[inside])
+        with np.errstate(invalid="ignore"):
+            cov = np.linalg.inv(-H)
+            se[inside] = np.sqrt(np.where(np.diagonal(cov, axis1=1, axis2=2) > 0,
+                                          np.diagonal(cov, axis1=1, axis2=2), np.nan))
+    return lm, d, se
+
+
+def bootstrap_t_intervals(Y: np.ndarray, S: np.ndarray, law: "GammaFit", n_resamples: int,
+                          confidence: float, rng: np.random.Generator):
+    """Studentised bootstrap (bootstrap-t) intervals over vehicles for the mean and delta
+    of one fleet law: resample the vehicles, refit, and take the quantiles of
+    ``T* = (z* - z) / se*`` for ``z = log mean`` and ``z = log delta`` (``se`` from the
+    observed information), so that ``[z - t*_hi se, z - t*_lo se]``. Second-order
+    accurate: for a 12-vehicle fleet at 95 % it covers the means 92-98 % of the time and
+    the deltas 85-93 %, where the BCa intervals cover them 86-97 % and 79-88 % (100
+    simulated fleets; see benchmarks/validate_calibration.py).
+    With delta on the boundary 0 the delta interval is ``[0, upper percentile]``.
+
+    Returns ``(ci_mean, ci_delta)``, each ``(2,)``.
+    """
+    n = Y.shape[0]
+    idx = rng.integers(0, n, (n_resamples, n))
+    start = (law.mean, law.delta if law.delta > 0 else 0.05)
+    lm, d, se = fit_gamma_laws_batch(Y[idx], S[idx], start)
+    lm0, d0, se0 = fit_gamma_laws_batch(Y[None], S[None], (law.mean, max(law.delta, 0.02)))
+    a = (1 - confidence) / 2
+    z_m, s_m = lm0[0], se0[0, 0]
+    if not np.isfinite(s_m):  # the full fit on the boundary: the weighted mean's error
+        s_m = float(1 / math.sqrt(np.sum(1 / S**2)))
+    sm = np.where(np.isfinite(se[:, 0]), se[:, 0], np.nanmedian(se[:, 0]) if
+                  np.isfinite(se[:, 0]).any() else s_m)
+    t_m = (lm - z_m) / sm
+    q_lo, q_hi = np.quantile(t_m, [a, 1 - a])
+    ci_mean = np.exp([z_m - q_hi * s_m, z_m - q_lo * s_m])
+    if d0[0] > 0 and np.isfinite(se0[0, 1]):
+        z_d, s_d = math.log(d0[0]), se0[0, 1]
+        with np.errstate(divide="ignore"):
+            ld = np.where(d > 0, np.log(np.where(d > 0, d, 1.0)), -np.inf)
+        sd = np.where(np.isfinite(se[:, 1]), se[:, 1], s_d)
+        t_d = (ld - z_d) / sd  # -inf where a resample's delta is 0
+        q_lo, q_hi = np.quantile(t_d, [a, 1 - a])
+        upper = z_d - q_lo * s_d if np.isfinite(q_lo) else math.log(DELTA_MAX)
+        ci_delta = np.array([math.exp(z_d - q_hi * s_d), min(math.exp(upper), DELTA_MAX)])
+    else:
+        ci_delta = np.array([0.0, float(np.quantile(d, 1 - 2 * a))])
+    return ci_mean, ci_delta
+
+
+def _adjusted_profile(d: float, y: np.ndarray, s: np.ndarray, m_start: float) -> float:
+    """The Cox-Reid adjusted profile log likelihood of delta: ``max_m l(m, delta)
+    - 1/2 log j_mm`` (``m = log mean``, orthogonal to delta in the Gamma family)."""
+    from scipy.optimize import minimize_scalar
+
+    if d == 0:
+        w = 1 / s**2
+        m = float(np.sum(w * y) / np.sum(w))
+        return marginal_log_likelihood(m, 0.0, y, s) - 0.5 * math.log(float(np.sum(w)))
+    r = minimize_scalar(lambda m: -marginal_log_likelihood(m, d, y, s),
+                        bracket=(m_start - 0.01, m_start + 0.01))
+    m, h = float(r.x), 1e-4
+    j = -(marginal_log_likelihood(m + h, d, y, s) - 2 * marginal_log_likelihood(m, d, y, s)
+          + marginal_log_likelihood(m - h, d, y, s)) / h**2
+    return -float(r.fun) - 0.5 * math.log(max(j, 1e-300))
+
+
+def delta_interval(y: np.ndarray, s: np.ndarray, law: "GammaFit",
+                   confidence: float) -> np.ndarray:
+    """Confidence interval of a fleet law's delta from the Cox-Reid adjusted profile
+    likelihood (the mean profiled out with the adjustment for its estimation, the
+    small-sample fix of the plain profile's and the bootstrap's narrowness): the deltas
+    whose adjusted deviance stays within the chi-square(1) quantile. Measured coverage
+    for 12 vehicles at 95 %: 0.92-0.97 (plain profile 0.89-0.94, bootstrap-t 0.85-0.93,
+    BCa 0.79-0.88; see benchmarks/validate_calibration.py)."""
+    from scipy import stats
+    from scipy.optimize import brentq
+
+    y, s = np.asarray(y, float), np.asarray(s, float)
+    m0 = math.log(law.mean)
+    top_d = law.delta
+    hi_grid = min(DELTA_MAX, 5 * top_d + 0.05)
+    grid = np.concatenate([[0.0], np.geomspace(max(1e-3, top_d / 10 if top_d else 1e-3),
+                                                hi_grid, 40)])
+    vals = np.array([_adjusted_profile(d, y, s, m0) for d in grid])
+    k = int(np.argmax(vals))
+    cut = vals[k] - stats.chi2.ppf(confidence, 1) / 2
+
+    def f(d: float) -> float:
+        return _adjusted_profile(d, y, s, m0) - cut
+
+    below = np.flatnonzero(vals[:k] < cut)
+    lo = 0.0 if below.size == 0 else brentq(f, grid[below[-1]], grid[below[-1] + 1],
+                                             xtol=1e-6)
+    above = np.flatnonzero(vals[k:] < cut)
+    if above.size == 0:
+        hi = DELTA_MAX if hi_grid >= DELTA_MAX or f(DELTA_MAX) >= 0 else brentq(
+            f, grid[-1], DELTA_MAX, xtol=1e-6)
+    else:
+        a = k + above[0]
+        hi = brentq(f, grid[a - 1], grid[a], xtol=1e-6)
+    return np.array([lo, hi])
 
 
 @dataclass(frozen=True)
@@ -880,8 +998,14 @@ class FleetFit:
     names : tuple of str
     mean, delta : ndarray (p,)
         The fleet laws (mean in SI units, dispersion delta of Eq. 10).
-    ci_mean, ci_delta : ndarray (p, 2)
-        Bootstrap (BCa, over vehicles) confidence intervals.
+    ci_mean : ndarray (p, 2)
+        The means' intervals: studentised bootstrap over vehicles.
+    ci_delta : ndarray (p, 2)
+        The deltas' intervals: Cox-Reid adjusted profile likelihood
+        (:func:`delta_interval`).
+    ci_delta_bootstrap : ndarray (p, 2)
+        The deltas' studentised-bootstrap intervals, for comparison (they cover less
+        than their level for a dozen vehicles).
     laws : tuple of GammaFit
         Maximum likelihood and the test of delta = 0 per parameter.
     confidence : float
@@ -903,6 +1027,7 @@ class FleetFit:
     seed: int
     base: Parameters
     elapsed_s: float
+    ci_delta_bootstrap: np.ndarray | None = None
 
     @property
     def estimates(self) -> np.ndarray:
@@ -919,10 +1044,10 @@ class FleetFit:
 
 def fleet_laws(fits: Sequence[VehicleFit], confidence: float = 0.95, n_bootstrap: int = 999,
                seed: int = 1):
-    """The Gamma law of each free parameter from the vehicles' fits, with bootstrap
-    intervals: ``(laws, ci_mean, ci_delta)``."""
-    from scipy import stats
-
+    """The Gamma law of each free parameter from the vehicles' fits with its intervals:
+    ``(laws, ci_mean, ci_delta, ci_delta_bootstrap)`` (the mean's by the studentised
+    bootstrap over vehicles, delta's by the adjusted profile likelihood,
+    :func:`delta_interval`, and by the bootstrap for comparison)."""
     names = fits[0].names
     if any(f.names != names for f in fits):
         raise CalibrationError("the vehicles' fits have different free parameters")
@@ -934,25 +1059,14 @@ def fleet_laws(fits: Sequence[VehicleFit], confidence: float = 0.95, n_bootstrap
     laws = tuple(fit_gamma_law(Y[:, j], S[:, j], names[j]) for j in range(len(names)))
     p = len(names)
     ci_mean = np.full((p, 2), np.nan)
-    ci_delta = np.full((p, 2), np.nan)
+    ci_boot = np.full((p, 2), np.nan)
+    ci_delta = np.stack([delta_interval(Y[:, j], S[:, j], law, confidence)
+                         for j, law in enumerate(laws)])
     if n_bootstrap:
         for j, law in enumerate(laws):
-            start = (law.mean, law.delta)
-
-            def statistic(idx: np.ndarray, axis: int = -1, j: int = j,
-                          start=start) -> np.ndarray:
-                idx = np.moveaxis(np.asarray(idx), axis, -1).astype(int)
-                flat = idx.reshape(-1, idx.shape[-1])
-                lm, d = fit_gamma_laws_batch(Y[flat, j], S[flat, j], start)
-                return np.stack([lm.reshape(idx.shape[:-1]), d.reshape(idx.shape[:-1])])
-
-            res = stats.bootstrap((np.arange(n, dtype=float),), statistic, vectorized=True,
-                                  n_resamples=n_bootstrap, confidence_level=confidence,
-                                  method="BCa", rng=np.random.default_rng([seed, j]))
-            lo, hi = res.confidence_interval
-            ci_mean[j] = np.exp([lo[0], hi[0]])
-            ci_delta[j] = [max(lo[1], 0.0), hi[1]]
-    return laws, ci_mean, ci_delta
+            ci_mean[j], ci_boot[j] = bootstrap_t_intervals(
+                Y[:, j], S[:, j], law, n_bootstrap, confidence, np.random.default_rng([seed, j]))
+    return laws, ci_mean, ci_delta, ci_boot
 
 
 def fit_fleet(measurements: Sequence[VehicleMeasurement], base: Parameters, free: Sequence[str],
@@ -971,10 +1085,10 @@ def fit_fleet(measurements: Sequence[VehicleMeasurement], base: Parameters, free
         if log is not None:
             log(f"{m.name}: " + ", ".join(f"{n} = {v:.5g}" for n, v in zip(f.names, f.estimate))
                 + f"; residual {f.sigma:.3g} ({f.elapsed_s:.1f} s)")
-    laws, ci_mean, ci_delta = fleet_laws(fits, confidence, n_bootstrap, seed)
+    laws, ci_mean, ci_delta, ci_boot = fleet_laws(fits, confidence, n_bootstrap, seed)
     return FleetFit(tuple(fits), fits[0].names, np.array([g.mean for g in laws]),
                     np.array([g.delta for g in laws]), ci_mean, ci_delta, laws, confidence,
-                    n_bootstrap, seed, base, time.perf_counter() - t0)
+                    n_bootstrap, seed, base, time.perf_counter() - t0, ci_boot)
 
 
 __all__ = ["BOUND_FACTOR", "FleetFit", "GammaFit", "Identifiability", "RigModel", "VehicleFit",

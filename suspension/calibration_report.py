@@ -76,7 +76,8 @@ def scenario_text(fit: VehicleFit | FleetFit, source: str, name: str,
     others = {k: v for k, v in start_dispersions.items() if k not in names and v > 0}
     if fleet:
         lines.append("# calibrated: the fleet's scatter delta (Eq. 10), the estimation noise "
-                     f"removed; {level} % bootstrap interval, p-value of delta = 0")
+                     f"removed; {level} % interval (adjusted profile likelihood), p-value of "
+                     "delta = 0")
         for j, n in enumerate(names):
             lo, hi = fit.ci_delta[j]
             law = fit.laws[j]
@@ -144,17 +145,27 @@ def results_dataset(fit: VehicleFit | FleetFit):
                                                         "law (Eq. 10), estimation noise removed",
                                            "units": "1"}),
             "ci_mean_low": (p, fit.ci_mean[:, 0], {"long_name": f"lower end of the {level} "
-                                                               "bootstrap interval of the mean",
+                                                               "studentised-bootstrap interval "
+                                                               "of the mean",
                                                    **note}),
             "ci_mean_high": (p, fit.ci_mean[:, 1], {"long_name": f"upper end of the {level} "
-                                                                 "bootstrap interval of the mean",
+                                                                 "studentised-bootstrap interval "
+                                                                 "of the mean",
                                                     **note}),
             "ci_delta_low": (p, fit.ci_delta[:, 0], {"long_name": f"lower end of the {level} "
-                                                                  "bootstrap interval of delta",
+                                                                  "adjusted-profile-likelihood "
+                                                                  "interval of delta",
                                                      "units": "1"}),
             "ci_delta_high": (p, fit.ci_delta[:, 1], {"long_name": f"upper end of the {level} "
-                                                                   "bootstrap interval of delta",
+                                                                   "adjusted-profile-likelihood "
+                                                                   "interval of delta",
                                                       "units": "1"}),
+            "ci_delta_bootstrap_low": (p, fit.ci_delta_bootstrap[:, 0], {
+                "long_name": f"lower end of the {level} studentised-bootstrap interval of delta "
+                             "(for comparison)", "units": "1"}),
+            "ci_delta_bootstrap_high": (p, fit.ci_delta_bootstrap[:, 1], {
+                "long_name": f"upper end of the {level} studentised-bootstrap interval of delta "
+                             "(for comparison)", "units": "1"}),
             "lr_statistic": (p, np.array([g.lr_statistic for g in fit.laws]),
                              {"long_name": "likelihood-ratio statistic of delta = 0",
                               "units": "1"}),
@@ -173,7 +184,8 @@ def results_dataset(fit: VehicleFit | FleetFit):
                "confidence": vehicles[0].confidence})
     if fleet:
         ds.attrs.update({"bootstrap_resamples": fit.n_bootstrap, "seed": fit.seed,
-                         "bootstrap_method": "BCa over vehicles"})
+                         "bootstrap_method": "studentised (bootstrap-t) over vehicles",
+                         "delta_interval_method": "Cox-Reid adjusted profile likelihood"})
     return ds
 
 
@@ -286,17 +298,23 @@ def report_text(fit: VehicleFit | FleetFit, source: str, files: Sequence[str],
         out += ["## The fleet", "",
                 "Each parameter's Gamma law (Eq. 10) by maximum likelihood over the vehicles, "
                 "each vehicle's estimate seen with its own estimation error (so that the "
-                "noise is not reported as scatter); intervals by the BCa bootstrap over "
-                f"vehicles ({fit.n_bootstrap} resamples, seed {fit.seed}); p: the likelihood-"
-                "ratio test of delta = 0 (50:50 chi-bar-squared).", "",
+                "noise is not reported as scatter). The means' intervals: the studentised "
+                f"bootstrap over vehicles ({fit.n_bootstrap} resamples, seed {fit.seed}); the "
+                "deltas': the Cox-Reid adjusted profile likelihood, with the bootstrap's "
+                "beside them (for a dozen vehicles the bootstrap's cover less than their "
+                "level: 85-93 % at 95 %, the adjusted profile's 92-97 %, measured by "
+                "benchmarks/validate_calibration.py). p: the likelihood-ratio test of "
+                "delta = 0 (50:50 chi-bar-squared).", "",
                 f"| parameter | mean | {level} % interval | delta | {level} % interval | "
-                "LR | p (delta = 0) |",
-                "|---|---|---|---|---|---|---|"]
+                "bootstrap | LR | p (delta = 0) |",
+                "|---|---|---|---|---|---|---|---|"]
         for j, n in enumerate(names):
             g = fit.laws[j]
+            b = fit.ci_delta_bootstrap[j]
             out.append(f"| {n} | {fit.mean[j]:.6g} {UNITS[n]} | [{fit.ci_mean[j, 0]:.6g}, "
                        f"{fit.ci_mean[j, 1]:.6g}] | {fit.delta[j]:.4g} | [{fit.ci_delta[j, 0]:.3g}, "
-                       f"{fit.ci_delta[j, 1]:.3g}] | {g.lr_statistic:.3g} | {p_text(g.p_value)} |")
+                       f"{fit.ci_delta[j, 1]:.3g}] | [{b[0]:.3g}, {b[1]:.3g}] | "
+                       f"{g.lr_statistic:.3g} | {p_text(g.p_value)} |")
         if "fleet" in figures:
             out += ["", f"![the fleet's estimates and Gamma laws]({figures['fleet']})"]
         out.append("")

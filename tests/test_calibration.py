@@ -162,7 +162,7 @@ def test_fleet_law_removes_the_estimation_noise():
     # the batched fit of the bootstrap is the same estimator
     Y = np.stack([y[:50], y[50:100]])
     S = np.stack([s[:50], s[50:100]])
-    lm, d = fit_gamma_laws_batch(Y, S, (law.mean, law.delta))
+    lm, d, _ = fit_gamma_laws_batch(Y, S, (law.mean, law.delta))
     for k in range(2):
         one = fit_gamma_law(Y[k], S[k])
         assert lm[k] == pytest.approx(math.log(one.mean), abs=1e-6)
@@ -229,8 +229,10 @@ def test_acceptance_fleet_of_twelve(tmp_path):
         delta = ds["fleet_delta"].values
     parts = np.array([[v[n] for n in FREE] for v in fleet])
     assert np.max(np.abs(est[:, :4] / parts[:, :4] - 1)) < 0.02
-    base = paper_values()
-    assert np.max(np.abs(mean / np.array([base[n] for n in FREE]) - 1)) < 0.03
+    # the fleet's means: those of its 12 vehicles' parts. (The laws' means they were
+    # drawn about are known to the data only to delta / sqrt(12), 2.9 % for delta 0.10;
+    # how often the intervals cover those is the coverage study's business.)
+    assert np.max(np.abs(mean / parts.mean(axis=0) - 1)) < 0.03
     truth = np.array([{"Kn": 0.05, "Rn": 0.10, "R": 0.08}[n.split("_")[0]] for n in FREE])
     assert np.all((lo <= truth) & (truth <= hi)), (delta, lo, hi)
     assert cli.main(["mc", "--config", str(out.with_suffix(".toml")), "--out",

@@ -30,6 +30,8 @@ SECTIONS = [
       "stats_kernel", "distributed", "blocks", "checkpoint"]),
     ("Quantities and sensitivity", ["quantities", "sensitivity", "local_sensitivity"]),
     ("Ride, roads and robust design", ["road", "comfort", "ride", "ride_kernel", "design"]),
+    ("Calibration from rig measurements", ["measurements", "calibration",
+                                           "calibration_report"]),
     ("Study, figures, scenarios, command line",
      ["study", "plots", "figure_process", "side_process", "config", "cli"]),
     ("Files, provenance and errors",
