@@ -861,9 +861,11 @@ def bootstrap_t_intervals(Y: np.ndarray, S: np.ndarray, law: "GammaFit", n_resam
         with np.errstate(divide="ignore"):
             ld = np.where(d > 0, np.log(np.where(d > 0, d, 1.0)), -np.inf)
         sd = np.where(np.isfinite(se[:, 1]), se[:, 1], s_d)
-        t_d = (ld - z_d) / sd  # -inf where a resample's delta is 0
+        # a resample with delta 0 has T* = -inf: a huge finite stand-in keeps the
+        # quantiles' interpolation defined
+        t_d = np.where(np.isfinite(ld), (ld - z_d) / sd, -1e300)
         q_lo, q_hi = np.quantile(t_d, [a, 1 - a])
-        upper = z_d - q_lo * s_d if np.isfinite(q_lo) else math.log(DELTA_MAX)
+        upper = z_d - q_lo * s_d if q_lo > -1e299 else math.log(DELTA_MAX)
         ci_delta = np.array([math.exp(z_d - q_hi * s_d), min(math.exp(upper), DELTA_MAX)])
     else:
         ci_delta = np.array([0.0, float(np.quantile(d, 1 - 2 * a))])

@@ -10,6 +10,7 @@ small version with tolerances from the binomial distribution.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -237,3 +238,77 @@ def test_acceptance_fleet_of_twelve(tmp_path):
     assert np.all((lo <= truth) & (truth <= hi)), (delta, lo, hi)
     assert cli.main(["mc", "--config", str(out.with_suffix(".toml")), "--out",
                      str(tmp_path / "mc.nc"), "--samples", "50", "--no-progress"]) == 0
+
+
+# -- the command line ---------------------------------------------------------------------
+
+EXAMPLE = Path(__file__).resolve().parent.parent / "examples"
+
+
+def _scenario(tmp_path, files, free=("Kn_dd", "Rn_dd"), extra=""):
+    """A scenario in ``tmp_path`` (created) over copies of the example's files."""
+    import shutil
+
+    rig = tmp_path / "rig"
+    rig.mkdir(parents=True, exist_ok=True)
+    for f in files:
+        shutil.copy(EXAMPLE / "calibrate" / f, rig / f)
+    text = (f"[calibrate]\nmeasurements = {[f'rig/{f}' for f in files]!r}\n"
+            f"free = {list(free)!r}\n{extra}[calibrate.sensors]\n21 = [0.6, 0.5]\n"
+            "22 = [-0.9, -0.6]\n").replace("'", '"')
+    (tmp_path / "s.toml").write_text(text)
+    return tmp_path / "s.toml"
+
+
+def test_cli_one_vehicle_writes_a_scenario_report_and_cf_results(tmp_path, capsys):
+    import tomllib
+
+    from helpers import cf_failures
+    from suspension import cli
+    from suspension.outputs import is_own_result
+
+    config = _scenario(tmp_path, ["veh01.uff"])
+    out = tmp_path / "one"
+    assert cli.main(["calibrate", "--config", str(config), "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "veh01: Kn_dd = 1.25" in printed and "identifiable: rank 2 of 2" in printed
+    scenario = tomllib.loads(out.with_suffix(".toml").read_text())
+    # veh01's truth (make_measurements.py): Kn_dd = 1.04 x 1.207e6, Rn_dd = 0.92 x 16500
+    assert scenario["parameters"]["Kn_dd"] == pytest.approx(1.04 * 1.207e6, rel=0.01)
+    assert scenario["parameters"]["Rn_dd"] == pytest.approx(0.92 * 16500, rel=0.01)
+    assert "# base = " in out.with_suffix(".toml").read_text()
+    for suffix in (".toml", ".md", ".nc"):
+        assert is_own_result(out.with_suffix(suffix)), suffix
+    assert (tmp_path / "one_veh01.png").stat().st_size > 0
+    assert cf_failures(out.with_suffix(".nc")) == []
+    # its own files are replaced by a second run without --overwrite
+    assert cli.main(["calibrate", "--config", str(config), "--out", str(out)]) == 0
+
+
+def test_cli_refuses_before_computing(tmp_path, capsys):
+    from suspension import cli
+
+    config = _scenario(tmp_path, ["veh01.uff"])
+    (tmp_path / "mine.md").write_text("my notes")
+    assert cli.main(["calibrate", "--config", str(config), "--out", str(tmp_path / "mine")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "mine.md holds a file that suspension did not write" in err
+    assert (tmp_path / "mine.md").read_text() == "my notes"
+    assert not (tmp_path / "mine.nc").exists() and not (tmp_path / "mine.toml").exists()
+    # a damaged file: one line naming the file and the record
+    bad = tmp_path / "rig" / "veh01.uff"
+    bad.write_text(bad.read_text().replace("       m/s^2", "       g    ", 1))
+    assert cli.main(["calibrate", "--config", str(config), "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "veh01.uff', record 1: the ordinate has units 'g'" in err
+    # two vehicles are no fleet; no [calibrate] is no calibration
+    two = _scenario(tmp_path / "two", ["veh02.uff", "veh03.uff"])
+    assert cli.main(["calibrate", "--config", str(two), "--out", str(tmp_path / "y")]) == 2
+    assert "two vehicles" in capsys.readouterr().err
+    (tmp_path / "empty.toml").write_text("")
+    assert cli.main(["calibrate", "--config", str(tmp_path / "empty.toml")]) == 2
+    assert "[calibrate] measurements is missing" in capsys.readouterr().err
+    none = _scenario(tmp_path / "none", ["veh04.uff"])
+    none.write_text(none.read_text().replace('"rig/veh04.uff"', '"rig/nothing*.uff"'))
+    assert cli.main(["calibrate", "--config", str(tmp_path / "none" / "s.toml")]) == 2
+    assert "matches no file" in capsys.readouterr().err
