@@ -194,15 +194,14 @@ def results_dataset(fit: VehicleFit | FleetFit):
 def frf_figure(fit: VehicleFit, nodes: NodeMap):
     """Measured (dots) against fitted (lines) |H| of one vehicle: one panel per
     response node, the four posts in four colours."""
-    from suspension.plots import _pyplot
+    from matplotlib.figure import Figure  # no pyplot: no backend, no global state
 
-    plt = _pyplot()
     recs = fit.measurement.records
     outs = sorted({recs[i].output_node for i, _, _ in fit.fitted})
     ncol = min(4, len(outs))
     nrow = math.ceil(len(outs) / ncol)
-    fig, axes = plt.subplots(nrow, ncol, figsize=(3.4 * ncol, 2.6 * nrow), squeeze=False,
-                             sharex=True)
+    fig = Figure(figsize=(3.4 * ncol, 2.6 * nrow))
+    axes = fig.subplots(nrow, ncol, squeeze=False, sharex=True)
     colours = {1: "C0", 2: "C1", 3: "C2", 4: "C3"}
     for k, node in enumerate(outs):
         ax = axes[k // ncol][k % ncol]
@@ -232,15 +231,14 @@ def frf_figure(fit: VehicleFit, nodes: NodeMap):
 
 def fleet_figure(fit: FleetFit):
     """Histograms of the vehicles' estimates against the fitted Gamma densities."""
+    from matplotlib.figure import Figure
     from scipy import stats
 
-    from suspension.plots import _pyplot
-
-    plt = _pyplot()
     p = len(fit.names)
     ncol = min(4, p)
     nrow = math.ceil(p / ncol)
-    fig, axes = plt.subplots(nrow, ncol, figsize=(3.2 * ncol, 2.4 * nrow), squeeze=False)
+    fig = Figure(figsize=(3.2 * ncol, 2.4 * nrow))
+    axes = fig.subplots(nrow, ncol, squeeze=False)
     est = fit.estimates
     for j, n in enumerate(fit.names):
         ax = axes[j // ncol][j % ncol]

@@ -503,23 +503,27 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     for png in plan.figures.values():
         _check_figure_path(png, args.overwrite)
     t0 = time.perf_counter()
+    written: list[Path] = []
     with output_lock(plan.toml):
         fit = cr.run(plan, log=lambda line: print(f"suspension calibrate: {line}",
                                                   file=sys.stderr))
         elapsed = time.perf_counter() - t0
-        write_netcdf(cr.results_dataset(fit), plan.nc, overwrite=args.overwrite, recover=True)
-        written = [plan.nc]
-        fleet = len(plan.measurements) > 1
-        vehicles = fit.vehicles if fleet else (fit,)
-        for v in vehicles:
-            written.append(_write_figure(cr.frf_figure(v, plan.nodes), plan.figures[v.name]))
-        if fleet:
-            written.append(_write_figure(cr.fleet_figure(fit), plan.figures["fleet"]))
-        toml, md = cr.texts(plan, fit, elapsed)
-        atomic_write(plan.md, lambda tmp: Path(tmp).write_text(md + "\n" + markdown_mark(
-            plan.md.name)))
-        atomic_write(plan.toml, lambda tmp: Path(tmp).write_text(toml))
-        written += [plan.md, plan.toml]
+        try:
+            written.append(write_netcdf(cr.results_dataset(fit), plan.nc,
+                                        overwrite=args.overwrite, recover=True))
+            fleet = len(plan.measurements) > 1
+            vehicles = fit.vehicles if fleet else (fit,)
+            toml, md = cr.texts(plan, fit, elapsed)
+            written.append(atomic_write(plan.toml, lambda tmp: Path(tmp).write_text(toml)))
+            for v in vehicles:
+                written.append(_write_figure(cr.frf_figure(v, plan.nodes), plan.figures[v.name]))
+            if fleet:
+                written.append(_write_figure(cr.fleet_figure(fit), plan.figures["fleet"]))
+            written.append(atomic_write(plan.md, lambda tmp: Path(tmp).write_text(
+                md + "\n" + markdown_mark(plan.md.name))))
+        except KeyboardInterrupt as exc:
+            exc.written = written  # what the interruption message lists
+            raise
     for v in vehicles:
         print(f"{v.name}: " + ", ".join(f"{n} = {x:.5g}" for n, x in zip(v.names, v.estimate))
               + f"; {v.identifiability.message}")
@@ -832,6 +836,9 @@ def _interrupted(args: argparse.Namespace, argv: list[str], exc: KeyboardInterru
         again = argv if "--resume" in argv else [*argv, "--resume"]
         return (f"interrupted after {exc.n_done} of {exc.n_total} samples; checkpoint "
                 f"{exc.checkpoint}; resume with: {shlex.join(['suspension', *again])}")
+    if getattr(exc, "written", None):
+        return (f"interrupted; finished and kept: {', '.join(map(str, exc.written))}; the "
+                "other outputs were not written")
     return "interrupted; nothing was written"
 
 
