@@ -18,8 +18,8 @@ from scipy import integrate, stats
 
 from benchmarks.validate_calibration import (FREE, FREQS_HZ, SENSORS, draw_fleet,
                                              independent_matrices, independent_rig_frf,
-                                             paper_values, synthetic_measurement,
-                                             vehicle_study)
+                                             fleet_study, paper_values,
+                                             synthetic_measurement, vehicle_study)
 from suspension import Parameters, matrices, road_input_matrices
 from suspension.calibration import (RigModel, _log_likelihood_batch, fit_fleet, fit_gamma_law,
                                     fit_gamma_laws_batch, fit_vehicle, gamma_log_density,
@@ -196,6 +196,19 @@ def test_one_vehicle_coverage_and_bias_small_version():
     assert np.all(np.abs(v["bias_in_se"]) < 1.0), v["bias_in_se"]
     # the linearised standard error is the estimates' spread (ratio near 1)
     assert np.all((v["se_ratio"] > 0.4) & (v["se_ratio"] < 1.8)), v["se_ratio"]
+
+
+def test_fleet_coverage_small_version():
+    """2 fleets of 12 x 12 laws of ``fleet_study`` (the script runs 50): the pooled
+    coverage of the means' and the deltas' 95 % intervals must reach the 0.1 % quantile
+    of Binomial(24, 0.95); the deltas' bias stays below one standard error."""
+    R = 2
+    f = fleet_study(R, seed=5, n_bootstrap=299)
+    floor = stats.binom.ppf(0.001, R * len(FREE), 0.95) / (R * len(FREE))
+    assert f["coverage_mean"].mean() >= floor
+    assert f["coverage_delta"].mean() >= floor
+    assert abs(np.mean(f["bias_delta_in_se"])) < 1.0
+    assert f["worst_kn_error"] < 0.02
 
 
 def test_acceptance_fleet_of_twelve(tmp_path):
