@@ -45,6 +45,7 @@ distinguishable from 0 from the likelihood ratio on the boundary (Self and Liang
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Mapping, Sequence
@@ -583,6 +584,12 @@ def _fit_vehicle(model: RigModel, measurement: VehicleMeasurement, confidence: f
         for j in range(p):
             lo, hi, differs[j] = _profile_interval(model, theta, rss, sigma, j, q, se[j])
             ci_prof[j] = np.exp([lo, hi])
+    at_bound = (theta - model.lower < 1e-6) | (model.upper - theta < 1e-6)
+    if at_bound.any():
+        ident = dataclasses.replace(ident, identifiable=ident.identifiable & ~at_bound,
+                                    message=ident.message + "; at its bound (a factor "
+                                    f"{BOUND_FACTOR:g} from the scenario's value): "
+                                    + ", ".join(n for n, b in zip(model.free, at_bound) if b))
     return VehicleFit(
         name=measurement.name, names=model.free, estimate=np.exp(theta), se_log=se,
         covariance_log=cov, ci_linear=ci_lin, ci_profile=ci_prof, profile_differs=differs,

@@ -410,6 +410,9 @@ def plan(sc, config_path: str | None, out: str | os.PathLike) -> CalibrationPlan
                                "each alone (one file per scenario) or measure more")
     out = Path(out)
     stem = out.with_suffix("") if out.suffix in (".nc", ".toml", ".md") else out
+    if len(ms) > 1 and any(m.name == "fleet" for m in ms):
+        raise CalibrationError("a vehicle's file is called fleet: its figure would be the "
+                               "fleet's (NAME_fleet.png); rename the file")
     figures = {m.name: stem.with_name(f"{stem.name}_{m.name}.png") for m in ms}
     if len(ms) > 1:
         figures["fleet"] = stem.with_name(f"{stem.name}_fleet.png")
