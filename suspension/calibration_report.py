@@ -212,8 +212,7 @@ def frf_figure(fit: VehicleFit, nodes: NodeMap):
             mask = np.isin(r.freqs_hz, f)
             ax.loglog(r.freqs_hz[mask], np.abs(r.H[mask]), ".", ms=2.5,
                       color=colours[r.input_node])
-            ax.loglog(f, np.abs(H), "-", lw=0.9, color=colours[r.input_node],
-                      label=f"post {r.input_node}")
+            ax.loglog(f, np.abs(H), "-", lw=0.9, color=colours[r.input_node])
         ax.set_title(nodes.describe(node), fontsize=8)
         ax.tick_params(labelsize=7)
         if k % ncol == 0:
@@ -222,7 +221,12 @@ def frf_figure(fit: VehicleFit, nodes: NodeMap):
             ax.set_xlabel("frequency (Hz)", fontsize=7)
     for k in range(len(outs), nrow * ncol):
         axes[k // ncol][k % ncol].axis("off")
-    axes[0][0].legend(fontsize=6)
+    from matplotlib.lines import Line2D
+
+    posts = sorted({recs[i].input_node for i, _, _ in fit.fitted})
+    fig.legend([Line2D([], [], color=colours[j]) for j in posts],
+               [f"post {j} ({'dd di td ti'.split()[j - 1]})" for j in posts],
+               loc="lower right", fontsize=7, ncol=len(posts))
     fig.suptitle(f"{fit.name}: measured (dots) and fitted (lines), residual sd "
                  f"{fit.sigma:.3g}", fontsize=9)
     fig.tight_layout()
