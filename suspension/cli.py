@@ -94,7 +94,12 @@ def _scenario(args: argparse.Namespace) -> cfg.Scenario:
                              ("sens_seed", "sensitivity", "seed"),
                              ("n_base", "sensitivity", "n_base")]:
         put(table, key, getattr(args, attr, None))
-    return cfg.parse(data)
+    sc = cfg.parse(data)
+    if sc.calibrate and getattr(args, "command", None) != "calibrate":
+        raise ConfigError(f"[calibrate] is read by suspension calibrate only, not by "
+                          f"suspension {args.command}: run calibrate, then this command on "
+                          "the scenario it writes (NAME.toml)")
+    return sc
 
 
 def _outputs(args: argparse.Namespace) -> Path:

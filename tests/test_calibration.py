@@ -325,3 +325,11 @@ def test_cli_refuses_before_computing(tmp_path, capsys):
     none.write_text(none.read_text().replace('"rig/veh04.uff"', '"rig/nothing*.uff"'))
     assert cli.main(["calibrate", "--config", str(tmp_path / "none" / "s.toml")]) == 2
     assert "matches no file" in capsys.readouterr().err
+
+
+def test_other_commands_refuse_a_calibrate_table(tmp_path, capsys):
+    from suspension import cli
+
+    config = _scenario(tmp_path, ["veh01.uff"])
+    assert cli.main(["frf", "--config", str(config), "--out", str(tmp_path / "f.nc")]) == 2
+    assert "[calibrate] is read by suspension calibrate only" in capsys.readouterr().err
