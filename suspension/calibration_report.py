@@ -45,9 +45,8 @@ def scenario_text(fit: VehicleFit | FleetFit, source: str, name: str,
     """The calibrated scenario: ``[model] variant``, ``[parameters]`` (the starting
     scenario's overrides and the calibrated means or estimates), ``[dispersions]`` (the
     fleet's deltas, and the starting scenario's for parameters not calibrated); every
-    command reads it as it is. Ends with the package's mark (:func:`toml_mark`)."""
-    from suspension.outputs import toml_mark
-
+    command reads it as it is (written with its mark by
+    :func:`suspension.outputs.toml_writer`)."""
     fleet = isinstance(fit, FleetFit)
     names = fit.names
     values = fit.mean if fleet else fit.estimate
@@ -86,7 +85,7 @@ def scenario_text(fit: VehicleFit | FleetFit, source: str, name: str,
     if others:
         lines.append("# from the starting scenario (not calibrated)")
         lines += [f"{k} = {_num(v)}" for k, v in others.items()]
-    return "\n".join(lines) + "\n\n" + toml_mark(name)
+    return "\n".join(lines) + "\n\n"
 
 
 def results_dataset(fit: VehicleFit | FleetFit):
@@ -442,9 +441,7 @@ def run(p: CalibrationPlan, log=None) -> VehicleFit | FleetFit:
 
 def texts(p: CalibrationPlan, fit: VehicleFit | FleetFit,
           elapsed_s: float | None = None) -> tuple[str, str]:
-    """The scenario (TOML) and the report (markdown, without its mark) of a run."""
-    from suspension.outputs import markdown_mark  # noqa: F401 (the caller appends it)
-
+    """The scenario (TOML) and the report (markdown) of a run, without their marks."""
     sc = p.scenario
     starting = dict(sc.model().dispersions)
     toml = scenario_text(fit, p.source, p.toml.name, dict(sc.parameters), starting, sc.variant)

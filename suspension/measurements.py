@@ -431,8 +431,9 @@ def write_uff(path: str | os.PathLike, m: VehicleMeasurement, overwrite: bool = 
     """Write ``m`` as UFF dataset 58 records (one per FRF, ASCII), checked and atomic.
 
     The ASCII form (pyuff 2.5 writes the binary 58b form incompletely) keeps 12
-    significant digits of the ordinates and 6 of the frequencies. A file at ``path``
-    is replaced only if this package wrote it (or ``overwrite=True``).
+    significant digits of the ordinates and 6 of the frequencies. An existing file at
+    ``path`` is replaced only with ``overwrite=True`` (a UFF file carries no mark of
+    who wrote it).
 
     Examples
     --------
@@ -447,13 +448,12 @@ def write_uff(path: str | os.PathLike, m: VehicleMeasurement, overwrite: bool = 
 
     from suspension.outputs import atomic_write, check_output_file
 
-    path = check_output_file(path, overwrite=True if overwrite else _own_uff(path),
-                             what="measurement file")
+    path = check_output_file(path, overwrite=overwrite, what="measurement file")
     sets = []
     for r in m.records:
         spec = 12 if r.quantity == "acceleration" else 8
         sets.append(pyuff.prepare_58(
-            binary=0, id1=m.name[:80], id2=_UFF_MARK, id3=r.record[:80] or "NONE",
+            binary=0, id1=m.name[:80], id2="written by suspension", id3=r.record[:80] or "NONE",
             func_type=4, rsp_node=int(r.output_node), rsp_dir=3, ref_node=int(r.input_node),
             ref_dir=3, data=np.asarray(r.H, dtype=complex), x=np.asarray(r.freqs_hz, float),
             abscissa_spec_data_type=18, abscissa_axis_units_lab="Hz",
@@ -465,20 +465,6 @@ def write_uff(path: str | os.PathLike, m: VehicleMeasurement, overwrite: bool = 
         pyuff.UFF(str(tmp)).write_sets(sets, mode="overwrite")
 
     return atomic_write(path, write)
-
-
-#: The second ID line of the UFF records this package writes (so it may replace them).
-_UFF_MARK = "written by suspension"
-
-
-def _own_uff(path: Any) -> bool:
-    """Whether ``path`` is a UFF file this package wrote (its records say so)."""
-    try:
-        with open(path, "rb") as f:
-            head = f.read(2000)
-    except OSError:
-        return False
-    return _UFF_MARK.encode() in head
 
 
 def measurement_dataset(m: VehicleMeasurement):

@@ -60,12 +60,12 @@ def test_write_uff_round_trip_and_netcdf_round_trip(tmp_path):
         for a, b in zip(got.records, recs):
             np.testing.assert_allclose(a.H, b.H, rtol=1e-10)
             np.testing.assert_allclose(a.freqs_hz, b.freqs_hz, rtol=1e-6)
-    # a file the package wrote may be replaced; a user's file may not
-    write_uff(tmp_path / "veh07.uff", m)
+    # an existing file is replaced only when asked (a UFF file carries no owner's mark)
     (tmp_path / "mine.uff").write_text("my notes")
     with pytest.raises(OutputError, match="did not write"):
         write_uff(tmp_path / "mine.uff", m)
     assert (tmp_path / "mine.uff").read_text() == "my notes"
+    write_uff(tmp_path / "veh07.uff", m, overwrite=True)
 
 
 @pytest.mark.parametrize("changes, message", [

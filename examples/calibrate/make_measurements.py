@@ -53,7 +53,8 @@ def main() -> None:
                 e = rng.standard_normal((2, h.size))
                 records.append(FRFRecord(node, post, "acceleration", FREQS_HZ,
                                          h * (1 + NOISE * (e[0] + 1j * e[1]))))
-        write_uff(HERE / f"{name}.uff", VehicleMeasurement(name, tuple(records)))
+        write_uff(HERE / f"{name}.uff", VehicleMeasurement(name, tuple(records)),
+                  overwrite=True)  # this script's own files
         print(f"wrote {HERE / f'{name}.uff'}: {len(records)} records")
 
 
