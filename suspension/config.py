@@ -336,7 +336,7 @@ class Scenario:
                         raise ConfigError(f"[nonparametric]: {exc}") from None
                     raise
             return ProbabilisticModel(self.params(), full)
-        except ConfigError:  # [parameters] (or --param) already named: not [dispersions]'s
+        except ConfigError:  # named its table already ([parameters], --param, [nonparametric])
             raise
         except SuspensionError as exc:
             raise ConfigError(f"[dispersions]: {exc}") from None

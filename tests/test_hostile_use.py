@@ -532,11 +532,19 @@ def test_de_png_toctou(tmp_path, capsys, monkeypatch):
 def test_de_two_writers(tmp_path, capsys):
     """A second run on the same --out is refused while the first holds its lock (the
     Monte Carlo engine's output lock)."""
-    from suspension.outputs import output_lock
+    import subprocess
 
-    with output_lock(tmp_path / "d.nc"):  # the first run, as the engine would hold it
+    # the first run, in another process as it would be (the lock is re-entrant within
+    # one thread, so that a command's own writes pass it)
+    holder = subprocess.Popen([sys.executable, "-c", _HOLD_LOCK, str(tmp_path / "d.nc")],
+                              stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "held"
         rc, err = _design_cli(tmp_path, capsys)
-    assert rc == 2 and "another run is writing output" in err and str(os.getpid()) in err
+    finally:
+        holder.stdin.close()
+        holder.wait(timeout=60)
+    assert rc == 2 and "another run is writing output" in err and str(holder.pid) in err
     assert not (tmp_path / "d.nc").exists() and not (tmp_path / "d.md").exists()
 
 
@@ -753,7 +761,7 @@ with output_lock(Path(sys.argv[1])):
     sys.stdin.read()
 """
 
-_DESIGN = """
+_LOCK_DESIGN = """
 [design]
 variables = { R_front = [5000.0, 20000.0] }
 samples = 16
@@ -769,7 +777,7 @@ def test_ck_lock_vs_frf(tmp_path, monkeypatch, capsys):
 
     import xarray as xr
 
-    (tmp_path / "d.toml").write_text(_DESIGN)
+    (tmp_path / "d.toml").write_text(_LOCK_DESIGN)
     holder = subprocess.Popen([sys.executable, "-c", _HOLD_LOCK, str(tmp_path / "x.nc")],
                               stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
     try:
@@ -1124,3 +1132,594 @@ def test_d8_study_files_carry_their_own_name(tmp_path):
     assert is_own_result(path)
     write_netcdf(xr.Dataset({"y": ((), 1.0)}), path)  # as `suspension mc --out` does
     OutputDirectory(tmp_path / "study", [rel], {})  # not refused: still the package's
+# -- numerics (attack 118471e) --------------------------------------------------------
+# Each test is named after the attack case it settles (../shared/findings/attack-118471e.md).
+
+from suspension import cli  # noqa: E402
+from suspension.errors import DispersionError  # noqa: E402
+from suspension.nonlinear import NonlinearElements  # noqa: E402
+from suspension.stochastic import DELTA_MIN  # noqa: E402
+
+EPS = np.finfo(float).eps
+
+
+@pytest.mark.parametrize("which", ["delta_M", "delta_R", "delta_K"])
+@pytest.mark.parametrize("delta", [1e-200, 5e-324, 0.5 * DELTA_MIN])
+def test_np_tiny_delta(which, delta):
+    """A positive delta below DELTA_MIN is refused by name, as ProbabilisticModel
+    refuses its own (the Gamma shape (n + 1) / (2 delta^2) overflows below it)."""
+    from suspension.nonparametric import NonparametricModel
+
+    with pytest.raises(DispersionError, match=rf"{which} is .*at least 1e-12"):
+        NonparametricModel(s.Parameters.paper(), **{which: delta})
+
+
+def test_np_tiny_delta_at_the_smallest_delta_gives_the_mean_matrices_to_its_spread():
+    """At DELTA_MIN itself the germs are drawn, finite, and K departs from its mean
+    by the order of delta (Soize's dispersion: E||G - I||_F^2 = n delta^2, so each
+    entry of G - I is a few delta at most), far below any physical scale."""
+    from suspension.nonparametric import NonparametricModel
+
+    m = NonparametricModel(s.Parameters.paper(), delta_K=DELTA_MIN)
+    K = m.matrix_samples(50, seed=3).K
+    K0 = s.matrices(s.Parameters.paper())[2]
+    assert np.all(np.isfinite(K))
+    dev = np.abs(K - K0).max() / np.abs(K0).max()
+    assert 0 < dev < 100 * DELTA_MIN
+
+
+def test_np_tiny_delta_cli(tmp_path, monkeypatch, capsys):
+    (tmp_path / "s.toml").write_text(
+        "[nonparametric]\ndelta_K = 1e-200\n[monte_carlo]\nanalysis = \"frf\"\n"
+        "samples = 20\n[frequency]\nn = 40\n")
+    monkeypatch.chdir(tmp_path)
+    rc = cli.main(["mc", "--config", "s.toml", "--out", "m.nc", "--no-progress"])
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert "error: [nonparametric]: delta_K is 1e-200; it must be 0 (deterministic) or at " \
+           "least 1e-12" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.toml"]
+
+
+# A batch that samples only free lengths has matrices of one platform (free lengths
+# enter only the static force) and a static state per sample: every analysis must
+# take it and give, sample by sample, what the scalar runs give.
+FREE_LENGTH_T = np.linspace(0.0, 0.5, 51)
+
+
+def _free_length_mean(name: str) -> s.Parameters:
+    return s.Parameters.paper().with_seat() if name == "L_seat" else s.Parameters.paper()
+
+
+def _free_length_batch(name: str) -> s.Parameters:
+    return s.ProbabilisticModel(_free_length_mean(name), {name: 0.1}).sample(4, seed=1)
+
+
+def _per_sample(fn, P: s.Parameters) -> np.ndarray:
+    return np.stack([np.asarray(fn(P.sample(i))) for i in range(P.n_samples)])
+
+
+def _assert_per_sample(fn, P: s.Parameters, steps: int = 1) -> np.ndarray:
+    """``fn(P)`` against the scalar runs: the same matrices, solved one platform at a
+    time (BLAS may round a batched product otherwise: steps x eps of the scale)."""
+    batch, ref = np.asarray(fn(P)), _per_sample(fn, P)
+    assert batch.shape == ref.shape
+    np.testing.assert_allclose(batch, ref, rtol=0,
+                               atol=64 * steps * EPS * np.abs(ref).max())
+    return ref
+
+
+@pytest.mark.parametrize("name", ["Ln_dd", "L_td", "L_seat"])
+def test_num_freelength_equilibrium(name):
+    P = _free_length_batch(name)
+    assert s.equilibrium(P).U.shape == (4, len(P.dof_names))
+    U = _assert_per_sample(lambda p: s.equilibrium(p).U, P)
+    _assert_per_sample(lambda p: s.equilibrium(p).tire_compression_m, P)
+    _assert_per_sample(lambda p: s.equilibrium(p).strut_compression_m, P)
+    assert np.ptp(U, axis=0).max() > 1e-3  # the free length moves the platform
+
+
+@pytest.mark.parametrize("name", ["Ln_dd", "L_td", "L_seat"])
+def test_num_freelength_transient(name):
+    P = _free_length_batch(name)
+    t = FREE_LENGTH_T
+    road = np.column_stack([0.01 * np.sin(20 * t)] * 4)
+    _assert_per_sample(lambda p: s.transient(p, t, U0="static", loads={"F_dd": 1e3}).U, P,
+                       t.size)
+    _assert_per_sample(lambda p: s.transient(p, t, z0=road, derivatives=True).ddU, P, t.size)
+    U = _assert_per_sample(lambda p: s.transient(
+        p, t, U0="static", dU0={"u_ss": 0.3}, model="nonlinear",
+        elements=NonlinearElements(tire_lift_off=True)).U, P, t.size)
+    assert np.ptp(U, axis=0).max() > 1e-3
+
+
+@pytest.mark.parametrize("name", ["Ln_dd", "L_td", "L_seat"])
+def test_num_freelength_frf_and_modes(name):
+    """Free lengths do not enter M, R, K: the dynamic answers are the nominal
+    platform's for every sample, one row per sample."""
+    P = _free_length_batch(name)
+    H = _assert_per_sample(lambda p: s.frf(p, [0.5, 2.0, 9.0], load={"F_dd": 1.0}).H, P)
+    f = _assert_per_sample(lambda p: s.modes(p).freqs_hz, P)
+    nominal = _free_length_mean(name)
+    np.testing.assert_array_equal(H, np.broadcast_to(
+        s.frf(nominal, [0.5, 2.0, 9.0], load={"F_dd": 1.0}).H, H.shape))
+    np.testing.assert_array_equal(f, np.broadcast_to(s.modes(nominal).freqs_hz, f.shape))
+
+
+@pytest.mark.parametrize("name", ["Ln_dd", "L_td", "L_seat"])
+def test_num_freelength_ride(name, tmp_path, monkeypatch, capsys):
+    P = _free_length_batch(name)
+    ride = s.RideAnalysis("C", 20.0, seat_xy_m=(1.0, 0.3), rattle_space_m=0.1, floor=True)
+    batch = ride.evaluate(P)[0][:, 0, :]
+    ref = _per_sample(lambda p: ride.evaluate(p)[0][0, 0, :], P)
+    np.testing.assert_allclose(batch, ref, rtol=64 * EPS)
+    if name != "Ln_dd":
+        return
+    monkeypatch.chdir(tmp_path)  # the attack's command line
+    assert cli.main(["mc", "--out", "m.nc", "--analysis", "ride", "--samples", "20",
+                     "--no-progress", "--delta", "Ln_dd=0.1", "--replace-deltas"]) == 0
+    assert (tmp_path / "m.nc").is_file()
+
+
+def test_num_freelength_transient_cli(tmp_path, monkeypatch):
+    (tmp_path / "s.toml").write_text('[initial]\nU0 = "static"\n')
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["mc", "--config", "s.toml", "--out", "m.nc", "--analysis", "transient",
+                     "--samples", "20", "--no-progress", "--delta", "Ln_dd=0.1",
+                     "--replace-deltas", "--t-end", "1", "--dt", "0.01"]) == 0
+
+
+@pytest.mark.parametrize("analysis", ["frf", "modal", "transient", "nonlinear", "ride"])
+def test_num_freelength_monte_carlo_matches_the_samples_run_one_by_one(analysis):
+    """The engine on a model whose only uncertain parameters are free lengths: each
+    kept response is the scalar run of its sample's parameters."""
+    m = s.ProbabilisticModel(s.Parameters.paper(), {"Ln_dd": 0.1, "L_td": 0.1})
+    t = FREE_LENGTH_T
+    a = {"frf": s.FrequencyAnalysis(np.geomspace(0.5, 20.0, 8)),
+         "modal": s.ModalAnalysis(),
+         "transient": s.TransientAnalysis(t, U0="static", loads={"F_dd": 1e3}),
+         "nonlinear": s.TransientAnalysis(t, U0="static", dU0={"u_ss": 0.2}, model="nonlinear"),
+         "ride": s.RideAnalysis("C", 20.0)}[analysis]
+    r = s.monte_carlo(m, a, 12, seed=2, keep_responses=True)
+    P = m.mean.replace(**{v: r.samples[:, j] for j, v in enumerate(r.variables)})
+    ref = _per_sample(lambda p: a.evaluate(p)[0][0], P)
+    np.testing.assert_allclose(r.responses, ref, rtol=0,
+                               atol=64 * t.size * EPS * np.abs(ref).max())
+
+
+def test_de_freelength_scatter(tmp_path, monkeypatch, capsys):
+    """The design of the attack no longer crashes in the static state (whether a
+    design with no dynamic scatter is reported or refused is the design's rule)."""
+    (tmp_path / "s.toml").write_text(
+        "[design]\nvariables = { R_front = [2e3, 4e4] }\nsamples = 5\nstarts = 1\n"
+        "[dispersions]\nLn_dd = 0.1\n")
+    monkeypatch.chdir(tmp_path)
+    rc = cli.main(["design", "--config", "s.toml", "--out", "d.nc"])
+    err = capsys.readouterr().err
+    assert rc in (0, 2) and "Traceback" not in err
+    if rc == 2:
+        assert err.count("\n") == 1
+
+
+@pytest.mark.parametrize("kernel", [False, None])
+@pytest.mark.parametrize("x0, message", [
+    (np.zeros((1, 3)), r"x0 has shape \(1, 3\); it must be \(1, 14\)"),
+    (np.zeros((2, 14)), r"x0 has shape \(2, 14\); it must be \(1, 14\)"),  # wrote past Y
+    (np.zeros((1, 14, 1)), r"x0 has shape \(1, 14, 1\)"),
+    (np.zeros((1, 14), complex), "x0 is .*; it must be an array"),
+    ("static", "x0 is 'static'; it must be an array"),
+])
+def test_nl_x0_shape(x0, message, kernel):
+    """A wrong initial state is refused by name before either route runs (the
+    compiled kernel indexed it as given: a SystemError, or a corrupted heap)."""
+    from suspension.nonlinear import integrate
+
+    with pytest.raises(InputError, match=message):
+        integrate(s.Parameters.paper(), np.linspace(0.0, 1.0, 101), x0, kernel=kernel)
+
+
+@pytest.mark.parametrize("t, message", [
+    ([0.0], "at least 2 times"), ([1.0, 0.0], "not strictly increasing"),
+    ([0.0, np.inf], "non-finite"), ([0.0, 0.1, 0.3], "not uniform")])
+def test_nl_x0_shape_and_the_time_grid_too(t, message):
+    from suspension.nonlinear import integrate
+
+    with pytest.raises(InputError, match=message):
+        integrate(s.Parameters.paper(), t, np.zeros(14))
+
+
+def test_nl_x0_shape_one_row_serves_every_sample():
+    from suspension.nonlinear import integrate
+
+    P = s.ProbabilisticModel.paper(0.05).sample(3, seed=1)
+    t = np.linspace(0.0, 0.2, 21)
+    x0 = np.zeros(14)
+    x0[4] = 0.1
+    Y, _ = integrate(P, t, x0)
+    Y3, _ = integrate(P, t, np.tile(x0, (3, 1)))
+    np.testing.assert_array_equal(Y, Y3)
+
+
+@pytest.mark.parametrize("delta, seed, n", [(0.1, 2, 1000), (0.2, 8, 1000), (0.5, 1, 777)])
+def test_num_pct_hist(delta, seed, n):
+    """Histogram percentiles against np.percentile's (the kept responses). The bound
+    is derived, not fitted: NumPy interpolates, with weight g, between the order
+    statistics x_j and x_j+1 (j = floor((N - 1) q)); the estimate interpolates, with
+    the same g, between a point of the bin holding x_j and a point of the bin holding
+    x_j+1; so the error is at most (1 - g) e_j + g e_j+1, e the extent of each bin:
+    the bin width (hi - lo) / bins inside the edges (the first block's range widened
+    by half of it on each side), the open end bin (lo - min or max - hi) outside.
+    The attack found 2.9 widths with the old rule (the order statistic of rank qN,
+    not NumPy's pair)."""
+    from suspension.statistics import histogram_edges
+    from suspension.stochastic import BLOCK
+
+    m = s.ProbabilisticModel.paper(delta)
+    a = s.FrequencyAnalysis(np.geomspace(0.5, 20.0, 30))
+    levels = (0.0, 1.0, 2.5, 5.0, 25.0, 50.0, 75.0, 95.0, 97.5, 99.0, 100.0)
+    h = s.monte_carlo(m, a, n, seed=seed, percentiles=levels)
+    e = s.monte_carlo(m, a, n, seed=seed, percentiles=levels, keep_responses=True)
+    assert h.percentile_method == "histogram, bins=256" and e.percentile_method == "exact"
+    Y = np.asarray(e.responses)
+    np.testing.assert_array_equal(e.percentiles, np.percentile(Y, e.percentile_levels, axis=0))
+    lo, hi = histogram_edges(Y[:BLOCK])
+    width = (hi - lo) / 256
+    ordered = np.sort(Y, axis=0)
+
+    def extent(x):  # of the bin that holds x
+        return np.where(x < lo, lo - ordered[0], np.where(x >= hi, ordered[-1] - hi, width))
+
+    worst_inside = 0.0
+    for k, q in enumerate(h.percentile_levels):
+        virtual = (n - 1) * (q / 100)
+        j = min(int(np.floor(virtual)), n - 1)
+        g = virtual - j
+        xj, xk = ordered[j], ordered[min(j + 1, n - 1)]
+        bound = (1 - g) * extent(xj) + g * extent(xk)
+        err = np.abs(h.percentiles[k] - e.percentiles[k])
+        slack = 1e-12 * np.abs(ordered).max(axis=0)  # bin edges found by rounded arithmetic
+        assert np.all(err <= bound + slack), q
+        if q in (0.0, 100.0):
+            np.testing.assert_array_equal(h.percentiles[k], e.percentiles[k])
+        inside = (xj >= lo) & (xk < hi)
+        worst_inside = max(worst_inside, float((err / width)[inside].max(initial=0.0)))
+    assert worst_inside <= 1.0 + 1e-9
+    np.testing.assert_array_equal(h.mean, e.mean)
+
+
+def test_num_sobol_constant():
+    """The attack's case: frequency:1 does not depend on dampers; its variance over
+    the design is 0, so its indices are undefined: NaN with a warning, not zeros."""
+    from suspension.quantities import Quantities
+    from suspension.sensitivity import ConstantQuantityWarning, sobol_indices
+
+    m = s.ProbabilisticModel(s.Parameters.paper(), {"R_dd": 0.2, "R_di": 0.2})
+    with pytest.warns(ConstantQuantityWarning, match="frequency:1 does not vary"):
+        r = sobol_indices(m, Quantities(["frequency:1"]), n_base=64, seed=1, bootstrap=20)
+    ix = r.indices["frequency:1"]
+    for a in (ix.S1, ix.S1_conf, ix.ST, ix.ST_conf):
+        assert np.all(np.isnan(a))
+    assert "NaN" in str(r.to_xarray()["sobol_index"].values) or np.isnan(
+        r.to_xarray()["sobol_index"].values).all()
+
+
+def test_num_sobol_constant_only_where_constant():
+    """A curve constant at one point only (the static compliance at 0 Hz does not
+    depend on dampers: its spread is the modal sum's round-off, tens of float
+    spacings) is NaN there alone, and a varying quantity computed beside it keeps
+    its indices to the bit."""
+    from suspension.quantities import Quantities
+    from suspension.sensitivity import ConstantQuantityWarning, sobol_indices
+
+    m = s.ProbabilisticModel(s.Parameters.paper(), {"R_dd": 0.2, "R_di": 0.2})
+    f = np.array([0.0, 0.5, 1.0])
+    alone = sobol_indices(m, Quantities(["peak:u_dd"], freqs_hz=f), n_base=64, seed=1,
+                          bootstrap=20)
+    with pytest.warns(ConstantQuantityWarning, match=r"frf:u_dd does not vary over the "
+                                                     r"design at 1 of its 3 points \(0 the"):
+        r = sobol_indices(m, Quantities(["peak:u_dd", "frf:u_dd"], freqs_hz=f), n_base=64,
+                          seed=1, bootstrap=20)
+    for field in ("S1", "S1_conf", "ST", "ST_conf"):
+        np.testing.assert_array_equal(getattr(r.indices["peak:u_dd"], field),
+                                      getattr(alone.indices["peak:u_dd"], field))
+    ST = r.indices["frf:u_dd"].ST
+    assert np.all(np.isnan(ST[:, 0])) and np.all(np.isfinite(ST[:, 1:]))
+    assert np.all(ST[:, 1:] > 0.1)  # the dampers matter near the resonances
+
+
+def test_num_sobol_constant_local_elasticities_of_a_zero_quantity_are_undefined():
+    """(p / y) dy/dp at y = 0 is undefined: NaN, ranked last, never 0."""
+    from suspension.local_sensitivity import local_sensitivity
+
+    p = s.Parameters.paper()
+    # a load pattern of zeros: the response is exactly 0, and so is its gradient
+    loc = local_sensitivity(p, ["frf:u_dd@0.5"], load={"F_dd": 0.0})
+    assert loc.values[0] == 0
+    assert np.all(np.isnan(loc.elasticity[0]))
+    assert np.isnan(loc.ranking("frf:u_dd@0.5")[0][1])
+
+
+def test_num_sobol_constant_peak_on_a_grid_from_0_hz():
+    """A peak quantity on a grid that starts at 0 Hz: the log-parabola refinement
+    cannot use log(0); where the maximum is next to it, the grid maximum is the
+    answer (no RuntimeWarning, no NaN)."""
+    from suspension.quantities import refine_peak
+
+    f = np.array([0.0, 1.0, 2.0, 3.0])
+    mag = np.array([[1.0, 3.0, 2.0, 1.0], [0.0, 2.0, 1.0, 0.5]])
+    peak_f, peak = refine_peak(f, mag)
+    np.testing.assert_array_equal(peak_f, [1.0, 1.0])
+    np.testing.assert_allclose(peak, [3.0, 2.0], rtol=4 * EPS)  # exp(log(y)) rounds
+
+
+@pytest.fixture
+def little_memory(monkeypatch):
+    """The memory the system reports available, set to 50 MB."""
+    import suspension.outputs
+
+    monkeypatch.setattr(suspension.outputs, "available_memory_bytes", lambda: 50_000_000)
+
+
+@pytest.mark.parametrize("case", ["api", "road", "monte_carlo"])
+def test_num_memory_linear_transient(little_memory, case):
+    """Refused by the estimate, with a ResourceError naming it, before the result is
+    allocated (the attack: 52 GB asked of NumPy, a raw MemoryError)."""
+    from suspension.errors import ResourceError
+
+    t = np.linspace(0.0, 100.0, 100_001)  # 20 samples x 7 DOFs: 112 MB of result
+    m = s.ProbabilisticModel.paper(0.05)
+    with pytest.raises(ResourceError, match=r"needs about .* of memory \(.*100001 .*more than "
+                                            r"the 50 MB available"):
+        if case == "monte_carlo":
+            s.monte_carlo(m, s.TransientAnalysis(t), 20, seed=1)
+        else:
+            road = np.zeros((t.size, 4)) if case == "road" else None
+            s.transient(m.sample(20, seed=1), t, z0=road)
+
+
+def test_num_memory_linear_transient_allocation_failure_is_a_resource_error(monkeypatch):
+    """Where the estimate fits what the system reports but not what the process may
+    use (a ulimit, a container), the failed allocation is a ResourceError too."""
+    from suspension.errors import ResourceError
+
+    def refuse(*args, **kwargs):
+        raise MemoryError("Unable to allocate")
+
+    # the module (suspension.transient, the attribute, is the function)
+    monkeypatch.setattr(sys.modules["suspension.transient"], "_powers_response", refuse)
+    with pytest.raises(ResourceError, match="this transient needs about .* allocation failed"):
+        s.transient(s.Parameters.paper(), np.linspace(0.0, 1.0, 11))
+
+
+@pytest.mark.parametrize("kind", ["constant", "road", "derivatives", "road derivatives"])
+def test_num_memory_linear_transient_estimate_bounds_the_peak(kind):
+    """The estimate is what the solver holds (tracemalloc sees every NumPy buffer):
+    never below the peak, and not inflated (at most 1.6 times it beyond the 32 MB
+    allowance)."""
+    import tracemalloc
+
+    from suspension.transient import memory_estimate
+
+    n, T = 40, 10_001
+    t = np.linspace(0.0, 10.0, T)
+    P = s.ProbabilisticModel.paper(0.05).sample(n, seed=1)
+    road = np.column_stack([0.01 * np.sin(3 * t)] * 4) if "road" in kind else None
+    deriv = "derivatives" in kind
+    s.transient(P, t[:101], z0=None if road is None else road[:101], derivatives=deriv)
+    tracemalloc.start()
+    try:
+        base = tracemalloc.get_traced_memory()[0]
+        r = s.transient(P, t, z0=road, derivatives=deriv)
+        peak = tracemalloc.get_traced_memory()[1] - base
+    finally:
+        tracemalloc.stop()
+    del r
+    est = memory_estimate(n, T, 7, deriv, stepped=road is not None)
+    assert peak <= est
+    assert est - 32_000_000 <= 1.6 * peak
+
+
+@pytest.mark.parametrize("how", ["transient", "integrate", "monte_carlo"])
+def test_nl_grid_huge(little_memory, how):
+    from suspension.errors import ResourceError
+    from suspension.nonlinear import integrate
+
+    t = np.linspace(0.0, 1000.0, 1_000_001)  # 1 sample x 14 states: 112 MB of result
+    p = s.Parameters.paper()
+    with pytest.raises(ResourceError, match=r"needs about .* of memory .*more than the 50 MB"):
+        if how == "transient":
+            s.transient(p, t, model="nonlinear")
+        elif how == "integrate":
+            integrate(p, t, np.zeros(14))
+        else:
+            s.monte_carlo(s.ProbabilisticModel.paper(0.05), s.TransientAnalysis(
+                t, model="nonlinear"), 20, seed=1)
+
+
+@pytest.mark.parametrize("kernel", [False, True])
+def test_nl_grid_huge_allocation_failure_is_a_resource_error(monkeypatch, kernel):
+    """The attack's case (under a 3.5 GB address-space cap that MemAvailable does not
+    show): the failed allocation of the result is a ResourceError with the estimate."""
+    import suspension.nonlinear
+    from suspension.errors import ResourceError
+
+    real_empty = np.empty
+
+    def empty(shape, *args, **kwargs):  # the result's allocation fails, others pass
+        if isinstance(shape, tuple) and len(shape) == 3 and shape[1] == 1001:
+            raise MemoryError("Unable to allocate")
+        return real_empty(shape, *args, **kwargs)
+
+    monkeypatch.setattr(suspension.nonlinear.np, "empty", empty)
+    with pytest.raises(ResourceError, match="nonlinear transient needs about .* allocation "
+                                            "failed"):
+        suspension.nonlinear.integrate(s.Parameters.paper(), np.linspace(0.0, 1.0, 1001),
+                                       np.zeros(14), kernel=kernel)
+
+
+@pytest.mark.parametrize("road", [False, True])
+def test_nl_grid_huge_estimate_bounds_the_peak(road):
+    import tracemalloc
+
+    from suspension.nonlinear import NonlinearElements, integrate, memory_estimate, static_state
+
+    n, T = 40, 2001
+    t = np.linspace(0.0, 0.2, T)
+    P = s.ProbabilisticModel.paper(0.05).sample(n, seed=1)
+    z0 = np.column_stack([0.01 * np.sin(30 * t)] * 4) if road else None
+    q = static_state(P, NonlinearElements())
+    x0 = np.concatenate([q, np.zeros_like(q)], axis=1)
+    x0[:, 11] = 0.3
+    integrate(P, t[:11], x0, static=q)  # the kernel compiled and loaded
+    tracemalloc.start()
+    try:
+        base = tracemalloc.get_traced_memory()[0]
+        Y, _ = integrate(P, t, x0, static=q, z0=z0)
+        peak = tracemalloc.get_traced_memory()[1] - base
+    finally:
+        tracemalloc.stop()
+    del Y
+    est = memory_estimate(n, T, 7, False, road_series=road)
+    assert peak <= est
+    assert est - 32_000_000 <= 1.6 * peak
+
+
+# -- D12 (newcomer 118471e) and issue 26: the solvers' own errors for absurd systems --
+
+@pytest.mark.parametrize("kwargs", [{"load": PAPER_LOAD}, {"load": PAPER_LOAD, "method": "direct"},
+                                    {"road": {"z0_dd": 1.0}, "output": "acceleration"}])
+def test_d12_frf_refuses_frequencies_whose_square_overflows(kwargs):
+    """1e160 Hz gave NaN in silence (the compiled modal sum) or an overflow warning;
+    (2 pi f)^2 M must stay finite: refused with the limit, before solving."""
+    with pytest.raises(InputError, match=r"freqs_hz holds 1e\+160 Hz, where \(2 pi f\)\^2 times "
+                                         r"the largest entry of M .*must stay below 1.69e\+151"):
+        frf(s.Parameters.paper(), [1.0, 1e160], **kwargs)
+    from suspension.frf import frf_matrix, road_frf
+
+    with pytest.raises(InputError, match="freqs_hz holds 1e"):
+        frf_matrix(s.Parameters.paper(), [1e160])
+    with pytest.raises(InputError, match="freqs_hz holds 1e"):
+        road_frf(s.Parameters.paper(), [1e160])
+    assert np.all(np.isfinite(frf(s.Parameters.paper(), [1e151], **kwargs).H))
+
+
+def test_d12_frf_names_a_response_that_is_not_finite(monkeypatch):
+    """An undamped natural frequency hit exactly gives 1 / 0 in the modal sum and a
+    singular dynamic stiffness in the direct solve: the package's error, naming the
+    frequency and the sample (the undamped resonance itself cannot be hit to the bit
+    from a frequency in Hz, so the solver's result is made infinite here)."""
+    from suspension.errors import ParameterError
+
+    frf_module = sys.modules["suspension.frf"]  # (suspension.frf is the function)
+
+    real = frf_module._modal
+    P = s.ProbabilisticModel.paper(0.05).sample(20, seed=1)
+    K19 = s.matrices(P.sample(19))[2][0, 0]
+
+    def undamped(M, R, K, *args, out=None, **kwargs):  # sample 19, the second frequency
+        real(M, R, K, *args, out=out, **kwargs)
+        out[K[:, 0, 0] == K19, 1] = np.inf
+        return out
+
+    monkeypatch.setattr(frf_module, "_modal", undamped)
+    with pytest.raises(ParameterError, match=r"frequency response is not finite at 2 Hz in "
+                                             r"sample 19: an undamped natural frequency"):
+        frf(P, [1.0, 2.0], load=PAPER_LOAD)
+
+    def singular(*args, **kwargs):
+        raise np.linalg.LinAlgError("Singular matrix")
+
+    monkeypatch.setattr(frf_module, "_modal", singular)
+    with pytest.raises(ParameterError, match="dynamic stiffness .* is singular"):
+        frf(P, [1.0, 2.0], load=PAPER_LOAD)
+
+
+# Found by Hypothesis (tests/test_properties.py, the absurd platforms): free lengths of
+# 1e299 m over a soft diagonal gave a static state beyond the float range, NaN in
+# equilibrium(check=False) and a RuntimeWarning (or NaN) in the transient.
+# (exponents e: each parameter times 10^e, or 10^e where the paper's value is 0)
+ABSURD_FREE_LENGTHS = [{"K_di": 3.0, "e_d": 3.0, "L_dd": 299.0},
+                       {"Ln_ti": 14.3, "Ln_td": 14.3, "L_dd": 300.0, "K_arb_t": 14.3}]
+
+
+@pytest.mark.parametrize("exponents", ABSURD_FREE_LENGTHS)
+def test_d12_static_state_overflow_is_a_parameter_error(exponents):
+    import warnings
+
+    from suspension.errors import ParameterError
+
+    nominal = s.Parameters.paper().to_dict()
+    p = s.Parameters.paper().replace(**{k: nominal[k] * 10.0**e if nominal[k] else 10.0**e
+                                        for k, e in exponents.items()})
+    t = np.linspace(0.0, 0.2, 201)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for call in (lambda: s.equilibrium(p, check=False), lambda: s.transient(p, t),
+                     lambda: s.transient(p, t, U0="static", part="dynamic")):
+            with pytest.raises(ParameterError, match="the static state overflows: .*the "
+                                                     "largest parameter"):
+                call()
+
+
+@pytest.mark.parametrize("kwargs", [{"U0": [1e307] * 7}, {"dU0": [1e307] * 7}])
+def test_d12_transient_response_overflow_is_a_parameter_error(kwargs):
+    """An initial state near the float limit: the exact discretisation's products
+    overflow (inf - inf = NaN, a RuntimeWarning in a worker thread); named instead,
+    in every thread (for_chunks gives the workers the caller's floating-point
+    handling)."""
+    import warnings
+
+    from suspension.errors import ParameterError
+
+    P = s.ProbabilisticModel.paper(0.05).sample(40, seed=1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ParameterError, match=r"transient response overflows in sample 0: "
+                                                 r"the state leaves the float range; the "
+                                                 r"initial state"):
+            s.transient(P, np.linspace(0.0, 0.2, 201), derivatives=True, **kwargs)
+
+
+def test_d12_threads_take_the_callers_floating_point_handling():
+    from suspension._parallel import for_chunks
+
+    seen = []
+    with np.errstate(over="ignore", invalid="raise"):
+        for_chunks(lambda sl: seen.append(np.geterr()), 64, min_chunk=8)
+    assert seen and all(e["over"] == "ignore" and e["invalid"] == "raise" for e in seen)
+
+
+@pytest.mark.parametrize("kernel", [False, True])
+def test_d12_nonlinear_overflow_is_the_named_divergence_on_both_routes(kernel):
+    """Velocities of 1e150: the NumPy loop raised an overflow RuntimeWarning where the
+    compiled route reported the divergence; both name it now."""
+    import warnings
+
+    from suspension.errors import ParameterError
+    from suspension.nonlinear import integrate, static_state
+
+    p = s.Parameters.paper()
+    q = static_state(p, NonlinearElements())
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ParameterError, match="nonlinear integration diverged"):
+            integrate(p, np.linspace(0.0, 0.1, 11), np.concatenate([q, np.full_like(q, 1e150)],
+                                                                    axis=1), static=q,
+                      kernel=kernel)
+
+
+def test_num_sobol_constant_cli(tmp_path, monkeypatch, capsys):
+    """Only a free length uncertain: every dynamic quantity is constant; the command
+    says so, one line per quantity, and the file holds NaN (never 0)."""
+    import xarray as xr
+
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["sensitivity", "--n-base", "32", "--out", "o.nc", "--no-progress",
+                     "--delta", "Ln_dd=0.1", "--replace-deltas", "--plot"]) == 0
+    out, err = capsys.readouterr()
+    notes = [line for line in err.splitlines() if line.startswith("suspension sensitivity: note:")]
+    assert notes and len(notes) == len(err.splitlines())
+    assert "  frequency:1: undefined: it does not vary over the design" in out
+    with xr.open_dataset(tmp_path / "o.nc") as ds:
+        assert np.all(np.isnan(ds["sobol_index"].values))
