@@ -111,7 +111,7 @@ Every table and key is optional; anything not given takes the paper's value::
     free = ["Kn_dd", "Rn_dd"]         # estimated; the rest keep [parameters]' values
     band_hz = [0.5, 25.0]             # optional: fit only this band
     confidence = 0.95                 # level of every interval
-    bootstrap = 999                   # resamples of the fleet's intervals (over vehicles)
+    bootstrap = 999                   # resamples of the fleet means' intervals (over vehicles)
     seed = 1
     profile = true                    # check the linear intervals by profile likelihood
     [calibrate.sensors]               # plate points: node = [x, y], m from the CG
@@ -532,7 +532,7 @@ def _calibrate_key(key: str, value: Any, where: str) -> Any:
         raise ConfigError(f"{where} is {value!r}; it must lie in (0, 1)")
     if key == "bootstrap" and not 100 <= value <= 100_000:
         raise ConfigError(f"{where} is {value!r}; it must be an integer in [100, 100000] (the "
-                          "BCa intervals need at least 100 resamples)")
+                          "bootstrap's 2.5 % and 97.5 % quantiles need at least 100 resamples)")
     if key == "seed" and not 0 <= value <= SEED_MAX:
         raise ConfigError(f"{where} is {value}; it must lie in [0, 2**63 - 1]")
     return float(value) if key == "confidence" else value
