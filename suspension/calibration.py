@@ -3,9 +3,9 @@
 One vehicle
 -----------
 The free parameters ``p`` (named in ``free``; the rest keep the scenario's values)
-are estimated by weighted nonlinear least squares on the measured complex FRFs,
+are estimated by weighted nonlinear least squares on the measured complex FRFs::
 
-    min over theta = log p of  sum_k |(H_k(p) - Hm_k) / s_k|^2,   s_k = max(|Hm_k|, floor),
+    min over theta = log p of  sum_k |(H_k(p) - Hm_k) / s_k|^2,   s_k = max(|Hm_k|, floor)
 
 (real and imaginary parts as separate residuals; ``floor`` is
 :data:`WEIGHT_FLOOR` of the record's largest ``|Hm|``), i.e. relative errors, with

@@ -191,7 +191,7 @@ def results_dataset(fit: VehicleFit | FleetFit):
 # -- figures --------------------------------------------------------------------------
 
 def frf_figure(fit: VehicleFit, nodes: NodeMap):
-    """Measured (dots) against fitted (lines) |H| of one vehicle: one panel per
+    """Measured (dots) against fitted (lines) ``|H|`` of one vehicle: one panel per
     response node, the four posts in four colours."""
     from matplotlib.figure import Figure  # no pyplot: no backend, no global state
 
