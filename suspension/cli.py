@@ -105,7 +105,12 @@ def _scenario(args: argparse.Namespace) -> cfg.Scenario:
                              ("sens_seed", "sensitivity", "seed"),
                              ("n_base", "sensitivity", "n_base")]:
         put(table, key, getattr(args, attr, None))
-    return cfg.parse(data)
+    sc = cfg.parse(data)
+    if sc.calibrate and getattr(args, "command", None) != "calibrate":
+        raise ConfigError(f"[calibrate] is read by suspension calibrate only, not by "
+                          f"suspension {args.command}: run calibrate, then this command on "
+                          "the scenario it writes (NAME.toml)")
+    return sc
 
 
 class _Run:
@@ -717,6 +722,52 @@ def _cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_calibrate(args: argparse.Namespace) -> int:
+    """Calibrate a vehicle, or a fleet's means and deltas, from four-post-rig FRFs
+    ([calibrate]); writes NAME.nc, NAME.toml (a scenario), the figures NAME_*.png and
+    NAME.md (the report)."""
+    import time
+
+    from suspension import calibration_report as cr
+    from suspension.outputs import toml_writer
+
+    sc = _scenario(args)
+    _linear_only(sc, "the calibration")
+    plan = cr.plan(sc, args.config, args.out)  # reads every file: a bad one fails now
+    if _Run.held is not None:  # every output checked and held before any fit
+        _Run.held.enter_context(exclusive_output(
+            plan.nc, overwrite=args.overwrite, companions=[plan.toml, plan.md,
+                                                           *plan.figures.values()]))
+    t0 = time.perf_counter()
+    fit = cr.run(plan, log=lambda line: print(f"suspension calibrate: {line}", file=sys.stderr))
+    elapsed = time.perf_counter() - t0
+    args.written = written = []  # what an interruption message lists
+    fleet = len(plan.measurements) > 1
+    vehicles = fit.vehicles if fleet else (fit,)
+    toml, md = cr.texts(plan, fit, elapsed)
+    written.append(write_netcdf(cr.results_dataset(fit), plan.nc, overwrite=args.overwrite,
+                                recover=True))
+    written.append(final_write(plan.toml, toml_writer(toml, plan.toml), overwrite=args.overwrite,
+                               what="scenario", recover=True))
+    for v in vehicles:
+        written.append(_write_figure(cr.frf_figure(v, plan.nodes), plan.figures[v.name]))
+    if fleet:
+        written.append(_write_figure(cr.fleet_figure(fit), plan.figures["fleet"]))
+    written.append(final_write(plan.md, markdown_writer(md, plan.md), overwrite=args.overwrite,
+                               what="report", recover=True))
+    for v in vehicles:
+        print(f"{v.name}: " + ", ".join(f"{n} = {x:.5g}" for n, x in zip(v.names, v.estimate))
+              + f"; {v.identifiability.message}")
+    if fleet:
+        for j, n in enumerate(fit.names):
+            print(f"fleet {n}: mean {fit.mean[j]:.5g} [{fit.ci_mean[j, 0]:.5g}, "
+                  f"{fit.ci_mean[j, 1]:.5g}] {UNITS[n]}, delta {fit.delta[j]:.3g} "
+                  f"[{fit.ci_delta[j, 0]:.3g}, {fit.ci_delta[j, 1]:.3g}], p(delta = 0) "
+                  f"{cr.p_text(fit.laws[j].p_value)}")
+    _done(written, f"calibration of {len(plan.measurements)} vehicle(s) done in {elapsed:.1f} s")
+    return 0
+
+
 def _cmd_derive(args: argparse.Namespace) -> int:
     root = Path(suspension.__file__).resolve().parent.parent
     if not (root / "derive" / "__main__.py").is_file():
@@ -980,6 +1031,26 @@ def build_parser() -> argparse.ArgumentParser:
     _progress_option(p)
     p.set_defaults(func=_cmd_design)
 
+    p = sub.add_parser("calibrate", help="calibrate a vehicle, or a fleet's means and deltas, "
+                       "from four-post-rig FRFs",
+                       description="Estimate the [calibrate] free parameters of each vehicle "
+                       "from its measured FRFs (UFF dataset 58 or NetCDF; weighted least "
+                       "squares, exact Jacobians, identifiability, linearised and profile "
+                       "intervals) and, for three vehicles or more, each parameter's Gamma law "
+                       "over the fleet (mean and delta, the estimation noise removed, "
+                       "bootstrap intervals, a test of delta = 0). Writes NAME.toml, a "
+                       "scenario every command reads, NAME.md, the report with its figures "
+                       "(NAME_*.png), and NAME.nc.")
+    _scenario_options(p)
+    p.add_argument("--out", default="calibration", metavar="NAME",
+                   help="output name (default %(default)s): NAME.toml, NAME.md, NAME.nc and "
+                        "the figures NAME_*.png; files that suspension did not write are not "
+                        "replaced without --overwrite")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace files at those paths that suspension did not write (never "
+                        "a directory, device or link)")
+    p.set_defaults(func=_cmd_calibrate)
+
     p = sub.add_parser("export", help="the platform as an FMI 2.0 FMU (Model Exchange and "
                        "Co-Simulation)",
                        description="Write the linear (or, with --dynamics nonlinear, the "
@@ -1031,6 +1102,9 @@ def _interrupted(args: argparse.Namespace, argv: list[str], exc: KeyboardInterru
         again = argv if "--resume" in argv else [*argv, "--resume"]
         return (f"interrupted after {exc.n_done} of {exc.n_total} samples; checkpoint "
                 f"{exc.checkpoint}; resume with: {shlex.join(['suspension', *again])}")
+    if args.command == "calibrate" and getattr(args, "written", None):
+        return (f"interrupted; finished and kept: {', '.join(map(str, args.written))}; the "
+                "other outputs were not written")
     return "interrupted; nothing was written"
 
 

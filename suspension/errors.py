@@ -57,3 +57,13 @@ class SchedulerError(SuspensionError, RuntimeError):
 class CompilerError(SuspensionError, RuntimeError):
     """Building compiled code (an FMU's binary) failed: no C compiler was found, or it
     refused the code; the message names what was looked for or the compiler's words."""
+
+
+class MeasurementError(InputError):
+    """A measurement file (UFF dataset 58 or NetCDF FRFs) is unreadable, incomplete or
+    inconsistent; the message names the file and the record."""
+
+
+class CalibrationError(InputError):
+    """A calibration cannot be made as asked: a free parameter the measurements cannot
+    see, too few measured values for the free parameters, a fleet too small."""

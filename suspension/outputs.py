@@ -179,6 +179,38 @@ def markdown_writer(text: str, target: str | os.PathLike) -> Callable[[Path], No
     return write
 
 
+def toml_mark(name: str, mark: str = "") -> str:
+    """The last line of a scenario file the package writes (see :func:`is_own_result`;
+    :func:`toml_writer` writes it with the file's ``mark``)."""
+    bound = f"; {MARK_ATTR}: {mark}" if mark else ""
+    return f"# created_by: {OWNER}; suspension_file: {name_text(name)}{bound}\n"
+
+
+def toml_writer(text: str, target: str | os.PathLike) -> Callable[[Path], None]:
+    """A writer of the TOML scenario ``text`` at ``target``, ending in its bound
+    :func:`toml_mark` (a comment: the scenario reads as it is)."""
+    name = Path(target).name
+
+    def write(tmp: Path) -> None:
+        mark = ownership_mark(tmp, target)
+        with open(tmp, "w", encoding="utf-8") as f:
+            f.write(text + toml_mark(name, mark))
+        seal(tmp, mark)
+
+    return write
+
+
+def _tail(path: Path) -> str:
+    """The last 500 bytes of a file as text ('' if it cannot be read)."""
+    try:
+        with open(path, "rb") as f:
+            f.seek(0, os.SEEK_END)
+            f.seek(max(0, f.tell() - 500))
+            return f.read().decode("utf-8", "replace")
+    except OSError:
+        return ""
+
+
 def png_metadata(tmp: str | os.PathLike, target: str | os.PathLike) -> tuple[dict, str]:
     """``(metadata, mark)`` for ``savefig(tmp, format="png", metadata=metadata)`` of a
     figure at ``target``; :func:`seal` ``tmp`` with ``mark`` after saving."""
@@ -218,7 +250,8 @@ def is_own_result(path: str | os.PathLike) -> bool:
     """Whether ``path`` is a file this package wrote *at this path* and nobody changed
     since: a NetCDF file whose ``created_by`` says suspension, whose
     ``suspension_file`` names it and whose ``suspension_mark`` binds it here
-    (:func:`ownership_mark`), a PNG figure or a markdown report with the same marks.
+    (:func:`ownership_mark`), a PNG figure, a markdown report or a TOML scenario with
+    the same marks.
     A copy, a dataset derived from a result and saved anywhere, a result moved to
     another directory or edited in place keeps the marks' text but not the binding,
     and is the user's."""
@@ -234,6 +267,11 @@ def is_own_result(path: str | os.PathLike) -> bool:
             return False
         m = re.search(r"<!-- created_by: (.*?); suspension_file: (.*?); "
                       rf"{MARK_ATTR}: ([0-9 ]+) -->\n$", tail)
+        return bool(m) and m.group(1) == OWNER and m.group(2) == name and _bound_here(
+            path, m.group(3))
+    if path.suffix == ".toml":
+        m = re.search(rf"# created_by: (.*?); suspension_file: (.*?); {MARK_ATTR}: "
+                      r"([0-9 ]+)\n$", _tail(path))
         return bool(m) and m.group(1) == OWNER and m.group(2) == name and _bound_here(
             path, m.group(3))
     if path.suffix == ".png":
@@ -256,6 +294,8 @@ def _is_marked(path: Path) -> bool:
     result was copied or edited, rather than never written by the package)."""
     if path.suffix == ".png":
         return _PNG_NAME in _png_text(path)
+    if path.suffix == ".toml":
+        return "# created_by: suspension;" in _tail(path)
     try:
         if path.suffix == ".md":
             with open(path, "rb") as f:
@@ -932,6 +972,7 @@ class OutputDirectory:
 __all__ = ["MANIFEST", "MARK_ATTR", "OWNER", "OWNER_ATTR", "OutputDirectory", "atomic_write",
            "available_memory_bytes", "check_free_space", "check_output_file",
            "exclusive_output", "final_write", "free_bytes", "is_own_result", "markdown_mark",
-           "markdown_writer", "output_lock", "ownership_mark", "png_metadata",
+           "markdown_writer", "output_lock", "ownership_mark", "png_metadata", "toml_mark",
+           "toml_writer",
            "remove_stale_temporaries", "require_memory", "seal", "size_text",
            "write_or_recover"]
