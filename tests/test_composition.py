@@ -731,3 +731,23 @@ def test_nonlinear_random_matrices_keep_the_static_state_and_vanish_at_the_mean(
     a, _ = integrate(mean, t, x0, el, static=static)
     b, _ = integrate(ps, t, x0, el, static=static, kernel=False)
     assert a.tobytes() == b.tobytes()
+
+
+@pytest.mark.parametrize("extra, label", [("[nonparametric]\ndelta_K = 0.2\n",
+                                           "[nonparametric] delta_K"),
+                                          ("[loads]\nF_dd = 1.0\n", "[loads]"),
+                                          ("[road]\nz0_dd = 0.01\n", "[road]")])
+def test_calibrate_refuses_what_its_fit_and_scenario_have_no_place_for(extra, label,
+                                                                       tmp_path, capsys):
+    """The calibration fits from [parameters] and writes [dispersions] on as starting
+    values; random matrices, loads and a road have no place in either: refused before
+    any measurement is read."""
+    from pathlib import Path
+
+    example = Path(__file__).resolve().parent.parent / "examples" / "calibrate.toml"
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(example.read_text() + "\n" + extra)
+    rc = cli.main(["calibrate", "--config", str(cfg), "--out", str(tmp_path / "cal")])
+    err = capsys.readouterr().err
+    assert rc == 2 and label in err and "suspension calibrate" in err and err.count("\n") == 1
+    assert list(tmp_path.iterdir()) == [cfg]

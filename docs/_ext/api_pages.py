@@ -33,6 +33,8 @@ SECTIONS = [
     ("Model exchange", ["fmi"]),
     ("Measured records and road profiles",
      ["weighting", "vibration", "seat_vibration", "records", "profiles", "record_plots"]),
+    ("Calibration from rig measurements", ["measurements", "calibration",
+                                           "calibration_report"]),
     ("Study, figures, scenarios, command line",
      ["study", "plots", "figure_process", "side_process", "config", "cli"]),
     ("Files, provenance and errors",
