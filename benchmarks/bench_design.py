@@ -17,7 +17,7 @@ import time
 import numpy as np
 from scipy.optimize import minimize
 
-from suspension.design import DesignProblem, functions, optimise
+from suspension.design.robust import DesignProblem, functions, optimise
 
 
 def main() -> None:

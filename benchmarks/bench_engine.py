@@ -7,7 +7,7 @@ memory as the number of samples grows (issue 17).
 Timing (FRF Monte Carlo, statistics only: ``keep_responses=False``, histogram
 percentiles): the engine is ``suspension.monte_carlo(ProbabilisticModel.paper(0.05),
 FrequencyAnalysis(geomspace(0.1, 30, freqs)), samples, seed=1)``; the bare evaluation
-is :func:`suspension.blocks.evaluate` (sample values, realise, response, energy)
+is :func:`suspension.engine.blocks.evaluate` (sample values, realise, response, energy)
 called on the same batches the engine evaluates (the first block alone, then
 ``batch_size`` samples at a time; default: the engine's), without any statistics. The two alternate, so
 that the machine's load falls on both alike; the overhead is the median over the
@@ -63,8 +63,8 @@ def _timing(samples: int, freqs: int, batch_size: int | None,
     import numpy as np
 
     import suspension as s
-    from suspension.blocks import RunSpec, evaluate
-    from suspension.stochastic import BLOCK
+    from suspension.engine.blocks import RunSpec, evaluate
+    from suspension.uncertainty.parametric import BLOCK
 
     batch_size = _batch(batch_size)
 

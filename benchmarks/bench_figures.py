@@ -3,7 +3,7 @@
     python benchmarks/bench_figures.py [--samples 50] [--repeat 3] [--reference TREE]
 
 A small study (``--samples`` per Monte Carlo study; the figures' cost hardly depends on
-it) is run once to capture its figure recipes (what :func:`suspension.study._figure`
+it) is run once to capture its figure recipes (what :func:`suspension.study.run._figure`
 sends to the figure process). Each repeat then draws all of them (PNG and PDF, the
 study's options) in a fresh process with this tree's ``suspension`` and, with
 ``--reference``, with another tree's (e.g. ``git archive <commit> suspension | tar -x -C
@@ -28,8 +28,8 @@ HERE = Path(__file__).resolve().parents[1]
 
 
 def _capture(samples: int, path: Path) -> int:
-    from suspension import figure_process
-    from suspension.study import run_paper_study
+    from suspension.figures import process as figure_process
+    from suspension.study.run import run_paper_study
 
     captured = []
     real = figure_process.FigureProcess.submit
@@ -52,7 +52,7 @@ def _draw(path: Path) -> float:
     import matplotlib
 
     matplotlib.use("Agg")
-    from suspension.figure_process import draw
+    from suspension.figures.process import draw
 
     recipes = pickle.loads(path.read_bytes())
     draw(*recipes[0][1:])  # fonts and caches warm

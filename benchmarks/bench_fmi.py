@@ -23,7 +23,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 
 import suspension  # noqa: E402
-from suspension.road import iso8608_profile, wheel_inputs  # noqa: E402
+from suspension.ride.road import iso8608_profile, wheel_inputs  # noqa: E402
 import test_fmi as tf  # noqa: E402  (the drive, the road-holding instances, the outputs)
 
 

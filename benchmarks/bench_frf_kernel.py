@@ -39,12 +39,13 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_solvers import paper_samples  # noqa: E402
 
-from suspension import frf_kernel, matrices  # noqa: E402
-from suspension.frf import PAPER_LOAD, frf  # noqa: E402
-from suspension.model import check_conditioning  # noqa: E402
-from suspension.statespace import state_matrices  # noqa: E402
+from suspension import matrices
+from suspension.solvers import frf_kernel  # noqa: E402
+from suspension.solvers.frf import PAPER_LOAD, frf  # noqa: E402
+from suspension.model.equations import check_conditioning  # noqa: E402
+from suspension.model.statespace import state_matrices  # noqa: E402
 
-frf_module = importlib.import_module("suspension.frf")  # (suspension.frf is the function)
+frf_module = importlib.import_module("suspension.solvers.frf")  # (suspension.frf is the function)
 
 
 @contextlib.contextmanager
@@ -194,7 +195,7 @@ t0 = time.perf_counter()
 import suspension as s
 t1 = time.perf_counter()
 if sys.argv[1] == "numpy":
-    from suspension import frf_kernel
+    from suspension.solvers import frf_kernel
     frf_kernel.numba = None
 p = s.Parameters.paper()
 s.frf(p, [1.0, 2.0], load=s.PAPER_LOAD)

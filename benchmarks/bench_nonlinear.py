@@ -41,7 +41,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 import suspension as s
-from suspension.nonlinear import NonlinearElements, _Inputs, _Model, static_state
+from suspension.nonlinear.platform import NonlinearElements, _Inputs, _Model, static_state
 
 RTOL, ATOL = 1e-6, 1e-9
 
@@ -49,7 +49,7 @@ RTOL, ATOL = 1e-6, 1e-9
 def study_runs(out: str | None = None) -> float:
     """The nonlinear runs of the study's nonlinear section; their summed seconds (the
     results saved to ``out``, .npz, when given)."""
-    from suspension.study import (BUMP_HEIGHTS_M, BUMP_LENGTH_M, BUMP_SPEED_MPS, CORNERS,
+    from suspension.study.run import (BUMP_HEIGHTS_M, BUMP_LENGTH_M, BUMP_SPEED_MPS, CORNERS,
                                   RELEASE_ANGLES, _relative_gap)
 
     spent = 0.0
@@ -157,7 +157,7 @@ def main() -> None:
                     help="this tree's NumPy route (as without Numba), not the compiled one")
     args = ap.parse_args()
     if args.numpy:
-        from suspension import nonlinear_kernel
+        from suspension.nonlinear import kernel as nonlinear_kernel
 
         nonlinear_kernel.available = lambda: False
     if args.study:

@@ -23,10 +23,10 @@ import time
 import numpy as np
 
 import suspension as s
-from suspension.comfort import CORNERS, wk
-from suspension.frf import frf
-from suspension.road import TRACK, iso8608_psd
-from suspension.stochastic import BLOCK
+from suspension.ride.comfort import CORNERS, wk
+from suspension.solvers.frf import frf
+from suspension.ride.road import TRACK, iso8608_psd
+from suspension.uncertainty.parametric import BLOCK
 
 
 def _median(fn, repeat: int) -> float:

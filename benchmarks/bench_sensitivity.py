@@ -18,8 +18,8 @@ import time
 import numpy as np
 
 from suspension import ProbabilisticModel
-from suspension.quantities import Quantities
-from suspension.sensitivity import estimate, saltelli_uniforms, sobol_indices, split_design
+from suspension.sensitivity.quantities import Quantities
+from suspension.sensitivity.sobol import estimate, saltelli_uniforms, sobol_indices, split_design
 
 
 def main() -> None:

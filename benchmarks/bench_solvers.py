@@ -26,8 +26,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from suspension import Parameters, force, matrices
-from suspension.frf import PAPER_LOAD, frf
-from suspension.transient import transient
+from suspension.solvers.frf import PAPER_LOAD, frf
+from suspension.solvers.transient import transient
 
 UNCERTAIN = [f"{k}_{c}" for k in ("K", "Kn", "Rn", "R") for c in ("dd", "di", "td", "ti")]
 

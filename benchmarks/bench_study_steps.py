@@ -3,7 +3,7 @@
     python benchmarks/bench_study_steps.py [--old /tmp/oldq] [--repeat 3] [--samples 1000]
                                            [--steps sensitivity,ride] [--save DIR]
 
-Each step's workload is the one of ``suspension/study.py`` without its files and
+Each step's workload is the one of ``suspension/study/run.py`` without its files and
 figures:
 
 * ``sensitivity``: ``sobol_indices`` of the six scalar quantities and the two FRF
@@ -40,10 +40,10 @@ SEED = 1  # the study's default
 
 def _sensitivity() -> dict[str, np.ndarray]:
     from suspension import Parameters, ProbabilisticModel
-    from suspension.local_sensitivity import local_sensitivity
-    from suspension.quantities import Quantities
-    from suspension.sensitivity import sobol_indices
-    from suspension.study import BAND_HZ, SENSITIVITY_QUANTITIES
+    from suspension.sensitivity.local import local_sensitivity
+    from suspension.sensitivity.quantities import Quantities
+    from suspension.sensitivity.sobol import sobol_indices
+    from suspension.study.run import BAND_HZ, SENSITIVITY_QUANTITIES
 
     model = ProbabilisticModel.paper(0.05)
     q = Quantities([*SENSITIVITY_QUANTITIES, "frf:u_dd", "frf:u_ss"],
@@ -59,9 +59,9 @@ def _sensitivity() -> dict[str, np.ndarray]:
 
 def _ride(n: int) -> dict[str, np.ndarray]:
     from suspension import Parameters, ProbabilisticModel, monte_carlo
-    from suspension.ride import RideAnalysis
-    from suspension.sensitivity import sobol_indices
-    from suspension.study import CORNERS, DAMPER_SCALES, RIDE_ROAD, RIDE_SPEED_MPS
+    from suspension.ride.measures import RideAnalysis
+    from suspension.sensitivity.sobol import sobol_indices
+    from suspension.study.run import CORNERS, DAMPER_SCALES, RIDE_ROAD, RIDE_SPEED_MPS
 
     ride = RideAnalysis(RIDE_ROAD, RIDE_SPEED_MPS, freqs_hz=np.geomspace(0.3, 80.0, 400),
                         rattle_space_m=0.08)

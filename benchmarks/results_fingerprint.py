@@ -10,8 +10,8 @@ import argparse
 import numpy as np
 
 import suspension as s
-from suspension.quantities import Quantities
-from suspension.sensitivity import sobol_indices
+from suspension.sensitivity.quantities import Quantities
+from suspension.sensitivity.sobol import sobol_indices
 
 
 def fingerprint() -> dict[str, np.ndarray]:

@@ -30,7 +30,7 @@ import time
 
 import numpy as np
 
-from suspension.measurements import FRFRecord, NodeMap, VehicleMeasurement
+from suspension.measured.rig import FRFRecord, NodeMap, VehicleMeasurement
 
 CORNERS = ("dd", "di", "td", "ti")
 #: The plate points measured (node -> x, y in m from the CG; x forward, y left).
@@ -140,7 +140,7 @@ def _base():
 
 def vehicle_study(replications: int, seed: int = 1, profile: bool = True) -> dict:
     """Coverage and bias of one vehicle's intervals over noise replications."""
-    from suspension.calibration import fit_vehicle
+    from suspension.calibration.estimate import fit_vehicle
 
     truth = paper_values()
     truth.update({k: truth[k] * f for k, f in VEHICLE_TRUTH_FACTORS.items()})
@@ -177,7 +177,7 @@ def vehicle_study(replications: int, seed: int = 1, profile: bool = True) -> dic
 def fleet_study(replications: int, seed: int = 1, n_vehicles: int = 12,
                 n_bootstrap: int = 999) -> dict:
     """Coverage and bias of the fleet laws' intervals over fleet replications."""
-    from suspension.calibration import fit_fleet
+    from suspension.calibration.estimate import fit_fleet
 
     base = paper_values()
     mean_true = np.array([base[n] for n in FREE])

@@ -33,23 +33,24 @@ from suspension.errors import (
     ParameterError,
     SuspensionError,
 )
-from suspension.analyses import Analysis, FrequencyAnalysis, ModalAnalysis, TransientAnalysis
-from suspension.frf import PAPER_LOAD, FrequencyMatrix, FrequencyResult, frf, frf_matrix
-from suspension.lti import to_statespace
-from suspension.modal import ModalResult, modes
-from suspension.model import force, matrices, road_input_matrices
-from suspension.parameters import UNITS, Parameters
-from suspension.statics import EquilibriumResult, equilibrium
-from suspension.montecarlo import MonteCarloResult, monte_carlo
-from suspension.stochastic import DELTA_MAX, PAPER_VARIABLES, ProbabilisticModel
-from suspension.transient import TransientResult, transient
-from suspension.ride import RideAnalysis
-from suspension.fmi import FmuExport, export_fmu
-from suspension.seat_vibration import SeatVibrationAnalysis, seat_accelerations
-from suspension.vibration import evaluate_axes
-from suspension.weighting import weighting_filter
-from suspension.records import read_record
-from suspension.profiles import classify_profile, read_profile
+from suspension.analyses.contract import Analysis, FrequencyAnalysis, ModalAnalysis, TransientAnalysis
+from suspension.solvers.frf import PAPER_LOAD, FrequencyMatrix, FrequencyResult, frf, frf_matrix
+from suspension.model.lti import to_statespace
+from suspension.solvers.modal import ModalResult, modes
+from suspension.model.equations import force, matrices, road_input_matrices
+from suspension.model.parameters import UNITS, Parameters
+from suspension.model.static import EquilibriumResult
+from suspension.solvers.statics import equilibrium
+from suspension.engine.montecarlo import MonteCarloResult, monte_carlo
+from suspension.uncertainty.parametric import DELTA_MAX, PAPER_VARIABLES, ProbabilisticModel
+from suspension.solvers.transient import TransientResult, transient
+from suspension.ride.measures import RideAnalysis
+from suspension.fmi.export import FmuExport, export_fmu
+from suspension.ride.seat import SeatVibrationAnalysis, seat_accelerations
+from suspension.ride.vibration import evaluate_axes
+from suspension.ride.weighting import weighting_filter
+from suspension.measured.records import read_record
+from suspension.measured.profiles import classify_profile, read_profile
 
 try:
     __version__ = version("suspension")

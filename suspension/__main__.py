@@ -2,6 +2,6 @@
 
 import sys
 
-from suspension.cli import main
+from suspension.app.cli import main
 
 sys.exit(main())

@@ -9,9 +9,9 @@ from user_analysis import StrutSag
 
 import suspension as s
 from suspension import Analysis, InputError
-from suspension.sensitivity import sobol_indices
-from suspension.statics import equilibrium
-from suspension.stochastic import BLOCK, ProbabilisticModel
+from suspension.sensitivity.sobol import sobol_indices
+from suspension.solvers.statics import equilibrium
+from suspension.uncertainty.parametric import BLOCK, ProbabilisticModel
 
 
 @pytest.mark.parametrize("analysis", [

@@ -21,11 +21,11 @@ from benchmarks.validate_calibration import (FREE, FREQS_HZ, SENSORS, draw_fleet
                                              fleet_study, paper_values,
                                              synthetic_measurement, vehicle_study)
 from suspension import Parameters, matrices, road_input_matrices
-from suspension.calibration import (RigModel, _log_likelihood_batch, fit_fleet, fit_gamma_law,
+from suspension.calibration.estimate import (RigModel, _log_likelihood_batch, fit_fleet, fit_gamma_law,
                                     fit_gamma_laws_batch, fit_vehicle, gamma_log_density,
                                     identifiability, marginal_log_likelihood)
 from suspension.errors import CalibrationError
-from suspension.measurements import FRFRecord, NodeMap, VehicleMeasurement
+from suspension.measured.rig import FRFRecord, NodeMap, VehicleMeasurement
 
 NODES = NodeMap(SENSORS)
 
@@ -220,8 +220,8 @@ def test_acceptance_fleet_of_twelve(tmp_path):
     written runs in ``suspension mc`` unchanged."""
     import xarray as xr
 
-    from suspension import cli
-    from suspension.measurements import write_uff
+    from suspension.app import cli
+    from suspension.measured.rig import write_uff
 
     rng = np.random.default_rng(27)
     fleet = draw_fleet(12, rng)
@@ -277,8 +277,8 @@ def test_cli_one_vehicle_writes_a_scenario_report_and_cf_results(tmp_path, capsy
     import tomllib
 
     from helpers import cf_failures
-    from suspension import cli
-    from suspension.outputs import is_own_result
+    from suspension.app import cli
+    from suspension.io.outputs import is_own_result
 
     config = _scenario(tmp_path, ["veh01.uff"])
     out = tmp_path / "one"
@@ -299,7 +299,7 @@ def test_cli_one_vehicle_writes_a_scenario_report_and_cf_results(tmp_path, capsy
 
 
 def test_cli_refuses_before_computing(tmp_path, capsys):
-    from suspension import cli
+    from suspension.app import cli
 
     config = _scenario(tmp_path, ["veh01.uff"])
     (tmp_path / "mine.md").write_text("my notes")
@@ -328,7 +328,7 @@ def test_cli_refuses_before_computing(tmp_path, capsys):
 
 
 def test_other_commands_refuse_a_calibrate_table(tmp_path, capsys):
-    from suspension import cli
+    from suspension.app import cli
 
     config = _scenario(tmp_path, ["veh01.uff"])
     assert cli.main(["frf", "--config", str(config), "--out", str(tmp_path / "f.nc")]) == 2

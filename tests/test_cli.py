@@ -10,8 +10,8 @@ import pytest
 import xarray as xr
 
 import suspension
-from suspension.montecarlo import MonteCarloResult
-from suspension.study import FREQS_HZ
+from suspension.engine.montecarlo import MonteCarloResult
+from suspension.study.run import FREQS_HZ
 
 
 def run(*args, cwd, check=True):
@@ -139,8 +139,8 @@ def test_sensitivity_command_matches_the_library(tmp_path):
         "quantities = ['peak:u_dd', 'frequency:1', 'frf:u_ss']\n[frequency]\nn = 50\n")
     run("sensitivity", "--config", "s.toml", "--out", "sens.nc", "--plot", cwd=tmp_path)
     ds = xr.open_dataset(tmp_path / "sens.nc", engine="h5netcdf")
-    from suspension.quantities import Quantities
-    from suspension.sensitivity import sobol_indices
+    from suspension.sensitivity.quantities import Quantities
+    from suspension.sensitivity.sobol import sobol_indices
 
     r = sobol_indices(suspension.ProbabilisticModel.paper(0.05),
                       Quantities(["peak:u_dd", "frequency:1", "frf:u_ss"],
@@ -167,7 +167,7 @@ def test_comfort_command_matches_the_library(tmp_path):
     out = run("comfort", "--config", "c.toml", "--out", "c.nc", "--plot", cwd=tmp_path)
     assert "a_w" in out.stdout and "95 % band" in out.stdout and "lift-off" in out.stdout
     r = MonteCarloResult.from_netcdf(tmp_path / "c.nc")
-    from suspension.comfort import ride_comfort
+    from suspension.ride.comfort import ride_comfort
 
     p = suspension.Parameters.paper()
     assert r.kind == "ride" and r.n_samples == 300 and r.units[0] == "m/s^2"
@@ -204,7 +204,7 @@ def test_mc_command_runs_any_builtin_analysis_including_ride(tmp_path):
 def test_delta_adds_to_the_dispersions_unless_told_to_replace_them(tmp_path):
     import xarray as xr
 
-    from suspension import cli
+    from suspension.app import cli
 
     out = tmp_path / "mc.nc"
     base = ["mc", "--analysis", "modal", "--samples", "250", "--out", str(out), "--no-progress",
@@ -224,7 +224,7 @@ def test_delta_adds_to_the_dispersions_unless_told_to_replace_them(tmp_path):
 
 def _capture_figures(monkeypatch):
     """Keep the figures the CLI would write (as Figure objects) instead of writing them."""
-    from suspension import cli
+    from suspension.app import cli
 
     figures = []
 
@@ -237,7 +237,8 @@ def _capture_figures(monkeypatch):
 
 
 def test_frf_plot_labels_each_dof_per_unit_of_its_input(tmp_path, monkeypatch):
-    from suspension import cli, plots
+    from suspension.app import cli
+    from suspension.figures import plots
 
     words = {w: d for d, w in plots.DOF_WORDS.items()}
     units = {"m": "m", "rad": "rad"}
@@ -249,7 +250,7 @@ def test_frf_plot_labels_each_dof_per_unit_of_its_input(tmp_path, monkeypatch):
         (fig,) = figures
         seen = set()
         for ax in fig.axes:
-            kinds = {suspension.analyses.UNIT_OF[words[line.get_label()]]
+            kinds = {suspension.analyses.contract.UNIT_OF[words[line.get_label()]]
                      for line in ax.get_lines()}
             (kind,) = kinds
             assert ax.get_ylabel() == f"|H| ({units[kind]}/{per})"
@@ -262,7 +263,7 @@ def test_every_command_and_option_has_help_with_units_and_defaults():
     import argparse
     import re
 
-    from suspension import cli
+    from suspension.app import cli
 
     parser = cli.build_parser()
     assert parser.description
@@ -298,9 +299,9 @@ def test_every_command_and_option_has_help_with_units_and_defaults():
 def test_sensitivity_seed_defaults_to_the_paper_studys_seed():
     import inspect
 
-    from suspension import cli
-    from suspension import config as cfg
-    from suspension.study import run_paper_study
+    from suspension.app import cli
+    from suspension.app import config as cfg
+    from suspension.study.run import run_paper_study
 
     study_seed = inspect.signature(run_paper_study).parameters["seed"].default
     assert cfg.parse({}).sens_seed == study_seed
@@ -324,7 +325,7 @@ def _tiny_sobol(tmp_path, *extra):
 def test_sensitivity_shows_progress_on_stderr_unless_no_progress(tmp_path, capsys, monkeypatch):
     import sys
 
-    from suspension import cli
+    from suspension.app import cli
 
     monkeypatch.setattr(sys.stderr, "isatty", lambda: True)  # as on a terminal
     assert cli.main(_tiny_sobol(tmp_path)) == 0
@@ -339,7 +340,8 @@ def test_sensitivity_shows_progress_on_stderr_unless_no_progress(tmp_path, capsy
 
 
 def test_sensitivity_bar_chart_shows_every_scalar_quantity(tmp_path, monkeypatch):
-    from suspension import cli, plots
+    from suspension.app import cli
+    from suspension.figures import plots
 
     figures = _capture_figures(monkeypatch)
     assert cli.main(_tiny_sobol(tmp_path, "--plot", "--no-progress")) == 0

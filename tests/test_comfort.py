@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from suspension import InputError, Parameters, transient
-from suspension.comfort import reaction, ride_comfort, seat_acceleration, weighted_rms, wk
-from suspension.road import iso8608_profile, wheel_inputs
+from suspension.ride.comfort import reaction, ride_comfort, seat_acceleration, weighted_rms, wk
+from suspension.ride.road import iso8608_profile, wheel_inputs
 
 
 def test_wk_matches_the_iso_2631_table():

@@ -26,7 +26,7 @@ import pytest
 import xarray as xr
 
 import suspension
-from suspension import cli
+from suspension.app import cli
 
 # -- the scenarios -------------------------------------------------------------------
 
@@ -334,7 +334,7 @@ def _run(tmp_path, capsys, monkeypatch, column: str, scenario: dict, name: str) 
     if command in ("mc", "comfort", "sensitivity"):
         argv.append("--no-progress")
     spied: dict = {"casadi": 0}
-    import suspension.model as model_mod
+    import suspension.model.equations as model_mod
 
     real_eval = model_mod._casadi_eval
 
@@ -349,7 +349,7 @@ def _run(tmp_path, capsys, monkeypatch, column: str, scenario: dict, name: str) 
                      confidence=k.get("confidence"))
         return real_mc(*a, **k)
 
-    import suspension.design as design_mod
+    import suspension.design.robust as design_mod
 
     real_opt = design_mod.optimise
 
@@ -524,7 +524,7 @@ def test_an_option_on_the_command_line_is_honoured_or_refused(argv, label, tmp_p
 
 
 def test_every_setting_of_a_scenario_is_a_row_of_the_matrix():
-    from suspension.config import SETTINGS
+    from suspension.app.config import SETTINGS
 
     assert set(ROWS) == set(SETTINGS)
 
@@ -542,14 +542,14 @@ def test_every_setting_of_a_scenario_is_a_row_of_the_matrix():
 ])
 def test_quantities_refuse_a_setting_no_quantity_uses(given, kinds):
     from suspension.errors import InputError
-    from suspension.quantities import Quantities
+    from suspension.sensitivity.quantities import Quantities
 
     with pytest.raises(InputError, match=f"{list(given)[0]} is given, and no quantity uses it"):
         Quantities(kinds, **given)
 
 
 def test_quantities_take_the_settings_their_quantities_use():
-    from suspension.quantities import Quantities
+    from suspension.sensitivity.quantities import Quantities
 
     p = suspension.Parameters.paper()
     a = Quantities(["peak:u_dd", "rms:u_dd"], freqs_hz=np.geomspace(0.5, 20, 40))
@@ -570,11 +570,11 @@ def test_sobol_indices_of_a_random_matrix_equal_a_brute_force_double_loop():
     and E[Var(f | X)] / V (G the germ, X the parameters), which use neither the design
     nor the estimators. Tolerance: the indices' 95 % bootstrap half-width plus three
     standard errors of the brute force (by bootstrap over its outer loop)."""
-    from suspension.modal import natural_frequencies
-    from suspension.model import MatrixSample, matrices
-    from suspension.nonparametric import NonparametricModel, germs, randomise
-    from suspension.quantities import Quantities
-    from suspension.sensitivity import sobol_indices
+    from suspension.solvers.modal import natural_frequencies
+    from suspension.model.equations import MatrixSample, matrices
+    from suspension.uncertainty.nonparametric import NonparametricModel, germs, randomise
+    from suspension.sensitivity.quantities import Quantities
+    from suspension.sensitivity.sobol import sobol_indices
 
     delta = 0.15
     m = NonparametricModel(suspension.Parameters.paper(),
@@ -622,9 +622,9 @@ def test_sobol_indices_of_random_matrices_alone_are_one_and_reproducible():
     """Without parameters' scatter the random matrices carry all the variance: one
     group alone has S1 = ST = 1 within the bootstrap intervals; the design does not
     depend on the batch size."""
-    from suspension.nonparametric import NonparametricModel
-    from suspension.quantities import Quantities
-    from suspension.sensitivity import sobol_indices
+    from suspension.uncertainty.nonparametric import NonparametricModel
+    from suspension.sensitivity.quantities import Quantities
+    from suspension.sensitivity.sobol import sobol_indices
 
     m = NonparametricModel(suspension.Parameters.paper(), delta_K=0.2)
     q = Quantities(["frequency:1", "peak:u_dd"], freqs_hz=np.geomspace(0.5, 20, 40))
@@ -644,7 +644,7 @@ def _nonlinear_linearisation(p):
     M(q_s) ddx = -K_nl x - R_nl dx to first order."""
     import casadi
 
-    from suspension.nonlinear import NonlinearElements, _Model, casadi_rhs, static_state
+    from suspension.nonlinear.platform import NonlinearElements, _Model, casadi_rhs, static_state
 
     el = NonlinearElements()
     qs = static_state(p, el)[0]
@@ -667,8 +667,8 @@ def test_nonlinear_random_matrices_at_small_amplitude_are_the_linear_random_mode
     germs to within the mean model's own gap between its linearisation and Eq. (1)."""
     from scipy.linalg import expm
 
-    from suspension.model import matrices
-    from suspension.nonparametric import NonparametricModel
+    from suspension.model.equations import matrices
+    from suspension.uncertainty.nonparametric import NonparametricModel
 
     p = suspension.Parameters.paper()
     samples = NonparametricModel(p, delta_M=0.2, delta_R=0.3, delta_K=0.3).matrix_samples(4, 2)
@@ -712,9 +712,9 @@ def test_nonlinear_random_matrices_keep_the_static_state_and_vanish_at_the_mean(
     """At rest in the static state the random model stays there (the matrices act on
     the motion about it); with the mean matrices as the 'random' ones the nonlinear
     model comes back bit for bit (on the NumPy loop, the route random matrices take)."""
-    from suspension.model import MatrixSample, matrices
-    from suspension.nonlinear import NonlinearElements, integrate, static_state
-    from suspension.nonparametric import NonparametricModel
+    from suspension.model.equations import MatrixSample, matrices
+    from suspension.nonlinear.platform import NonlinearElements, integrate, static_state
+    from suspension.uncertainty.nonparametric import NonparametricModel
 
     p = suspension.Parameters.paper()
     t = np.linspace(0.0, 0.5, 51)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from suspension import ConfigError
-from suspension.config import load, parse
+from suspension.app.config import load, parse
 
 
 def test_defaults_are_the_papers_study():
@@ -134,7 +134,7 @@ def test_largest_seeds_are_accepted():
 def test_a_document_must_be_a_table_and_a_path_a_path(tmp_path):
     with pytest.raises(ConfigError, match=r"a scenario is a table of tables; got \[1, 2\]"):
         parse([1, 2])
-    from suspension.config import read
+    from suspension.app.config import read
 
     with pytest.raises(ConfigError, match=r"scenario file is 3; it must be a path"):
         read(3)

@@ -8,9 +8,9 @@ import pytest
 
 import suspension as s
 from suspension import InputError, Parameters
-from suspension.design import DesignProblem, RoadCase, apply, functions, optimise
-from suspension.ride import RideAnalysis
-from suspension.stochastic import ProbabilisticModel
+from suspension.design.robust import DesignProblem, RoadCase, apply, functions, optimise
+from suspension.ride.measures import RideAnalysis
+from suspension.uncertainty.parametric import ProbabilisticModel
 
 CORNERS = ("dd", "di", "td", "ti")
 FOUR = {"K_front": (5e4, 4e5), "K_rear": (5e4, 4e5), "R_front": (2e3, 4e4),
@@ -129,7 +129,8 @@ def test_bad_input_is_refused(kwargs, message):
 
 
 def test_design_command_writes_its_report_and_respects_user_files(tmp_path):
-    from suspension import cli, outputs
+    from suspension.app import cli
+    from suspension.io import outputs
 
     scenario = tmp_path / "design.toml"
     scenario.write_text("[design]\nvariables = { R_front = [2e3, 4e4], R_rear = [2e3, 4e4] }\n"
@@ -151,7 +152,7 @@ def test_design_command_writes_its_report_and_respects_user_files(tmp_path):
 
 
 def test_scenario_design_table_is_checked():
-    from suspension import config
+    from suspension.app import config
 
     with pytest.raises(s.ConfigError, match=r"\[design\] variables is missing"):
         config.parse({"design": {"samples": 10}}).design_problem()
@@ -171,7 +172,7 @@ def _engine_risks(prob, design, robust=True):
     Carlo engine on RideAnalysis with the problem's model about ``design``, on the
     problem's own seed and number of samples: the design's samples, drawn by the
     engine (parameters and germs)."""
-    from suspension.design import model_at
+    from suspension.design.robust import model_at
 
     ride = RideAnalysis(prob.cases[0].road_class, prob.cases[0].speed_mps,
                         freqs_hz=prob.freqs_hz)
@@ -189,7 +190,7 @@ def test_de_nonparametric(variant):
     (random M, R and K about each built platform, with parameter scatter) equal the
     Monte Carlo engine's on NonparametricModel + RideAnalysis with the same seed (its
     own parameters and germs), and differ from the parametric problem's."""
-    from suspension.nonparametric import NonparametricModel
+    from suspension.uncertainty.nonparametric import NonparametricModel
 
     mean = Parameters.paper() if variant == "platform" else Parameters.paper().with_seat()
     disp = {v: 0.05 for v in ProbabilisticModel.paper(0.05).variables}
@@ -208,7 +209,7 @@ def test_de_nonparametric(variant):
 
 def test_de_nonparametric_gradients_equal_central_differences():
     """Through the symbolic Cholesky factors of the random matrices, on the seat variant."""
-    from suspension.nonparametric import NonparametricModel
+    from suspension.uncertainty.nonparametric import NonparametricModel
 
     model = NonparametricModel(Parameters.paper().with_seat(), {"K_dd": 0.05, "R_ti": 0.05},
                                delta_K=0.3, delta_R=0.2)
@@ -230,7 +231,8 @@ def test_de_np_only(tmp_path):
     """[nonparametric] and no [dispersions]: the scatter is SE+'s alone; the robust
     design's objective is the engine's risk at that design on the same samples, above
     the deterministic one's, and the report says where the scatter comes from."""
-    from suspension import cli, config
+    from suspension.app import cli
+    from suspension.app import config
 
     text = ("[design]\nvariables = { R_front = [2e3, 4e4] }\nsamples = 16\nstarts = 1\n"
             "[nonparametric]\ndelta_K = 0.3\n")
@@ -253,7 +255,7 @@ def test_de_np_only(tmp_path):
 def test_seat_variant_design_risks_are_ride_analysis_at_the_occupant(tmp_path):
     """variant 'platform+seat': a_w is the occupant's (u_seat), as RideAnalysis on the
     seat variant gives it through the engine; the CLI designs it."""
-    from suspension import cli
+    from suspension.app import cli
 
     mean = Parameters.paper().with_seat()
     prob = DesignProblem({"R_front": (2e3, 4e4), "R_rear": (2e3, 4e4)}, n_samples=40, seed=4,
@@ -292,7 +294,7 @@ def test_a_measure_without_spread_has_the_nominal_risk():
 def test_an_ipopt_failure_is_never_reported_as_an_optimum(monkeypatch):
     """IPOPT stopped early: the result says not converged, with the objective evaluated
     at the point reached; measures that are nowhere finite: an error, not a design."""
-    from suspension import design
+    from suspension.design import robust as design
 
     prob = DesignProblem({"R_front": (2e3, 4e4), "R_rear": (2e3, 4e4)}, n_samples=4)
     monkeypatch.setattr(design, "MAX_ITER", 1)
@@ -318,7 +320,8 @@ def test_design_you_can_watch(tmp_path, capsys):
     scenario's, not the paper's; the Pareto figure keeps its infeasible points."""
     import re
 
-    from suspension import cli, plots
+    from suspension.app import cli
+    from suspension.figures import plots
 
     (tmp_path / "s.toml").write_text(
         "[design]\nvariables = { R_front = [2e3, 4e4] }\nsamples = 4\nstarts = 2\n"

@@ -21,13 +21,13 @@ import pytest
 distributed = pytest.importorskip("distributed")
 
 from suspension import FrequencyAnalysis, ProbabilisticModel, monte_carlo  # noqa: E402
-from suspension.distributed import SchedulerError, check_address, connect, session  # noqa: E402
+from suspension.engine.distributed import SchedulerError, check_address, connect, session  # noqa: E402
 from suspension.errors import InputError  # noqa: E402
-from suspension.montecarlo import MonteCarloResult  # noqa: E402
-from suspension.stochastic import BLOCK  # noqa: E402
+from suspension.engine.montecarlo import MonteCarloResult  # noqa: E402
+from suspension.uncertainty.parametric import BLOCK  # noqa: E402
 
-mc_module = importlib.import_module("suspension.montecarlo")
-dist_module = importlib.import_module("suspension.distributed")
+mc_module = importlib.import_module("suspension.engine.montecarlo")
+dist_module = importlib.import_module("suspension.engine.distributed")
 FREQS = np.geomspace(0.2, 25.0, 60)
 FIELDS = ("mean", "std", "min", "max", "percentiles", "conv", "samples", "energies")
 
@@ -139,8 +139,8 @@ def test_lost_scheduler_keeps_a_resumable_checkpoint(tmp_path, monkeypatch):
 
 
 def test_sobol_indices_on_dask_equal_local(cluster):
-    from suspension.quantities import Quantities
-    from suspension.sensitivity import sobol_indices
+    from suspension.sensitivity.quantities import Quantities
+    from suspension.sensitivity.sobol import sobol_indices
 
     q = Quantities(["peak:u_dd", "frf:u_ss"], freqs_hz=FREQS)
     model = ProbabilisticModel.paper(0.05)
@@ -430,7 +430,7 @@ def test_ck_kill_nojit_resume_frf_on_dask(tmp_path):
     (the NumPy route) under a client that takes the compiled route are refused by name,
     instead of merging blocks that agree with the client's only to round-off."""
     pytest.importorskip("numba")
-    from suspension.checkpoint import compiled_route
+    from suspension.engine.checkpoint import compiled_route
 
     if compiled_route() != "numba":
         pytest.skip("the compiled route does not run here")

@@ -75,14 +75,14 @@ def test_gallery_output_is_the_package_s(site):
 
 
 def test_api_pages(site):
-    page = site / "api" / "generated" / "suspension.frf.frf.html"
+    page = site / "api" / "generated" / "suspension.solvers.frf.frf.html"
     html = page.read_text(encoding="utf-8")
-    assert 'id="suspension.frf.frf"' in html
+    assert 'id="suspension.solvers.frf.frf"' in html
     assert "freqs_hz" in html and "Parameters" in html  # numpydoc's sections
-    module = (site / "api" / "generated" / "suspension.frf.html").read_text(encoding="utf-8")
-    assert 'id="module-suspension.frf"' in module and "suspension.frf.frf.html" in module
-    for name in ("suspension.montecarlo.monte_carlo", "suspension.ride.RideAnalysis",
-                 "suspension.sensitivity.sobol_indices", "suspension.config.load",
+    module = (site / "api" / "generated" / "suspension.solvers.frf.html").read_text(encoding="utf-8")
+    assert 'id="module-suspension.solvers.frf"' in module and "suspension.solvers.frf.frf.html" in module
+    for name in ("suspension.engine.montecarlo.monte_carlo", "suspension.ride.measures.RideAnalysis",
+                 "suspension.sensitivity.sobol.sobol_indices", "suspension.app.config.load",
                  "suspension.errors.ConfigError"):
         assert (site / "api" / "generated" / f"{name}.html").is_file(), name
 
@@ -98,13 +98,17 @@ def test_included_pages(site):
 
 
 def test_every_public_module_has_an_api_page():
-    """A new module cannot be left out of the reference (docs/_ext/api_pages.py)."""
+    """A new module or subpackage cannot be left out of the reference
+    (docs/_ext/api_pages.py lists the subpackages; their modules are found)."""
     sys.path.insert(0, str(ROOT / "docs" / "_ext"))
     try:
         import api_pages
     finally:
         sys.path.pop(0)
-    listed = {m for _, mods in api_pages.SECTIONS for m in mods}
-    modules = {p.stem for p in (ROOT / "suspension").glob("*.py")
-               if not p.stem.startswith("_")}
+    listed = {m for _, mods in api_pages.sections() for m in mods}
+    pkg = ROOT / "suspension"
+    modules = {p.relative_to(pkg).with_suffix("").as_posix().replace("/", ".")
+               for p in pkg.rglob("*.py") if not p.name.startswith("_")
+               and "__pycache__" not in p.parts and p.parent != pkg / "fmi" / "c"}
+    modules |= {p.stem for p in pkg.glob("*.py") if not p.stem.startswith("_")}
     assert modules - listed == set()

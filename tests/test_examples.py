@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from helpers import cf_failures
-from suspension import cli
+from suspension.app import cli
 
 EXAMPLES = sorted((Path(__file__).resolve().parent.parent / "examples").glob("*.toml"))
 #: Fewer samples than the files ask for, to keep the suite fast (same code paths).

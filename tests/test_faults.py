@@ -24,11 +24,11 @@ import pytest
 
 import suspension
 from suspension import InputError
-from suspension.analyses import FrequencyAnalysis, TransientAnalysis
+from suspension.analyses.contract import FrequencyAnalysis, TransientAnalysis
 from suspension.errors import CheckpointError, OutputError, ResourceError
-from suspension.checkpoint import ResponseSpool, RunState
-from suspension.montecarlo import MonteCarloResult, RunInterrupted, monte_carlo
-from suspension.stochastic import BLOCK, ProbabilisticModel
+from suspension.engine.checkpoint import ResponseSpool, RunState
+from suspension.engine.montecarlo import MonteCarloResult, RunInterrupted, monte_carlo
+from suspension.uncertainty.parametric import BLOCK, ProbabilisticModel
 
 FREQS = np.geomspace(0.5, 20.0, 30)
 FIELDS = ("samples", "mean", "std", "min", "max", "percentiles", "band_low", "band_high",
@@ -118,14 +118,14 @@ def test_sigkill_at_random_moments_then_resume_is_bit_identical(tmp_path):
         p.communicate()
     # And kills that certainly land inside a checkpoint write: a driver that holds the
     # finished temporary file for a moment before moving it into place.
-    driver = ("import os, sys, time; import suspension.outputs as o\n"
+    driver = ("import os, sys, time; import suspension.io.outputs as o\n"
               "real = os.replace\n"
               "def slow(a, b):\n"
               "    if str(b).endswith('.partial.nc'):\n"
               "        print('writing', flush=True); time.sleep(30)\n"
               "    real(a, b)\n"
               "o.os.replace = slow\n"
-              "from suspension.cli import main; sys.exit(main(sys.argv[1:]))")
+              "from suspension.app.cli import main; sys.exit(main(sys.argv[1:]))")
     for _ in range(3):
         p = subprocess.Popen([sys.executable, "-c", driver, *args, "--resume"], cwd=tmp_path,
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -172,7 +172,7 @@ def interrupted(tmp_path, monkeypatch):
     """An output path whose run was interrupted after 4 blocks (checkpoint kept): the
     first block is evaluated on its own (it sets the histogram edges), then three
     batches of one block, then the fourth batch dies."""
-    import suspension.montecarlo as mc
+    import suspension.engine.montecarlo as mc
 
     real = mc.evaluate_blocks
     calls = {"n": 0}
@@ -338,7 +338,7 @@ def test_early_stop_equals_a_plain_run_of_the_samples_kept():
 def test_checkpoint_between_the_blocks_of_a_batch_is_consistent(tmp_path, monkeypatch):
     """A checkpoint written after the first block of a 4-block batch holds the
     histogram counts of that block only (it once held the whole batch's)."""
-    import suspension.checkpoint as ck
+    import suspension.engine.checkpoint as ck
 
     saved = []
     real_save = ck.RunState.save
@@ -375,7 +375,7 @@ def test_foreign_files_devices_and_directories_are_never_replaced(tmp_path):
     with pytest.raises(OutputError, match="symbolic link"):
         monte_carlo(model, a, BLOCK, seed=1, output=link, overwrite=True)
     monte_carlo(model, a, BLOCK, seed=1, output=thesis, overwrite=True)  # asked for
-    assert suspension.outputs.is_own_result(thesis)
+    assert suspension.io.outputs.is_own_result(thesis)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["link.nc", "thesis.nc"]
 
 
@@ -404,7 +404,7 @@ def test_disk_full_keeps_the_finished_result_at_a_recovery_path(tmp_path, monkey
     """An injected ENOSPC at the final write: the result goes to the temporary
     directory, the error names it, the run's checkpoint stays for resume (which then
     only writes the file), and no temporary file is left beside the output."""
-    import suspension.outputs as outputs
+    import suspension.io.outputs as outputs
 
     real = outputs.atomic_write
     out = tmp_path / "out" / "run.nc"
@@ -440,7 +440,7 @@ def test_disk_full_keeps_the_finished_result_at_a_recovery_path(tmp_path, monkey
 
 
 def test_disk_full_is_refused_before_computing(tmp_path, monkeypatch):
-    import suspension.outputs as outputs
+    import suspension.io.outputs as outputs
 
     monkeypatch.setattr(outputs, "free_bytes", lambda path: 10_000)
     with pytest.raises(ResourceError, match=r"needs about .* but its file system has 10 kB"):
@@ -521,7 +521,7 @@ def test_memory_limit_is_honoured():
 
 def test_non_dask_endpoint_is_refused_quickly_before_computing(tmp_path, monkeypatch):
     pytest.importorskip("distributed")
-    import suspension.distributed as dist
+    import suspension.engine.distributed as dist
 
     monkeypatch.setattr(dist, "CONNECT_TIMEOUT_S", 1.0)
     srv = socket.create_server(("127.0.0.1", 0))
@@ -555,8 +555,8 @@ def test_non_dask_endpoint_is_refused_quickly_before_computing(tmp_path, monkeyp
 
 
 def test_sobol_study_that_cannot_fit_is_refused_before_allocating():
-    from suspension.quantities import Quantities
-    from suspension.sensitivity import sobol_indices
+    from suspension.sensitivity.quantities import Quantities
+    from suspension.sensitivity.sobol import sobol_indices
 
     q = Quantities(["peak:u_dd", "frf:u_dd"], freqs_hz=np.geomspace(0.1, 30, 400))
     with pytest.raises(ResourceError, match=r"Sobol' indices need about .* \(n_base = 10000000"):
@@ -612,7 +612,7 @@ def test_resume_refuses_another_stopping_rule_or_presentation(tmp_path):
 
 
 def test_interruption_after_the_last_block_keeps_everything(tmp_path, monkeypatch):
-    import suspension.montecarlo as mc
+    import suspension.engine.montecarlo as mc
 
     real = mc._finish
 
@@ -631,7 +631,7 @@ def test_interruption_after_the_last_block_keeps_everything(tmp_path, monkeypatc
 
 
 def test_a_file_put_at_the_output_during_the_run_is_not_replaced(tmp_path, monkeypatch):
-    import suspension.montecarlo as mc
+    import suspension.engine.montecarlo as mc
 
     out = tmp_path / "r.nc"
     real = mc._finish
@@ -654,7 +654,7 @@ def test_a_file_put_at_the_output_during_the_run_is_not_replaced(tmp_path, monke
 
 
 def test_a_swallowed_interrupt_still_stops_the_run_at_the_next_block(monkeypatch):
-    from suspension import signals
+    from suspension.engine import signals
 
     with signals.handling():
         monkeypatch.setattr(signals, "_requested", True)  # as if Python had swallowed it
@@ -675,12 +675,12 @@ def test_resume_with_overwrite_replaces_a_file_without_engine_state(tmp_path):
 
 
 def test_free_space_messages_name_the_output_not_its_temporary(tmp_path, monkeypatch):
-    import suspension.outputs as outputs
+    import suspension.io.outputs as outputs
 
     monkeypatch.setattr(outputs, "free_bytes", lambda path: 1000)
     import xarray as xr
 
-    from suspension.netcdf import write_netcdf
+    from suspension.io.netcdf import write_netcdf
 
     with pytest.raises(ResourceError, match=r"output .*/r\.nc needs about .* 1 kB free"):
         write_netcdf(xr.Dataset({"x": (("i",), np.zeros(1000))}), tmp_path / "r.nc")
@@ -693,8 +693,8 @@ def test_a_run_resumes_only_by_the_same_compiled_route(monkeypatch):
     is installed), and the other one does not resume it."""
     import builtins
 
-    from suspension.blocks import RunSpec
-    from suspension.checkpoint import fingerprint
+    from suspension.engine.blocks import RunSpec
+    from suspension.engine.checkpoint import fingerprint
 
     spec = RunSpec(ProbabilisticModel.paper(0.05), FrequencyAnalysis(FREQS), 1, "mc", 10,
                    "numpy", 256, False)

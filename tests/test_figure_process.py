@@ -9,7 +9,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from suspension.figure_process import FigureProcess, draw  # noqa: E402
+from suspension.figures.process import FigureProcess, draw  # noqa: E402
 
 
 def _fig(k: int):
@@ -42,8 +42,8 @@ def test_a_recipe_is_built_by_the_worker_into_the_same_files(monkeypatch):
     import functools
     import io
 
-    import suspension.figure_process as fpm
-    from suspension import plots
+    import suspension.figures.process as fpm
+    from suspension.figures import plots
 
     curves = {"run": np.array([1.0, 0.9, 0.95, 0.97])}
     recipe = functools.partial(plots.convergence, curves, {"run": "conv(N) (m)"})
@@ -66,7 +66,7 @@ def test_a_recipe_is_built_by_the_worker_into_the_same_files(monkeypatch):
 
 def test_the_study_sends_recipes_without_the_per_sample_responses(monkeypatch):
     import suspension as s
-    from suspension import study
+    from suspension.study import run as study
 
     r = s.monte_carlo(s.ProbabilisticModel.paper(0.05), s.FrequencyAnalysis([1.0, 2.0]), 8,
                       seed=1, keep_responses=True, progress=False)
@@ -122,7 +122,7 @@ def test_a_truncated_request_ends_the_worker_quietly():
     import subprocess
     import sys
 
-    w = subprocess.Popen([sys.executable, "-m", "suspension.figure_process"],
+    w = subprocess.Popen([sys.executable, "-m", "suspension.figures.process"],
                          stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     data = pickle.dumps(("x", b"0" * 100_000, {}))
     w.stdin.write(data[: len(data) // 2])  # the caller was interrupted mid-write
@@ -135,7 +135,7 @@ def test_a_stopped_worker_neither_blocks_the_caller_nor_loses_a_figure(monkeypat
     import os
     import signal
 
-    import suspension.figure_process as fpm
+    import suspension.figures.process as fpm
 
     monkeypatch.setattr(fpm, "REPLY_TIMEOUT_S", 2.0)
     fp = FigureProcess()

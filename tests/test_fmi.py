@@ -22,9 +22,9 @@ import pytest
 
 import suspension
 from suspension.errors import CompilerError, InputError, OutputError
-from suspension.fmi import EVENT_INDICATORS, export_fmu, find_compiler
-from suspension.nonlinear import NonlinearElements
-from suspension.road import iso8608_profile, wheel_inputs
+from suspension.fmi.export import EVENT_INDICATORS, export_fmu, find_compiler
+from suspension.nonlinear.platform import NonlinearElements
+from suspension.ride.road import iso8608_profile, wheel_inputs
 
 fmpy = pytest.importorskip("fmpy")
 from fmpy.fmi2 import FMU2Model, FMU2Slave  # noqa: E402
@@ -248,7 +248,7 @@ def test_parameters_are_set_at_initialisation(fmus):
         if dynamics == "linear":
             want = suspension.equilibrium(p).U
         else:
-            from suspension.nonlinear import static_state
+            from suspension.nonlinear.platform import static_state
             want = static_state(p, NonlinearElements(I_zz_kg_m2=2.0e4))[0]
         got = np.array([res[f"static_{q}"][0] for q in suspension.DOF_NAMES])
         assert np.abs(got - want).max() <= 1e-9 * np.abs(want).max()
@@ -413,7 +413,7 @@ def test_arguments_are_checked():
 
 
 def test_command_line(tmp_path, capsys):
-    from suspension.cli import main
+    from suspension.app.cli import main
 
     out = tmp_path / "cli.fmu"
     scenario = tmp_path / "s.toml"

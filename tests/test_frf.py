@@ -9,10 +9,10 @@ from helpers import asymmetric
 from suspension import InputError, matrices
 import importlib
 
-frf_module = importlib.import_module("suspension.frf")
-from suspension.frf import PAPER_LOAD, frf
-from suspension.model import road_input_matrices
-from suspension.transient import transient
+frf_module = importlib.import_module("suspension.solvers.frf")
+from suspension.solvers.frf import PAPER_LOAD, frf
+from suspension.model.equations import road_input_matrices
+from suspension.solvers.transient import transient
 
 
 def _direct_reference(p, f_hz, f0, f1=None):

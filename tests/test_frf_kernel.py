@@ -13,11 +13,11 @@ import pytest
 
 from helpers import asymmetric
 from suspension import InputError, Parameters, matrices
-from suspension import frf_kernel
-from suspension.frf import PAPER_LOAD, frf, road_frf
-from suspension.model import road_input_matrices
+from suspension.solvers import frf_kernel
+from suspension.solvers.frf import PAPER_LOAD, frf, road_frf
+from suspension.model.equations import road_input_matrices
 
-frf_module = importlib.import_module("suspension.frf")  # (suspension.frf is the function)
+frf_module = importlib.import_module("suspension.solvers.frf")  # (suspension.frf is the function)
 
 needs_numba = pytest.mark.skipif(not frf_kernel.available(),
                                  reason="Numba is not installed: only the NumPy route exists")

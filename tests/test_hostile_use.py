@@ -14,8 +14,8 @@ import pytest
 
 import suspension as s
 from suspension.errors import InputError
-from suspension.frf import PAPER_LOAD, frf
-from suspension.side_process import SideCall, SideCallLost
+from suspension.solvers.frf import PAPER_LOAD, frf
+from suspension._side_process import SideCall, SideCallLost
 
 
 # -- frf(dofs=...) ------------------------------------------------------------------
@@ -73,7 +73,7 @@ def test_side_call_names_a_function_the_worker_cannot_import(monkeypatch):
 
 
 def test_waiting_for_warm_up_interrupted_stops_its_process():
-    from suspension import study
+    from suspension.study import run as study
 
     call = SideCall(time.sleep, 60)
     try:
@@ -93,8 +93,9 @@ def test_waiting_for_warm_up_interrupted_stops_its_process():
 # -- the compiled nonlinear route ------------------------------------------------------
 
 def test_compiled_route_sees_a_ctrl_c_between_chunks_of_samples(monkeypatch):
-    from suspension import nonlinear, nonlinear_kernel
-    from suspension.nonlinear import NonlinearElements, integrate, static_state
+    from suspension.nonlinear import platform as nonlinear
+    from suspension.nonlinear import kernel as nonlinear_kernel
+    from suspension.nonlinear.platform import NonlinearElements, integrate, static_state
 
     if not nonlinear_kernel.available():
         pytest.skip("needs Numba")
@@ -135,7 +136,7 @@ def test_a_side_call_ends_soon_after_its_caller_is_killed(tmp_path):
     script = tmp_path / "caller.py"
     script.write_text(
         "import os, signal, time\n"
-        "from suspension.side_process import SideCall\n"
+        "from suspension._side_process import SideCall\n"
         "call = SideCall(time.sleep, 120)\n"
         "print(call.proc.pid, flush=True)\n"
         "time.sleep(1.0)\n"
@@ -163,7 +164,7 @@ def test_a_side_call_ends_soon_after_its_caller_is_killed(tmp_path):
     ({"max_steps": 2.5}, r"max_steps is 2.5; it must be an integer"),
 ])
 def test_the_nonlinear_integrator_refuses_bad_tolerances_by_name(kwargs, message):
-    from suspension.nonlinear import integrate
+    from suspension.nonlinear.platform import integrate
 
     p = s.Parameters.paper()
     with pytest.raises(InputError, match=message):
@@ -181,9 +182,9 @@ def test_a_run_over_an_interrupted_one_leaves_none_of_its_spool_files(
     keeps less (keep_complex=False, or no responses) must not leave those files behind."""
     import importlib
 
-    from suspension.stochastic import BLOCK
+    from suspension.uncertainty.parametric import BLOCK
 
-    mc = importlib.import_module("suspension.montecarlo")
+    mc = importlib.import_module("suspension.engine.montecarlo")
     model = s.ProbabilisticModel.paper(0.1)
     a = s.FrequencyAnalysis(np.linspace(0.2, 25.0, 30))
     real, calls = mc.evaluate_blocks, []
@@ -212,7 +213,7 @@ def test_a_run_over_an_interrupted_one_leaves_none_of_its_spool_files(
 def test_exact_percentiles_refuse_the_levels_numpy_refuses(levels):
     """np.percentile refuses a level outside [0, 100] (or NaN); exact_percentiles,
     which claims its numbers, must not answer it with the maximum or the minimum."""
-    from suspension.statistics import exact_percentiles
+    from suspension.engine.statistics import exact_percentiles
 
     x = np.random.default_rng(0).standard_normal((50, 3))
     with pytest.raises(ValueError, match=r"Percentiles must be in the range \[0, 100\]"):
@@ -225,7 +226,7 @@ def test_exact_percentiles_refuse_the_levels_numpy_refuses(levels):
 def test_exact_percentiles_are_numpys_for_levels_of_any_dtype(dtype):
     """np.percentile divides the levels by 100 in their own dtype (float32 levels: in
     float32); the same levels must give its numbers here too."""
-    from suspension.statistics import exact_percentiles
+    from suspension.engine.statistics import exact_percentiles
 
     x = np.random.default_rng(1).standard_normal((1001, 40))
     levels = np.array([2.5, 33.3, 97.5] if dtype is not np.int64 else [3, 33, 97], dtype=dtype)
@@ -241,8 +242,8 @@ def test_the_nonlinear_kernel_stays_inside_its_arrays(monkeypatch, seat):
     index, which compiled code does not): its element forces and deflections need one
     entry per element (10, 11 with a seat), not one per entry of the widest row of the
     equations' plan (6), which made the compiled loops write and read past their arrays."""
-    from suspension import nonlinear_kernel as nk
-    from suspension.nonlinear import NonlinearElements, integrate, static_state
+    from suspension.nonlinear import kernel as nk
+    from suspension.nonlinear.platform import NonlinearElements, integrate, static_state
 
     if not nk.available():
         pytest.skip("needs Numba")
@@ -303,7 +304,10 @@ def test_a_damaged_numba_cache_file_is_compiled_again_not_raised(tmp_path, monke
 
 def test_every_cached_kernel_of_the_package_is_guarded():
     pytest.importorskip("numba")
-    from suspension import frf_kernel, nonlinear_kernel, ride_kernel, stats_kernel
+    from suspension.solvers import frf_kernel
+    from suspension.nonlinear import kernel as nonlinear_kernel
+    from suspension.ride import kernel as ride_kernel
+    from suspension.engine import stats_kernel
 
     kernels = [frf_kernel._kernel, ride_kernel._kernel, stats_kernel._compiled(),
                *(getattr(nonlinear_kernel, k) for k in ("_kernel", "_rhs", "_inputs",
@@ -323,7 +327,7 @@ _DESIGN = "[design]\nvariables = { R_front = [2e3, 4e4] }\nsamples = 2\nstarts =
 
 def _design_cli(tmp_path, capsys, text=_DESIGN, out="d.nc", extra=()):
     """``suspension design`` on a scenario in ``tmp_path``: (exit status, stderr)."""
-    from suspension import cli
+    from suspension.app import cli
 
     scenario = tmp_path / "s.toml"
     scenario.write_text(text)
@@ -341,8 +345,8 @@ def test_de_api_noscatter():
     """No scatter: the robust problem is the deterministic one (risk = nominal), bit for
     bit, and its objective is RideAnalysis's a_w of the design (never IPOPT's NaN
     gradient of sqrt(var) at var = 0 reported as a feasible objective of 0)."""
-    from suspension.design import DesignProblem, apply, optimise
-    from suspension.ride import RideAnalysis
+    from suspension.design.robust import DesignProblem, apply, optimise
+    from suspension.ride.measures import RideAnalysis
 
     prob = DesignProblem({"R_front": (2e3, 4e4)}, n_samples=2,
                          model=s.ProbabilisticModel(s.Parameters.paper(), {}))
@@ -374,7 +378,7 @@ def test_de_out_md(tmp_path, capsys):
 def test_de_weights_overflow():
     """Weights are relative: 1e308 and 1e308 (whose sum overflows) give the objective of
     1 and 1, bit for bit, and a finite one."""
-    from suspension.design import DesignProblem, RoadCase, functions
+    from suspension.design.robust import DesignProblem, RoadCase, functions
 
     x = np.array([9e3])
     values = []
@@ -408,7 +412,7 @@ def test_de_bounds_bool(tmp_path, capsys):
     text = _DESIGN.replace("[2e3, 4e4]", "[true, 4e4]")
     rc, err = _design_cli(tmp_path, capsys, text)
     assert rc == 2 and "the lower bound of R_front is True" in err and _only_inputs(tmp_path)
-    from suspension.design import DesignProblem
+    from suspension.design.robust import DesignProblem
 
     for bad in ((2e3, True), ("2e3", 4e4), (np.bool_(True), 4e4)):
         with pytest.raises(InputError, match="bound of R_front is .*not a boolean or a string"):
@@ -421,7 +425,7 @@ def test_de_bounds_bool(tmp_path, capsys):
     (lambda d, p: d.apply(p, {"R_front": True}), r"design\['R_front'\] is True"),
 ], ids=["de-api-apply", "apply-str", "apply-bool"])
 def test_de_api_apply(call, message):
-    from suspension import design
+    from suspension.design import robust as design
 
     prob = design.DesignProblem({"R_front": (2e3, 4e4)}, n_samples=2)
     with pytest.raises(InputError, match=message):
@@ -434,14 +438,14 @@ def test_de_api_apply(call, message):
     ([0.3, -1.0], r"tire_load_limits\[1\] is -1.0"), ([], "tire_load_limits is"),
 ])
 def test_de_api_pareto_str(limits, message):
-    from suspension.design import DesignProblem, pareto
+    from suspension.design.robust import DesignProblem, pareto
 
     with pytest.raises(InputError, match=message):
         pareto(DesignProblem({"R_front": (2e3, 4e4)}, n_samples=2), limits, starts=1)
 
 
 def test_de_api_rate_key():
-    from suspension.design import DesignProblem, rate
+    from suspension.design.robust import DesignProblem, rate
 
     prob = DesignProblem({"R_front": (2e3, 4e4)}, n_samples=2)
     with pytest.raises(InputError, match=r"designs\['x'\] has unknown design variable "
@@ -451,7 +455,7 @@ def test_de_api_rate_key():
 
 @pytest.mark.parametrize("q", [150, -1, float("nan"), True, "95"])
 def test_de_api_rate_q(q):
-    from suspension.design import DesignProblem, rate
+    from suspension.design.robust import DesignProblem, rate
 
     prob = DesignProblem({"R_front": (2e3, 4e4)}, n_samples=2)
     with pytest.raises(InputError, match="q is .*percentile in"):
@@ -459,7 +463,7 @@ def test_de_api_rate_q(q):
 
 
 def test_de_api_rate_str():
-    from suspension.design import DesignProblem, rate
+    from suspension.design.robust import DesignProblem, rate
 
     prob = DesignProblem({"R_front": (2e3, 4e4)}, n_samples=2)
     with pytest.raises(InputError, match=r"designs\['x'\]\['R_front'\] is 'soft'; it must be "
@@ -470,7 +474,7 @@ def test_de_api_rate_str():
 def test_de_huge_samples(tmp_path, capsys):
     """Refused by an estimate before anything is drawn (the memory limit the estimate
     is compared with is the machine's available memory)."""
-    from suspension.design import DesignProblem, check_memory, optimise
+    from suspension.design.robust import DesignProblem, check_memory, optimise
     from suspension.errors import ResourceError
 
     rc, err = _design_cli(tmp_path, capsys, _DESIGN.replace("samples = 2", "samples = 1000000000"))
@@ -485,7 +489,7 @@ def test_de_huge_samples(tmp_path, capsys):
 
 
 def test_de_huge_starts(tmp_path, capsys):
-    from suspension.design import DesignProblem, optimise
+    from suspension.design.robust import DesignProblem, optimise
 
     rc, err = _design_cli(tmp_path, capsys, _DESIGN.replace("starts = 1", "starts = 1000000000"))
     assert rc == 2 and "[design] starts is 1000000000; it must be an integer in [1, 1000]" in err
@@ -498,7 +502,7 @@ def test_de_huge_starts(tmp_path, capsys):
 def _foreign_file_during(monkeypatch, path, content, stage="rate"):
     """Have a user's file appear at ``path`` while the design computes (after the
     up-front checks), at the start of ``stage``."""
-    from suspension import design
+    from suspension.design import robust as design
 
     real = getattr(design, stage)
 
@@ -584,7 +588,7 @@ def test_de_sigint(tmp_path, signame):
 
 def _cli(argv, cwd, monkeypatch, capsys):
     """``suspension ARGV`` in this process, in ``cwd``: (exit status, stdout, stderr)."""
-    from suspension import cli
+    from suspension.app import cli
 
     monkeypatch.chdir(cwd)
     capsys.readouterr()
@@ -598,7 +602,7 @@ def _interrupt_after(monkeypatch, n_calls):
     (the first block is evaluated on its own, then one call per batch)."""
     import importlib
 
-    mc = importlib.import_module("suspension.montecarlo")
+    mc = importlib.import_module("suspension.engine.montecarlo")
     real, calls = mc.evaluate_blocks, []
 
     def dying(spec, first, last):
@@ -621,7 +625,7 @@ def test_nc_copy_elsewhere(tmp_path, monkeypatch, capsys):
 
     import xarray as xr
 
-    from suspension.outputs import is_own_result
+    from suspension.io.outputs import is_own_result
 
     for d in ("a", "b", "c", "d", "e"):
         (tmp_path / d).mkdir()
@@ -666,7 +670,7 @@ def test_nc_copy_elsewhere_reports_and_figures(tmp_path):
     writes: a copy keeps the marks' text and is the user's."""
     import shutil
 
-    from suspension.outputs import (exclusive_output, final_write, is_own_result,
+    from suspension.io.outputs import (exclusive_output, final_write, is_own_result,
                                     markdown_writer, png_metadata, seal)
 
     md = tmp_path / "r.md"
@@ -722,7 +726,7 @@ def test_nc_spool_symlink_resume(tmp_path, monkeypatch):
     """A symbolic link planted at the spool's name of an interrupted run: the resume is
     refused naming it, the link's target is untouched (never written through); put
     back, the spool resumes to the uninterrupted result bit for bit."""
-    from suspension.stochastic import BLOCK
+    from suspension.uncertainty.parametric import BLOCK
 
     model, a = s.ProbabilisticModel.paper(0.1), s.FrequencyAnalysis(np.geomspace(0.5, 20, 30))
     out = tmp_path / "m.nc"
@@ -755,7 +759,7 @@ def test_nc_spool_symlink_resume(tmp_path, monkeypatch):
 _HOLD_LOCK = """
 import sys
 from pathlib import Path
-from suspension.outputs import output_lock
+from suspension.io.outputs import output_lock
 with output_lock(Path(sys.argv[1])):
     print("held", flush=True)
     sys.stdin.read()
@@ -789,7 +793,7 @@ def test_ck_lock_vs_frf(tmp_path, monkeypatch, capsys):
             assert rc == 2 and "another run is writing output x.nc" in err, argv
             assert f"process {holder.pid}" in err
         with pytest.raises(s.errors.OutputError, match="another run is writing"):
-            from suspension.netcdf import write_netcdf
+            from suspension.io.netcdf import write_netcdf
 
             write_netcdf(xr.Dataset({"y": ((), 1.0)}), tmp_path / "x.nc")
         assert not (tmp_path / "x.nc").exists()
@@ -805,7 +809,7 @@ def test_ck_not_resumed_msg(tmp_path, monkeypatch):
     """A valid checkpoint (its n_done a 1-element attribute array) and a run without
     resume: the message says how far it got and to --resume, not that it is
     unreadable."""
-    from suspension.stochastic import BLOCK
+    from suspension.uncertainty.parametric import BLOCK
 
     model, a = s.ProbabilisticModel.paper(0.05), s.FrequencyAnalysis(np.geomspace(0.5, 20, 30))
     out = tmp_path / "x.nc"
@@ -828,7 +832,7 @@ def test_ck_not_resumed_msg(tmp_path, monkeypatch):
 
 def _two_route_analyses():
     """Every analysis that the engine evaluates by a compiled kernel or by NumPy."""
-    from suspension.quantities import Quantities
+    from suspension.sensitivity.quantities import Quantities
 
     f = np.geomspace(0.5, 20, 30)
     return {
@@ -849,8 +853,8 @@ def test_ck_kill_nojit_resume_frf(tmp_path, monkeypatch, name):
     equal to round-off only), for every analysis with two routes; the message names
     both routes. With the JIT back on it resumes to the uninterrupted run, bit for bit."""
     numba = pytest.importorskip("numba")
-    from suspension.checkpoint import compiled_route
-    from suspension.stochastic import BLOCK
+    from suspension.engine.checkpoint import compiled_route
+    from suspension.uncertainty.parametric import BLOCK
 
     if compiled_route() != "numba":
         pytest.skip("the compiled route does not run here")
@@ -882,7 +886,7 @@ def test_ck_kill_nojit_resume_frf_environment(tmp_path):
     pytest.importorskip("numba")
     code = ("from suspension import frf_kernel, ride_kernel, nonlinear_kernel, stats_kernel\n"
             "import numba\n"
-            "from suspension.checkpoint import compiled_route\n"
+            "from suspension.engine.checkpoint import compiled_route\n"
             "print(compiled_route(), frf_kernel.available(), ride_kernel.available(), "
             "nonlinear_kernel.available(), stats_kernel.use())\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
@@ -896,7 +900,7 @@ def test_nc_name_nonutf8(tmp_path, monkeypatch, capsys):
     UTF-8 (the marks, the history, the terminal)."""
     import xarray as xr
 
-    from suspension.outputs import is_own_result
+    from suspension.io.outputs import is_own_result
 
     name = os.fsdecode(b"r\xff\xfe.nc")
     for _ in range(2):  # the second run replaces its own file without --overwrite
@@ -912,7 +916,7 @@ def test_nc_name_nonutf8(tmp_path, monkeypatch, capsys):
 def test_nc_name_nonutf8_mc(tmp_path, monkeypatch, capsys):
     """mc --out with a non-UTF-8 name: its checkpoint, spool and lock names derive from
     it; interrupted, refused without --resume by a one-line message, and resumed."""
-    from suspension.stochastic import BLOCK
+    from suspension.uncertainty.parametric import BLOCK
 
     (tmp_path / "s.toml").write_text(f"[monte_carlo]\nsamples = {3 * BLOCK}\nkeep_responses "
                                      "= true\nbatch_size = 250\n[frequency]\nn = 20\n")
@@ -933,7 +937,7 @@ def test_nc_name_nonutf8_mc(tmp_path, monkeypatch, capsys):
 _SLOW_WRITE = """
 import sys, time
 import numpy as np, xarray as xr
-from suspension.netcdf import write_netcdf
+from suspension.io.netcdf import write_netcdf
 
 def stall(tmp):
     print("writing", flush=True)
@@ -1118,9 +1122,9 @@ def test_d8_study_files_carry_their_own_name(tmp_path):
     may rewrite one, and the study still takes the directory for its own."""
     import xarray as xr
 
-    from suspension.netcdf import write_netcdf
-    from suspension.outputs import OutputDirectory, is_own_result
-    from suspension.study import _netcdf
+    from suspension.io.netcdf import write_netcdf
+    from suspension.io.outputs import OutputDirectory, is_own_result
+    from suspension.study.run import _netcdf
 
     rel = "results/frf_delta_0.05.nc"
     target = OutputDirectory(tmp_path / "study", [rel], {}).open()
@@ -1135,10 +1139,10 @@ def test_d8_study_files_carry_their_own_name(tmp_path):
 # -- numerics (attack 118471e) --------------------------------------------------------
 # Each test is named after the attack case it settles (../shared/findings/attack-118471e.md).
 
-from suspension import cli  # noqa: E402
+from suspension.app import cli  # noqa: E402
 from suspension.errors import DispersionError  # noqa: E402
-from suspension.nonlinear import NonlinearElements  # noqa: E402
-from suspension.stochastic import DELTA_MIN  # noqa: E402
+from suspension.nonlinear.platform import NonlinearElements  # noqa: E402
+from suspension.uncertainty.parametric import DELTA_MIN  # noqa: E402
 
 EPS = np.finfo(float).eps
 
@@ -1148,7 +1152,7 @@ EPS = np.finfo(float).eps
 def test_np_tiny_delta(which, delta):
     """A positive delta below DELTA_MIN is refused by name, as ProbabilisticModel
     refuses its own (the Gamma shape (n + 1) / (2 delta^2) overflows below it)."""
-    from suspension.nonparametric import NonparametricModel
+    from suspension.uncertainty.nonparametric import NonparametricModel
 
     with pytest.raises(DispersionError, match=rf"{which} is .*at least 1e-12"):
         NonparametricModel(s.Parameters.paper(), **{which: delta})
@@ -1158,7 +1162,7 @@ def test_np_tiny_delta_at_the_smallest_delta_gives_the_mean_matrices_to_its_spre
     """At DELTA_MIN itself the germs are drawn, finite, and K departs from its mean
     by the order of delta (Soize's dispersion: E||G - I||_F^2 = n delta^2, so each
     entry of G - I is a few delta at most), far below any physical scale."""
-    from suspension.nonparametric import NonparametricModel
+    from suspension.uncertainty.nonparametric import NonparametricModel
 
     m = NonparametricModel(s.Parameters.paper(), delta_K=DELTA_MIN)
     K = m.matrix_samples(50, seed=3).K
@@ -1313,7 +1317,7 @@ def test_de_freelength_scatter(tmp_path, monkeypatch, capsys):
 def test_nl_x0_shape(x0, message, kernel):
     """A wrong initial state is refused by name before either route runs (the
     compiled kernel indexed it as given: a SystemError, or a corrupted heap)."""
-    from suspension.nonlinear import integrate
+    from suspension.nonlinear.platform import integrate
 
     with pytest.raises(InputError, match=message):
         integrate(s.Parameters.paper(), np.linspace(0.0, 1.0, 101), x0, kernel=kernel)
@@ -1323,14 +1327,14 @@ def test_nl_x0_shape(x0, message, kernel):
     ([0.0], "at least 2 times"), ([1.0, 0.0], "not strictly increasing"),
     ([0.0, np.inf], "non-finite"), ([0.0, 0.1, 0.3], "not uniform")])
 def test_nl_x0_shape_and_the_time_grid_too(t, message):
-    from suspension.nonlinear import integrate
+    from suspension.nonlinear.platform import integrate
 
     with pytest.raises(InputError, match=message):
         integrate(s.Parameters.paper(), t, np.zeros(14))
 
 
 def test_nl_x0_shape_one_row_serves_every_sample():
-    from suspension.nonlinear import integrate
+    from suspension.nonlinear.platform import integrate
 
     P = s.ProbabilisticModel.paper(0.05).sample(3, seed=1)
     t = np.linspace(0.0, 0.2, 21)
@@ -1352,8 +1356,8 @@ def test_num_pct_hist(delta, seed, n):
     by half of it on each side), the open end bin (lo - min or max - hi) outside.
     The attack found 2.9 widths with the old rule (the order statistic of rank qN,
     not NumPy's pair)."""
-    from suspension.statistics import histogram_edges
-    from suspension.stochastic import BLOCK
+    from suspension.engine.statistics import histogram_edges
+    from suspension.uncertainty.parametric import BLOCK
 
     m = s.ProbabilisticModel.paper(delta)
     a = s.FrequencyAnalysis(np.geomspace(0.5, 20.0, 30))
@@ -1391,8 +1395,8 @@ def test_num_pct_hist(delta, seed, n):
 def test_num_sobol_constant():
     """The attack's case: frequency:1 does not depend on dampers; its variance over
     the design is 0, so its indices are undefined: NaN with a warning, not zeros."""
-    from suspension.quantities import Quantities
-    from suspension.sensitivity import ConstantQuantityWarning, sobol_indices
+    from suspension.sensitivity.quantities import Quantities
+    from suspension.sensitivity.sobol import ConstantQuantityWarning, sobol_indices
 
     m = s.ProbabilisticModel(s.Parameters.paper(), {"R_dd": 0.2, "R_di": 0.2})
     with pytest.warns(ConstantQuantityWarning, match="frequency:1 does not vary"):
@@ -1409,8 +1413,8 @@ def test_num_sobol_constant_only_where_constant():
     depend on dampers: its spread is the modal sum's round-off, tens of float
     spacings) is NaN there alone, and a varying quantity computed beside it keeps
     its indices to the bit."""
-    from suspension.quantities import Quantities
-    from suspension.sensitivity import ConstantQuantityWarning, sobol_indices
+    from suspension.sensitivity.quantities import Quantities
+    from suspension.sensitivity.sobol import ConstantQuantityWarning, sobol_indices
 
     m = s.ProbabilisticModel(s.Parameters.paper(), {"R_dd": 0.2, "R_di": 0.2})
     f = np.array([0.0, 0.5, 1.0])
@@ -1430,7 +1434,7 @@ def test_num_sobol_constant_only_where_constant():
 
 def test_num_sobol_constant_local_elasticities_of_a_zero_quantity_are_undefined():
     """(p / y) dy/dp at y = 0 is undefined: NaN, ranked last, never 0."""
-    from suspension.local_sensitivity import local_sensitivity
+    from suspension.sensitivity.local import local_sensitivity
 
     p = s.Parameters.paper()
     # a load pattern of zeros: the response is exactly 0, and so is its gradient
@@ -1444,7 +1448,7 @@ def test_num_sobol_constant_peak_on_a_grid_from_0_hz():
     """A peak quantity on a grid that starts at 0 Hz: the log-parabola refinement
     cannot use log(0); where the maximum is next to it, the grid maximum is the
     answer (no RuntimeWarning, no NaN)."""
-    from suspension.quantities import refine_peak
+    from suspension.sensitivity.quantities import refine_peak
 
     f = np.array([0.0, 1.0, 2.0, 3.0])
     mag = np.array([[1.0, 3.0, 2.0, 1.0], [0.0, 2.0, 1.0, 0.5]])
@@ -1456,7 +1460,7 @@ def test_num_sobol_constant_peak_on_a_grid_from_0_hz():
 @pytest.fixture
 def little_memory(monkeypatch):
     """The memory the system reports available, set to 50 MB."""
-    import suspension.outputs
+    import suspension.io.outputs
 
     monkeypatch.setattr(suspension.outputs, "available_memory_bytes", lambda: 50_000_000)
 
@@ -1487,7 +1491,7 @@ def test_num_memory_linear_transient_allocation_failure_is_a_resource_error(monk
         raise MemoryError("Unable to allocate")
 
     # the module (suspension.transient, the attribute, is the function)
-    monkeypatch.setattr(sys.modules["suspension.transient"], "_powers_response", refuse)
+    monkeypatch.setattr(sys.modules["suspension.solvers.transient"], "_powers_response", refuse)
     with pytest.raises(ResourceError, match="this transient needs about .* allocation failed"):
         s.transient(s.Parameters.paper(), np.linspace(0.0, 1.0, 11))
 
@@ -1499,7 +1503,7 @@ def test_num_memory_linear_transient_estimate_bounds_the_peak(kind):
     allowance)."""
     import tracemalloc
 
-    from suspension.transient import memory_estimate
+    from suspension.solvers.transient import memory_estimate
 
     n, T = 40, 10_001
     t = np.linspace(0.0, 10.0, T)
@@ -1523,7 +1527,7 @@ def test_num_memory_linear_transient_estimate_bounds_the_peak(kind):
 @pytest.mark.parametrize("how", ["transient", "integrate", "monte_carlo"])
 def test_nl_grid_huge(little_memory, how):
     from suspension.errors import ResourceError
-    from suspension.nonlinear import integrate
+    from suspension.nonlinear.platform import integrate
 
     t = np.linspace(0.0, 1000.0, 1_000_001)  # 1 sample x 14 states: 112 MB of result
     p = s.Parameters.paper()
@@ -1541,7 +1545,7 @@ def test_nl_grid_huge(little_memory, how):
 def test_nl_grid_huge_allocation_failure_is_a_resource_error(monkeypatch, kernel):
     """The attack's case (under a 3.5 GB address-space cap that MemAvailable does not
     show): the failed allocation of the result is a ResourceError with the estimate."""
-    import suspension.nonlinear
+    import suspension.nonlinear.platform
     from suspension.errors import ResourceError
 
     real_empty = np.empty
@@ -1551,10 +1555,10 @@ def test_nl_grid_huge_allocation_failure_is_a_resource_error(monkeypatch, kernel
             raise MemoryError("Unable to allocate")
         return real_empty(shape, *args, **kwargs)
 
-    monkeypatch.setattr(suspension.nonlinear.np, "empty", empty)
+    monkeypatch.setattr(suspension.nonlinear.platform.np, "empty", empty)
     with pytest.raises(ResourceError, match="nonlinear transient needs about .* allocation "
                                             "failed"):
-        suspension.nonlinear.integrate(s.Parameters.paper(), np.linspace(0.0, 1.0, 1001),
+        suspension.nonlinear.platform.integrate(s.Parameters.paper(), np.linspace(0.0, 1.0, 1001),
                                        np.zeros(14), kernel=kernel)
 
 
@@ -1562,7 +1566,7 @@ def test_nl_grid_huge_allocation_failure_is_a_resource_error(monkeypatch, kernel
 def test_nl_grid_huge_estimate_bounds_the_peak(road):
     import tracemalloc
 
-    from suspension.nonlinear import NonlinearElements, integrate, memory_estimate, static_state
+    from suspension.nonlinear.platform import NonlinearElements, integrate, memory_estimate, static_state
 
     n, T = 40, 2001
     t = np.linspace(0.0, 0.2, T)
@@ -1595,7 +1599,7 @@ def test_d12_frf_refuses_frequencies_whose_square_overflows(kwargs):
     with pytest.raises(InputError, match=r"freqs_hz holds 1e\+160 Hz, where \(2 pi f\)\^2 times "
                                          r"the largest entry of M .*must stay below 1.69e\+151"):
         frf(s.Parameters.paper(), [1.0, 1e160], **kwargs)
-    from suspension.frf import frf_matrix, road_frf
+    from suspension.solvers.frf import frf_matrix, road_frf
 
     with pytest.raises(InputError, match="freqs_hz holds 1e"):
         frf_matrix(s.Parameters.paper(), [1e160])
@@ -1611,7 +1615,7 @@ def test_d12_frf_names_a_response_that_is_not_finite(monkeypatch):
     from a frequency in Hz, so the solver's result is made infinite here)."""
     from suspension.errors import ParameterError
 
-    frf_module = sys.modules["suspension.frf"]  # (suspension.frf is the function)
+    frf_module = sys.modules["suspension.solvers.frf"]  # (suspension.frf is the function)
 
     real = frf_module._modal
     P = s.ProbabilisticModel.paper(0.05).sample(20, seed=1)
@@ -1697,7 +1701,7 @@ def test_d12_nonlinear_overflow_is_the_named_divergence_on_both_routes(kernel):
     import warnings
 
     from suspension.errors import ParameterError
-    from suspension.nonlinear import integrate, static_state
+    from suspension.nonlinear.platform import integrate, static_state
 
     p = s.Parameters.paper()
     q = static_state(p, NonlinearElements())
@@ -1732,7 +1736,7 @@ def test_num_sobol_constant_cli(tmp_path, monkeypatch, capsys):
 # by its name; the whole commands x settings matrix is tests/test_composition.py.
 
 def _composed(tmp_path, capsys, command, toml, *extra):
-    from suspension import cli
+    from suspension.app import cli
 
     cfg = tmp_path / f"{command}-{len(list(tmp_path.iterdir()))}.toml"
     cfg.write_text(toml)
@@ -1769,8 +1773,8 @@ dt_s = 0.01
 def test_nl_nonparametric(tmp_path, capsys):
     """The nonlinear transient Monte Carlo takes the random matrices: a spread, and the
     engine's numbers (the random matrices replace the linear part, suspension.nonlinear)."""
-    from suspension.nonlinear import NonlinearElements
-    from suspension.nonparametric import NonparametricModel
+    from suspension.nonlinear.platform import NonlinearElements
+    from suspension.uncertainty.nonparametric import NonparametricModel
 
     rc, out, cap = _composed(tmp_path, capsys, "mc", _NL_NP, "--no-progress")
     assert rc == 0, cap.err
@@ -1842,8 +1846,8 @@ def test_np_sens_ignored(tmp_path, capsys):
 
 
 def test_np_sens_ignored_local_sensitivity_refuses_models_and_random_matrices():
-    from suspension.local_sensitivity import local_sensitivity
-    from suspension.nonparametric import NonparametricModel
+    from suspension.sensitivity.local import local_sensitivity
+    from suspension.uncertainty.nonparametric import NonparametricModel
 
     m = NonparametricModel(s.Parameters.paper(), delta_K=0.3)
     with pytest.raises(TypeError, match="give its mean parameters"):
@@ -1855,9 +1859,9 @@ def test_np_sens_ignored_local_sensitivity_refuses_models_and_random_matrices():
 def test_np_sens_ignored_a_user_function_is_refused_random_matrices():
     """A quantity of the user's is a function of the parameters: it is not known to use
     the random matrices, so a nonparametric model is refused rather than ignored."""
-    from suspension.nonparametric import NonparametricModel
-    from suspension.quantities import Quantities
-    from suspension.sensitivity import sobol_indices
+    from suspension.uncertainty.nonparametric import NonparametricModel
+    from suspension.sensitivity.quantities import Quantities
+    from suspension.sensitivity.sobol import sobol_indices
 
     m = NonparametricModel(s.Parameters.paper(), {"K_dd": 0.1}, delta_K=0.3)
     q = Quantities([("k", lambda p: np.asarray(p.K_dd, dtype=float))])

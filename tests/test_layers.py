@@ -27,10 +27,10 @@ def test_only_the_command_line_imports_the_package_root():
     ``suspension`` itself: no cycle, and a worker does not pull in the whole API."""
     graph = grimp.build_graph("suspension")
     importers = {m for m in graph.find_modules_that_directly_import("suspension")}
-    assert importers <= {"suspension.cli"}, sorted(importers)
+    assert importers <= {"suspension.app.cli"}, sorted(importers)
 
 
-@pytest.mark.parametrize("module", ["suspension", "suspension.blocks", "suspension.montecarlo"])
+@pytest.mark.parametrize("module", ["suspension", "suspension.engine.blocks", "suspension.engine.montecarlo"])
 def test_runtime_never_imports_sympy_or_derive(module):
     code = (f"import sys, {module}; bad = [m for m in sys.modules if m.split('.')[0] in "
             "('sympy', 'derive')]; print(bad); sys.exit(1 if bad else 0)")

@@ -8,7 +8,7 @@ from scipy.optimize import minimize_scalar
 
 from helpers import asymmetric
 from suspension import PAPER_LOAD, PARAMETER_NAMES, InputError, Parameters, frf, modes
-from suspension.local_sensitivity import local_sensitivity
+from suspension.sensitivity.local import local_sensitivity
 
 QUANTITIES = ["frequency:1", "frequency:3", "frequency:6", "frf:u_dd@5.0", "frf:u_ss@0.9",
               "peak:u_dd", "peak:u_ss", "peak_frequency:u_ss"]
@@ -109,7 +109,7 @@ def test_any_analysis_by_central_differences_agrees_with_ad():
     """An Analysis (here the quantities' own) differentiated by central differences in
     one batch agrees with CasADi's AD of the same quantities."""
     from suspension import Parameters
-    from suspension.quantities import Quantities
+    from suspension.sensitivity.quantities import Quantities
 
     p = Parameters.paper()
     ad = local_sensitivity(p, ["frequency:1", "frequency:2"])  # simple eigenvalues

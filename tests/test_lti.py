@@ -8,8 +8,8 @@ import pytest
 
 import suspension as s
 from suspension import InputError, Parameters
-from suspension.frf import frf_matrix
-from suspension.lti import to_statespace
+from suspension.solvers.frf import frf_matrix
+from suspension.model.lti import to_statespace
 
 F = np.array([0.3, 1.0, 4.0, 11.0])
 

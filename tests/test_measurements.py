@@ -9,7 +9,7 @@ import pyuff
 import xarray as xr
 
 from suspension.errors import MeasurementError, OutputError
-from suspension.measurements import (FRFRecord, NodeMap, VehicleMeasurement, measurement_dataset,
+from suspension.measured.rig import (FRFRecord, NodeMap, VehicleMeasurement, measurement_dataset,
                                      read_measurement, read_measurements,
                                      write_measurement_netcdf, write_uff)
 

@@ -7,7 +7,7 @@ import pytest
 
 from helpers import asymmetric
 from suspension import Parameters, matrices
-from suspension.modal import modes
+from suspension.solvers.modal import modes
 
 CORNERS = ("dd", "di", "td", "ti")
 
@@ -126,13 +126,13 @@ def test_pairing_on_asymmetric_platforms_is_by_shape():
 
 def test_natural_frequencies_alone_are_the_modes_frequencies_to_the_bit():
     from suspension import ProbabilisticModel
-    from suspension.modal import modes, natural_frequencies
-    from suspension.nonparametric import NonparametricModel
+    from suspension.solvers.modal import modes, natural_frequencies
+    from suspension.uncertainty.nonparametric import NonparametricModel
 
     p = ProbabilisticModel.paper(0.2).sample(64, seed=4)
     np.testing.assert_array_equal(natural_frequencies(p), modes(p).freqs_hz)
     # sampled matrices (a full M): the Cholesky route
-    from suspension.nonparametric import realise
+    from suspension.uncertainty.nonparametric import realise
 
     model = NonparametricModel(ProbabilisticModel.paper(0.0).mean, delta_M=0.1, delta_K=0.1)
     samples = realise(model, np.empty((16, 0)), 0, 16, 3)

@@ -9,11 +9,11 @@ import pytest
 
 import suspension
 from suspension import InputError, frf, transient
-from suspension.analyses import FrequencyAnalysis, ModalAnalysis, TransientAnalysis
-from suspension.montecarlo import MonteCarloResult, monte_carlo
-from suspension.stochastic import BLOCK, ProbabilisticModel
+from suspension.analyses.contract import FrequencyAnalysis, ModalAnalysis, TransientAnalysis
+from suspension.engine.montecarlo import MonteCarloResult, monte_carlo
+from suspension.uncertainty.parametric import BLOCK, ProbabilisticModel
 
-mc_module = importlib.import_module("suspension.montecarlo")
+mc_module = importlib.import_module("suspension.engine.montecarlo")
 FREQS = np.linspace(0.2, 25.0, 120)
 RELEASE = suspension.Parameters.paper().replace(Rn_dd=0.0, Rn_di=0.0, Rn_td=0.0, Rn_ti=0.0)
 
@@ -136,7 +136,7 @@ def test_netcdf_round_trip_with_metadata(tmp_path):
     assert back.attrs["seed"] == 12 and back.attrs["sampler"] == "mc"
     assert "K_dd=0.05" in back.attrs["dispersions"]
     assert back.attrs["suspension_version"] == suspension.__version__
-    assert back.attrs["commit"] == suspension.provenance.commit_id()
+    assert back.attrs["commit"] == suspension.io.provenance.commit_id()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["study.nc"]
 
 
@@ -350,7 +350,7 @@ def test_kept_responses_without_the_complex_frfs_are_the_same_run_in_memory_and_
     an analysis without a complex part is the same run either way."""
     import xarray as xr
 
-    from suspension.checkpoint import fingerprint as run_fingerprint
+    from suspension.engine.checkpoint import fingerprint as run_fingerprint
 
     model = ProbabilisticModel.paper(0.1)
     a = FrequencyAnalysis(FREQS)
@@ -381,7 +381,7 @@ def test_kept_responses_without_the_complex_frfs_are_the_same_run_in_memory_and_
     with xr.open_dataset(path, engine="h5netcdf") as ds:
         assert "response" in ds and "H_real" not in ds and "H_imag" not in ds
     # the estimates: the complex FRFs are 2/3 of what the kept responses take
-    from suspension.montecarlo import check_memory
+    from suspension.engine.montecarlo import check_memory
 
     with_h = check_memory(model, a, 10_000, keep_responses=True)
     without = check_memory(model, a, 10_000, keep_responses=True, keep_complex=False)
@@ -402,7 +402,7 @@ def test_keep_complex_must_be_a_bool(tmp_path):
 
 
 def test_kept_rows_are_the_blocks_concatenated_even_beyond_the_planned_size():
-    from suspension.checkpoint import KeptRows
+    from suspension.engine.checkpoint import KeptRows
 
     rng = np.random.default_rng(0)
     blocks = [rng.standard_normal((k, 3, 2)) + 1j * rng.standard_normal((k, 3, 2))

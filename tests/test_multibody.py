@@ -7,10 +7,10 @@ import pytest
 
 from helpers import asymmetric
 from suspension import matrices
-from suspension.transient import transient
+from suspension.solvers.transient import transient
 
 pytest.importorskip("exudyn")
-from suspension.multibody import exudyn_linearised, exudyn_transient  # noqa: E402
+from suspension.solvers.multibody import exudyn_linearised, exudyn_transient  # noqa: E402
 
 T5 = np.linspace(0.0, 5.0, 2501)
 NO_TIRE_DAMPING = {f"Rn_{c}": 0.0 for c in ("dd", "di", "td", "ti")}

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 import xarray as xr
 
-import suspension.netcdf as nc
+import suspension.io.netcdf as nc
 from suspension.errors import OutputError
-from suspension.outputs import FILE_ATTR, OWNER_ATTR
+from suspension.io.outputs import FILE_ATTR, OWNER_ATTR
 
 
 def _ds(n=1000):
@@ -49,7 +49,8 @@ def test_recover_writes_elsewhere_when_the_path_cannot_be_used(tmp_path, monkeyp
 def test_every_file_carries_cf_attributes_and_provenance(tmp_path):
     from importlib.metadata import version
 
-    from suspension import cf, provenance
+    from suspension.io import cf
+    from suspension.io import provenance
 
     provenance.set_command(["frf", "--config", "my car.toml"])
     try:
@@ -119,7 +120,7 @@ def test_a_command_line_that_is_not_utf8_is_recorded_escaped(tmp_path, monkeypat
     h5py cannot store those: the history gets backslash escapes instead."""
     import sys
 
-    from suspension import provenance
+    from suspension.io import provenance
 
     monkeypatch.setattr(sys, "argv", ["suspension", "mc", "--out", "d\udce9/r.nc"])
     path = nc.write_netcdf(_small(), tmp_path / "u.nc")

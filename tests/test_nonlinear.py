@@ -12,7 +12,7 @@ from scipy.integrate import solve_ivp
 import suspension as s
 from helpers import asymmetric
 from suspension import InputError, Parameters
-from suspension.nonlinear import NonlinearElements, _Inputs, _Model, integrate, static_state
+from suspension.nonlinear.platform import NonlinearElements, _Inputs, _Model, integrate, static_state
 
 CORNERS = ("dd", "di", "td", "ti")
 NO_TIRE_DAMPING = {f"Rn_{c}": 0.0 for c in CORNERS}
@@ -22,7 +22,7 @@ NO_TIRE_DAMPING = {f"Rn_{c}": 0.0 for c in CORNERS}
 def route(request, monkeypatch):
     """Every test on both routes of the integrator: the compiled one (Numba; skipped
     where it is not installed) and the NumPy loop (the default without Numba)."""
-    from suspension import nonlinear_kernel
+    from suspension.nonlinear import kernel as nonlinear_kernel
 
     if request.param == "compiled" and not nonlinear_kernel.available():
         pytest.skip("Numba is not installed")
@@ -39,7 +39,7 @@ def _balanced() -> Parameters:
 def test_tableau_is_scipys_dormand_prince():
     from scipy.integrate._ivp.rk import RK45
 
-    from suspension import nonlinear as nl
+    from suspension.nonlinear import platform as nl
 
     np.testing.assert_allclose(nl._C, RK45.C, rtol=1e-15)
     for s_ in range(1, 6):
@@ -178,7 +178,7 @@ def test_bump_stops_conserve_energy_without_dampers():
     static = static_state(p, el)[0]
     U0 = static + np.array([0, 0, 0, 0, -0.12, 0.05, 0.0])
     t = np.linspace(0.0, 1.5, 1501)
-    from suspension.nonlinear import StartInStopWarning
+    from suspension.nonlinear.platform import StartInStopWarning
 
     with pytest.warns(StartInStopWarning, match=r"strut 0.1[0-9]* m past its bump stop"):
         r = s.transient(p, t, U0=U0, model="nonlinear", elements=el, rtol=1e-10,
@@ -250,13 +250,13 @@ def test_nonlinear_input_is_checked():
         s.transient(p, t, model="nonlinear", loads=np.zeros((t.size, 7)))
     with pytest.raises(InputError, match="the nonlinear model takes constant loads"):
         s.TransientAnalysis(t, model="nonlinear", loads=np.zeros((t.size, 7)))
-    from suspension.quantities import Quantities
+    from suspension.sensitivity.quantities import Quantities
 
     with pytest.raises(InputError, match="transient_kwargs has unknown argument 'elemnts'"):
         Quantities(["transient_peak:u_ss"], transient_kwargs={"elemnts": None})
     stiff = Parameters.paper().replace(**{f"Kn_{c}": 1e12 for c in CORNERS})
     with pytest.raises(s.ParameterError, match="needed more than 50 steps .* stiff"):
-        from suspension.nonlinear import integrate as _integrate
+        from suspension.nonlinear.platform import integrate as _integrate
 
         x0 = np.concatenate([s.equilibrium(stiff).U, np.ones(7) * 0.1])[None]
         _integrate(stiff, np.linspace(0, 0.1, 11), x0, max_steps=50)
@@ -281,7 +281,7 @@ def test_casadi_rhs_equals_numpy_away_from_kinks():
     is near a kink, and its AD Jacobian matches central differences."""
     import casadi
 
-    from suspension.nonlinear import casadi_rhs
+    from suspension.nonlinear.platform import casadi_rhs
 
     p = Parameters.paper().replace(K_arb_d=3e5)
     el = NonlinearElements(tire_lift_off=True, compression_damping=0.7, rebound_damping=1.4)
@@ -316,7 +316,7 @@ def test_against_exudyn_at_large_rotations():
     pitched by 0.15 rad: the nonlinear model within 1 % of each DOF's peak of Exudyn's
     finite-rotation multibody model (struts made vertical by a 20 m offset, as the
     derivation's), where the linear model is off by more than 3 % in the angles."""
-    from suspension.multibody import exudyn_transient
+    from suspension.solvers.multibody import exudyn_transient
 
     p = asymmetric(np.random.default_rng(11)).replace(**NO_TIRE_DAMPING)
     static = s.equilibrium(p).U

@@ -9,9 +9,9 @@ from scipy import stats
 
 import suspension as s
 from suspension import DispersionError, Parameters
-from suspension.nonparametric import (NonparametricModel, check_delta, delta_bound, germs,
+from suspension.uncertainty.nonparametric import (NonparametricModel, check_delta, delta_bound, germs,
                                       randomise)
-from suspension.stochastic import BLOCK, ProbabilisticModel
+from suspension.uncertainty.parametric import BLOCK, ProbabilisticModel
 
 N_DOF = 7
 N = 20000
@@ -147,7 +147,8 @@ def test_randomise_refuses_what_is_not_positive_definite():
 
 
 def test_scenario_files_take_the_nonparametric_model(tmp_path):
-    from suspension import cli, config
+    from suspension.app import cli
+    from suspension.app import config
 
     sc = config.parse({"nonparametric": {"delta_K": 0.2}})
     model = sc.model(default_paper_delta=0.05)

@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 import xarray as xr
 
-import suspension.study as study
+import suspension.study.run as study
 from suspension.errors import OutputError
-from suspension.netcdf import write_netcdf
-from suspension.outputs import (
+from suspension.io.netcdf import write_netcdf
+from suspension.io.outputs import (
     MANIFEST,
     OutputDirectory,
     atomic_write,
@@ -101,7 +101,7 @@ def test_stale_temporaries_are_removed_and_nothing_else(tmp_path):
 
 def test_lock_refuses_a_second_holder_in_another_process(tmp_path):
     target = tmp_path / "r.nc"
-    code = ("import sys, time; from pathlib import Path; from suspension.outputs import "
+    code = ("import sys, time; from pathlib import Path; from suspension.io.outputs import "
             "output_lock\nwith output_lock(Path(sys.argv[1])):\n print('held', flush=True); "
             "time.sleep(30)")
     p = subprocess.Popen([sys.executable, "-c", code, str(target)], stdout=subprocess.PIPE,
@@ -383,7 +383,7 @@ def test_atomic_write_turns_hdf5_runtime_errors_into_output_errors(tmp_path):
 
 def test_abort_never_hides_the_error_that_stopped_the_run(tmp_path, monkeypatch):
     d = OutputDirectory(tmp_path / "s", ["report.md"], {}).open()
-    import suspension.outputs as outputs
+    import suspension.io.outputs as outputs
 
     def full(path, writer):
         raise OutputError("No space left on device")
@@ -418,7 +418,7 @@ def test_final_write_keeps_a_file_that_appeared_during_the_write(tmp_path):
     checked again once the file is written, so a foreign file put there during the
     run is kept (refused, or with recover the result saved elsewhere), one the
     package wrote there is replaced, and overwrite replaces either."""
-    from suspension.outputs import final_write, is_own_result, markdown_writer
+    from suspension.io.outputs import final_write, is_own_result, markdown_writer
 
     md = tmp_path / "d.md"
 
@@ -450,7 +450,7 @@ def test_the_output_lock_is_reentrant_in_its_thread_only(tmp_path):
     the holding thread may take it again; any other thread (or process) is refused."""
     import threading
 
-    from suspension.outputs import exclusive_output
+    from suspension.io.outputs import exclusive_output
 
     out = tmp_path / "x.nc"
     with exclusive_output(out):

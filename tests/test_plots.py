@@ -10,9 +10,10 @@ import pytest
 matplotlib.use("Agg", force=True)
 
 import suspension as s  # noqa: E402
-from suspension import plots, study  # noqa: E402
-from suspension.analyses import UNIT_OF  # noqa: E402
-from suspension.sensitivity import Indices, SobolResult  # noqa: E402
+from suspension.figures import plots
+from suspension.study import run as study  # noqa: E402
+from suspension.analyses.contract import UNIT_OF  # noqa: E402
+from suspension.sensitivity.sobol import Indices, SobolResult  # noqa: E402
 
 
 def _axis_of(fig, dof):
@@ -48,7 +49,7 @@ def test_frf_curves_label_each_panel_in_its_dofs_units():
 # -- 2: all six scalar quantities on the Sobol' bar chart ------------------------------
 
 def test_the_studys_sobol_bar_chart_shows_every_scalar_quantity(monkeypatch):
-    import suspension.sensitivity as sensitivity
+    import suspension.sensitivity.sobol as sensitivity
 
     figures, results = {}, []
     monkeypatch.setattr(study, "_figure", lambda target, stem, plot, *a, **k:
@@ -204,7 +205,7 @@ def test_modal_histograms_draw_every_mode_even_one_that_does_not_scatter():
     """Found by the docs gallery: a seated platform has 8 modes, and a study with only
     the seat uncertain has modes that do not scatter (hist raised 'Too many bins')."""
     from suspension import ModalAnalysis, ProbabilisticModel, monte_carlo
-    from suspension.parameters import Parameters
+    from suspension.model.parameters import Parameters
 
     p = Parameters.paper().with_seat()
     r = monte_carlo(ProbabilisticModel(p, {"K_seat": 0.1}), ModalAnalysis(variant=p.variant),

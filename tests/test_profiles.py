@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from suspension import InputError
-from suspension.profiles import (CLASS_LIMITS_M3, classify, classify_profile, read_profile,
+from suspension.measured.profiles import (CLASS_LIMITS_M3, classify, classify_profile, read_profile,
                                  road_class)
-from suspension.road import ISO8608_GD0, N0, iso8608_profile
+from suspension.ride.road import ISO8608_GD0, N0, iso8608_profile
 
 
 def gaussian_profile(gd0, w, length_m, dx, seed):

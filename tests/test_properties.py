@@ -26,14 +26,14 @@ from suspension import (
     SuspensionError,
 )
 from suspension._generated import PARAMETER_NAMES
-from suspension.analyses import FrequencyAnalysis, ModalAnalysis, TransientAnalysis
-from suspension.config import parse, read
-from suspension.frf import PAPER_LOAD, check_frequencies, frf
-from suspension.modal import modes
-from suspension.model import as_vector, force
-from suspension.statics import equilibrium
-from suspension.stochastic import DELTA_MAX, DELTA_MIN, ProbabilisticModel, check_seed
-from suspension.transient import check_time_grid, transient
+from suspension.analyses.contract import FrequencyAnalysis, ModalAnalysis, TransientAnalysis
+from suspension.app.config import parse, read
+from suspension.solvers.frf import PAPER_LOAD, check_frequencies, frf
+from suspension.solvers.modal import modes
+from suspension.model.equations import as_vector, force
+from suspension.solvers.statics import equilibrium
+from suspension.uncertainty.parametric import DELTA_MAX, DELTA_MIN, ProbabilisticModel, check_seed
+from suspension.solvers.transient import check_time_grid, transient
 
 #: No example database: the tests leave nothing behind in the working tree.
 FAST = settings(max_examples=300, deadline=None, database=None,

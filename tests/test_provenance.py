@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 import suspension
-from suspension.provenance import commit_id, package_version
+from suspension.io.provenance import commit_id, package_version
 
 ROOT = Path(suspension.__file__).resolve().parent.parent
 

@@ -7,7 +7,7 @@ import pytest
 
 import suspension as s
 from suspension import InputError
-from suspension.quantities import Quantities, _parse, refine_peak
+from suspension.sensitivity.quantities import Quantities, _parse, refine_peak
 
 
 def test_refined_peak_of_a_log_parabola_is_exact():
@@ -82,10 +82,10 @@ def test_the_frf_of_some_dofs_is_frf_to_the_bit(monkeypatch, compiled):
     DOFs exactly: through the compiled modal sum restricted to those outputs, and on
     the NumPy route (which selects from all), for loads, road inputs, the three
     outputs, one platform and an occupant's DOF."""
-    from suspension import frf_kernel
-    from suspension.frf import frf
-    from suspension.parameters import Parameters
-    from suspension.stochastic import ProbabilisticModel
+    from suspension.solvers import frf_kernel
+    from suspension.solvers.frf import frf
+    from suspension.model.parameters import Parameters
+    from suspension.uncertainty.parametric import ProbabilisticModel
 
     if compiled and not frf_kernel.available():
         pytest.skip("Numba is not installed")
@@ -115,8 +115,8 @@ def test_the_frf_of_some_dofs_is_frf_to_the_bit(monkeypatch, compiled):
     (["u_dd", "u_seat"], r"dofs names 'u_seat', not a DOF of this model"),
 ])
 def test_frf_refuses_dofs_it_does_not_have(dofs, message):
-    from suspension.frf import frf
-    from suspension.parameters import Parameters
+    from suspension.solvers.frf import frf
+    from suspension.model.parameters import Parameters
 
     with pytest.raises(InputError, match=message):
         frf(Parameters.paper(), [1.0], load={"F_dd": 1.0}, dofs=dofs)

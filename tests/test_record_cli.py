@@ -12,10 +12,10 @@ import pytest
 import xarray as xr
 
 from helpers import cf_failures
-from suspension.profiles import classify_profile
-from suspension.records import STANDARD_GRAVITY
-from suspension.vibration import evaluate_axes
-from suspension.road import ISO8608_GD0
+from suspension.measured.profiles import classify_profile
+from suspension.measured.records import STANDARD_GRAVITY
+from suspension.ride.vibration import evaluate_axes
+from suspension.ride.road import ISO8608_GD0
 from test_profiles import gaussian_profile
 
 

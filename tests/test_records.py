@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from suspension import InputError
-from suspension.records import STANDARD_GRAVITY, read_record
-from suspension.weighting import response
+from suspension.measured.records import STANDARD_GRAVITY, read_record
+from suspension.ride.weighting import response
 
 FS = 500.0
 

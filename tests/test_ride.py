@@ -11,10 +11,10 @@ from scipy.stats import norm
 
 import suspension as s
 from suspension import InputError, Parameters, transient
-from suspension.comfort import ride_comfort
-from suspension.ride import RideAnalysis, static_tire_loads
-from suspension.road import ISO8608_GD0, N0, iso8608_profile, wheel_inputs
-from suspension.stochastic import BLOCK, ProbabilisticModel
+from suspension.ride.comfort import ride_comfort
+from suspension.ride.measures import RideAnalysis, static_tire_loads
+from suspension.ride.road import ISO8608_GD0, N0, iso8608_profile, wheel_inputs
+from suspension.uncertainty.parametric import BLOCK, ProbabilisticModel
 
 CORNERS = ("dd", "di", "td", "ti")
 
@@ -93,7 +93,7 @@ def test_time_domain_drives_agree_with_the_spectral_measures():
     runs = [_drive(p, "C", v, t, seed, f_lo, f_hi) for seed in (1, 2)]
     ride = RideAnalysis("C", v, freqs_hz=np.geomspace(f_lo, f_hi, 4000))
     m = ride.measures(p)
-    from suspension.comfort import road_spectra
+    from suspension.ride.comfort import road_spectra
 
     sp = road_spectra(p, "C", v, freqs_hz=ride.freqs_hz)
     static = static_tire_loads(p)[0]
@@ -160,7 +160,7 @@ def test_ride_analysis_through_the_engine_and_sobol():
     np.testing.assert_array_equal(a.mean, b.mean)
     np.testing.assert_array_equal(a.percentiles, b.percentiles)
     assert a.mean.shape == (1, 13) and a.units[0] == "m/s^2" and a.component_dim == "measure"
-    from suspension.sensitivity import sobol_indices
+    from suspension.sensitivity.sobol import sobol_indices
 
     r = sobol_indices(model, ride, n_base=64, seed=2, bootstrap=20)
     st = r.indices["tire_load_dd"].ST
@@ -193,7 +193,7 @@ def test_a_tire_that_carries_nothing_at_rest_has_no_ride_measures():
 def test_fused_kernel_and_numpy_spectra_give_the_same_measures(monkeypatch):
     """Both routes of RideAnalysis: the compiled kernel (Numba) and the NumPy spectra,
     on sampled platforms with an off-centre seat, to round-off."""
-    from suspension import ride_kernel
+    from suspension.ride import kernel as ride_kernel
 
     if not ride_kernel.available():
         pytest.skip("Numba is not installed: only the NumPy route exists here")
@@ -211,14 +211,14 @@ def test_fused_kernel_and_numpy_spectra_give_the_same_measures(monkeypatch):
 
 
 def test_kernel_falls_back_to_numpy_for_ill_conditioned_modal_bases(monkeypatch):
-    from suspension import ride_kernel
+    from suspension.ride import kernel as ride_kernel
 
     if not ride_kernel.available():
         pytest.skip("Numba is not installed")
     model = ProbabilisticModel.paper(0.2)
     params = model.parameters(model.sample_values(0, 6, 2, "mc", 6))
     ride = RideAnalysis("C", 20.0)
-    frf_module = importlib.import_module("suspension.frf")  # (suspension.frf is the function)
+    frf_module = importlib.import_module("suspension.solvers.frf")  # (suspension.frf is the function)
 
     monkeypatch.setattr(frf_module, "_COND_LIMIT", 0.0)  # every basis "ill-conditioned"
     fell_back = ride.measures(params, kernel=True)     # the kernel hands every sample back
@@ -274,7 +274,7 @@ def test_kernel_is_the_plain_complex_loop_to_the_bit(monkeypatch, seat):
     a grid that is not a multiple of the block (and the platform with an occupant,
     16 modes and a tenth output)."""
     numba = pytest.importorskip("numba")
-    from suspension import ride_kernel
+    from suspension.ride import kernel as ride_kernel
 
     plain, real = numba.njit(_plain_integrals), ride_kernel._kernel
     args = {}

@@ -7,7 +7,7 @@ import pytest
 from scipy.signal import welch
 
 from suspension import InputError, Parameters
-from suspension.road import ISO8608_GD0, iso8608_profile, iso8608_psd, wheel_inputs
+from suspension.ride.road import ISO8608_GD0, iso8608_profile, iso8608_psd, wheel_inputs
 
 
 def test_class_levels():

@@ -10,8 +10,8 @@ from scipy.spatial.transform import Rotation
 
 from suspension import (PAPER_VARIABLES, InputError, Parameters, ProbabilisticModel, monte_carlo,
                         transient)
-from suspension.seat_vibration import SeatVibrationAnalysis, seat_accelerations
-from suspension.transient import TransientResult
+from suspension.ride.seat import SeatVibrationAnalysis, seat_accelerations
+from suspension.solvers.transient import TransientResult
 
 
 def _motion(t, eps):

@@ -7,8 +7,8 @@ import pytest
 from scipy.stats import norm
 
 from suspension import InputError, ProbabilisticModel
-from suspension.quantities import Quantities
-from suspension.sensitivity import estimate, saltelli_uniforms, sobol_indices, split_design
+from suspension.sensitivity.quantities import Quantities
+from suspension.sensitivity.sobol import estimate, saltelli_uniforms, sobol_indices, split_design
 
 A_ISH, B_ISH = 7.0, 0.1
 
@@ -115,7 +115,7 @@ def test_platform_indices_are_sensible(platform_study):
 
 
 def test_curves_on_different_grids_keep_their_own_frequency_axis():
-    from suspension.sensitivity import Indices, SobolResult
+    from suspension.sensitivity.sobol import Indices, SobolResult
 
     one = lambda n: Indices(*(np.full((2, n), 0.5),) * 4, coords=np.arange(n, dtype=float))  # noqa: E731
     ds = SobolResult(("K_dd", "R_dd"), {"frf:u_dd": one(3), "frf:u_ss": one(4)}, 64, 0.95,

@@ -9,7 +9,7 @@ import pickle
 import numpy as np
 import pytest
 
-from suspension.side_process import SideCall, SideCallLost
+from suspension._side_process import SideCall, SideCallLost
 
 
 def test_the_value_comes_back_and_the_worker_ends():
@@ -54,8 +54,8 @@ def test_a_call_that_cannot_be_pickled_is_refused_before_any_process_starts(monk
 
 def test_the_studys_exudyn_release_is_the_same_there_and_here():
     pytest.importorskip("exudyn")
-    from suspension import study
-    from suspension.multibody import exudyn_transient
+    from suspension.study import run as study
+    from suspension.solvers.multibody import exudyn_transient
 
     rp, t = study.release_parameters(), study._release_times()[:501]
     ctx = study._Study(target=None, n=1, seed=1, progress=False, log=print)
@@ -82,7 +82,9 @@ def test_the_studys_warm_up_compiles_what_its_steps_run(monkeypatch):
     them again, in the study's own process. Here both run in this process, and the
     steps add no signature to the ones the warm-up made."""
     pytest.importorskip("numba")
-    from suspension import nonlinear_kernel, ride_kernel, study
+    from suspension.nonlinear import kernel as nonlinear_kernel
+    from suspension.ride import kernel as ride_kernel
+    from suspension.study import run as study
 
     assert set(study.WARMED) == {"ride", "nonlinear"}
     for kind in study.WARMED:
@@ -101,7 +103,7 @@ def test_the_studys_warm_up_compiles_what_its_steps_run(monkeypatch):
 def test_told_to_use_one_thread_the_study_starts_no_second_process(monkeypatch):
     """SUSPENSION_THREADS=1: Exudyn's release, the kernel's warm-up and the figures
     stay in the study's own process (Fig. 2 is then computed when its step comes)."""
-    from suspension import study
+    from suspension.study import run as study
 
     monkeypatch.setenv("SUSPENSION_THREADS", "1")
     rp, t = study.release_parameters(), study._release_times()[:11]
@@ -126,7 +128,7 @@ def test_told_to_use_one_thread_the_study_draws_its_figures_in_its_own_process(
     (stand-ins here, each drawing one figure) has its figure drawn and written inline."""
     import subprocess
 
-    from suspension import study
+    from suspension.study import run as study
 
     monkeypatch.setenv("SUSPENSION_THREADS", "1")
 
@@ -173,7 +175,7 @@ def test_fig2s_step_runs_once_the_release_is_back_and_the_report_keeps_its_order
     """Fig. 2's step waits for Exudyn's release: it runs right after the first step at
     whose end the release is back (here: the transient study's), or last without one;
     either way the report is in the paper's order."""
-    from suspension import study
+    from suspension.study import run as study
 
     names = ["_model_section", "_fig2_section", "_frf_studies", "_transient_study",
              "_convergence_section", "_frf_sections", "_sensitivity_step", "_ride_step",
@@ -251,7 +253,7 @@ def test_the_study_starts_no_warm_up_for_a_kernel_numba_has_cached(monkeypatch):
     """Once the warm-up has compiled a kernel (a first run), later studies start no
     process for it."""
     pytest.importorskip("numba")
-    from suspension import study
+    from suspension.study import run as study
 
     monkeypatch.setenv("SUSPENSION_THREADS", "2")
     for kind in study.WARMED:

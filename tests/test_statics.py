@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from suspension import ParameterError, Parameters, force, matrices
-from suspension.statics import equilibrium
+from suspension.solvers.statics import equilibrium
 
 
 @pytest.mark.parametrize("e_d, e_t", [(0.8, 1.2), (1.5, 0.7)])
@@ -44,7 +44,7 @@ CORNERS = ("dd", "di", "td", "ti")
 
 def _solvers():
     from suspension import frf, modes, transient
-    from suspension.frf import PAPER_LOAD
+    from suspension.solvers.frf import PAPER_LOAD
 
     t = np.linspace(0.0, 0.1, 11)
     return {
@@ -87,7 +87,7 @@ def test_ill_conditioned_platforms_are_refused_by_every_solver(solver, change, m
 
 
 def test_conditioning_names_the_first_bad_sample():
-    from suspension.model import check_conditioning
+    from suspension.model.equations import check_conditioning
 
     p = Parameters.paper().replace(K_dd=[1.5e5, 1.6e5, 1e300, 1e300])
     with pytest.raises(ParameterError, match=r"K is ill-conditioned in sample 2: condition number"):
@@ -106,7 +106,7 @@ def test_conditioning_names_the_first_bad_sample():
 def test_sampled_platforms_pass_the_conditioning_check():
     """Gamma samples at the largest dispersion on all 16 variables are all accepted."""
     from suspension import modes
-    from suspension.stochastic import DELTA_MAX, ProbabilisticModel
+    from suspension.uncertainty.parametric import DELTA_MAX, ProbabilisticModel
 
     p = ProbabilisticModel.paper(DELTA_MAX).sample(2000, seed=3)
     assert np.all(np.isfinite(modes(p).freqs_hz))
@@ -150,7 +150,7 @@ def test_transient_and_sampled_platforms_skip_the_physical_check():
     """transient() needs U_S for its split whatever the physics, and Gamma samples at the
     largest dispersion cross the physical limits legitimately (see equilibrium's notes)."""
     from suspension import transient
-    from suspension.stochastic import DELTA_MAX, ProbabilisticModel
+    from suspension.uncertainty.parametric import DELTA_MAX, ProbabilisticModel
 
     p = ProbabilisticModel.paper(DELTA_MAX).sample(500, seed=3)
     eq = equilibrium(p, check=False)

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from suspension.statistics import (
+from suspension.engine.statistics import (
     StreamingStats,
     _histogram,
     conv_curve,

@@ -9,11 +9,11 @@ import sys
 import numpy as np
 import pytest
 
-from suspension import stats_kernel
-from suspension.analyses import FrequencyAnalysis, TransientAnalysis
-from suspension.montecarlo import monte_carlo
-from suspension.statistics import StreamingStats, histogram_edges, reference_block
-from suspension.stochastic import BLOCK, ProbabilisticModel
+from suspension.engine import stats_kernel
+from suspension.analyses.contract import FrequencyAnalysis, TransientAnalysis
+from suspension.engine.montecarlo import monte_carlo
+from suspension.engine.statistics import StreamingStats, histogram_edges, reference_block
+from suspension.uncertainty.parametric import BLOCK, ProbabilisticModel
 
 from test_statistics import _reference_counts
 

@@ -7,7 +7,7 @@ import pytest
 from scipy import stats
 
 from suspension import DispersionError, InputError, Parameters
-from suspension.stochastic import BLOCK, DELTA_MAX, PAPER_VARIABLES, ProbabilisticModel
+from suspension.uncertainty.parametric import BLOCK, DELTA_MAX, PAPER_VARIABLES, ProbabilisticModel
 
 
 def test_paper_variables_in_paper_order():
@@ -146,14 +146,14 @@ def test_dispersions_must_be_a_mapping():
     ],
 )
 def test_seeds_must_fit_a_netcdf_int64(seed, message):
-    from suspension.stochastic import check_seed
+    from suspension.uncertainty.parametric import check_seed
 
     with pytest.raises(InputError, match=message):
         check_seed(seed)
 
 
 def test_largest_seed_is_accepted_and_samples():
-    from suspension.stochastic import SEED_MAX, check_seed
+    from suspension.uncertainty.parametric import SEED_MAX, check_seed
 
     assert check_seed(SEED_MAX) == 2**63 - 1 and check_seed(np.int64(7)) == 7
     m = ProbabilisticModel.paper(0.05)

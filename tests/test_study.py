@@ -3,8 +3,8 @@ files it may write."""
 
 from __future__ import annotations
 
-import suspension.study as study
-from suspension.stochastic import DELTA_MAX, PAPER_VARIABLES
+import suspension.study.run as study
+from suspension.uncertainty.parametric import DELTA_MAX, PAPER_VARIABLES
 
 
 def test_the_two_readings_of_figs_7_8():

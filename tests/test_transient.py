@@ -8,8 +8,8 @@ from scipy.integrate import solve_ivp
 
 from helpers import asymmetric
 from suspension import InputError, force, matrices
-from suspension.model import road_input_matrices
-from suspension.transient import transient
+from suspension.model.equations import road_input_matrices
+from suspension.solvers.transient import transient
 
 
 def _ivp(params, t, forcing, x0=None):
@@ -208,7 +208,7 @@ def test_road_response_does_not_depend_on_the_chunking(monkeypatch):
     (samples' roads differ, dz0 is differentiated per chunk)."""
     import importlib
 
-    tr = importlib.import_module("suspension.transient")  # the package exports a function too
+    tr = importlib.import_module("suspension.solvers.transient")  # the package exports a function too
 
     p, t, z0 = _road_case(40, 301)
     whole = tr.transient(p, t, z0=z0, derivatives=True)

@@ -8,9 +8,9 @@ import pytest
 
 import suspension as s
 from suspension import InputError, ParameterError, Parameters
-from suspension.comfort import wk
-from suspension.road import iso8608_psd
-from suspension.stochastic import BLOCK, ProbabilisticModel
+from suspension.ride.comfort import wk
+from suspension.ride.road import iso8608_psd
+from suspension.uncertainty.parametric import BLOCK, ProbabilisticModel
 
 CORNERS = ("dd", "di", "td", "ti")
 BARS = {"K_arb_d": 3.0e5, "K_arb_t": 1.5e5}
@@ -206,8 +206,8 @@ def test_uncertain_bars_and_seat_through_the_engine():
 def test_checkpoints_of_the_platform_keep_their_fingerprint():
     """A run without bars records the same settings as before the bars existed (its
     checkpoints resume); a bar is a different run."""
-    from suspension.blocks import RunSpec
-    from suspension.checkpoint import fingerprint
+    from suspension.engine.blocks import RunSpec
+    from suspension.engine.checkpoint import fingerprint
 
     def fp(mean):
         return fingerprint(RunSpec(ProbabilisticModel.paper(0.05, mean=mean),
@@ -218,7 +218,7 @@ def test_checkpoints_of_the_platform_keep_their_fingerprint():
 
 
 def test_scenario_variant_is_read_before_the_tables_that_follow_it():
-    from suspension import config
+    from suspension.app import config
 
     with pytest.raises(s.ConfigError, match=r"\[model\] variant is 'platform\+seats'"):
         config.parse({"initial": {"U0": [0.0] * 8}, "model": {"variant": "platform+seats"}})

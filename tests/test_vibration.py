@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 
 from suspension import InputError, Parameters, RideAnalysis, transient
-from suspension.frf import road_frf
-from suspension.road import TRACK, iso8608_profile, iso8608_psd, wheel_inputs
-from suspension.seat_vibration import seat_accelerations
-from suspension.vibration import (FACTORS, evaluate, evaluate_axes, measures, running_rms)
-from suspension.weighting import response, weighting_filter
+from suspension.solvers.frf import road_frf
+from suspension.ride.road import TRACK, iso8608_profile, iso8608_psd, wheel_inputs
+from suspension.ride.seat import seat_accelerations
+from suspension.ride.vibration import (FACTORS, evaluate, evaluate_axes, measures, running_rms)
+from suspension.ride.weighting import response, weighting_filter
 
 CORNERS = ("dd", "di", "td", "ti")
 

@@ -10,8 +10,8 @@ import pytest
 from scipy import signal
 
 from suspension import InputError
-from suspension.comfort import wk
-from suspension.weighting import (TOLERANCE_DB, WEIGHTINGS, min_sampling_rate_hz, response,
+from suspension.ride.comfort import wk
+from suspension.ride.weighting import (TOLERANCE_DB, WEIGHTINGS, min_sampling_rate_hz, response,
                                   weighting_filter)
 
 #: ISO 2631-1:1997, Table 3 (principal weightings Wk, Wd, Wf) and Table 4 (additional

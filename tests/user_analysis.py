@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from suspension.statics import equilibrium
+from suspension.solvers.statics import equilibrium
 
 
 class StrutSag:

@@ -7,11 +7,11 @@ page per function or class (autodoc, formatted by numpydoc). ``conf.py`` calls
 
 Why not ``autosummary`` over the module names: ``suspension.frf`` and
 ``suspension.transient`` are also the names of the functions the package root
-re-exports (``from suspension.frf import frf``), and autosummary resolves
+re-exports (``from suspension.solvers.frf import frf``), and autosummary resolves
 ``PACKAGE.NAME`` as an attribute before a submodule, so it would document the
 function ``frf()`` under the module's name. And its summaries cut the first sentence
 at any ``". "``, also inside an inline literal (``rows ``[A_k, A_B^1_k .. B_k]``.``),
-which breaks the markup. Pages of objects (``suspension.frf.frf``) are unambiguous.
+which breaks the markup. Pages of objects (``suspension.solvers.frf.frf``) are unambiguous.
 """
 
 from __future__ import annotations
@@ -20,26 +20,29 @@ import importlib
 import inspect
 from pathlib import Path
 
-#: The public modules, grouped as in the README's architecture table.
-SECTIONS = [
-    ("The model and its solvers",
-     ["parameters", "model", "statics", "modal", "frf", "frf_kernel", "lti", "statespace",
-      "transient", "inputs", "nonlinear", "nonlinear_kernel", "multibody"]),
-    ("Uncertainty and the Monte Carlo engine",
-     ["stochastic", "nonparametric", "analyses", "montecarlo", "mcresult", "statistics",
-      "stats_kernel", "distributed", "blocks", "checkpoint"]),
-    ("Quantities and sensitivity", ["quantities", "sensitivity", "local_sensitivity"]),
-    ("Ride, roads and robust design", ["road", "comfort", "ride", "ride_kernel", "design"]),
-    ("Model exchange", ["fmi"]),
-    ("Measured records and road profiles",
-     ["weighting", "vibration", "seat_vibration", "records", "profiles", "record_plots"]),
-    ("Calibration from rig measurements", ["measurements", "calibration",
-                                           "calibration_report"]),
-    ("Study, figures, scenarios, command line",
-     ["study", "plots", "figure_process", "side_process", "config", "cli"]),
-    ("Files, provenance and errors",
-     ["outputs", "netcdf", "cf", "provenance", "signals", "validate", "errors"]),
-]
+#: The subpackages in the order of the layers, top first: one section each, listing its
+#: modules (the folder tree is the architecture, so the reference follows it).
+SUBPACKAGES = ("app", "study", "figures", "design", "calibration", "fmi", "sensitivity",
+               "engine", "measured", "ride", "analyses", "uncertainty", "solvers",
+               "nonlinear", "model", "io")
+#: Modules at the package root that the reference documents (shared by every layer).
+ROOT_MODULES = ("errors", "validate")
+
+
+def sections() -> list[tuple[str, list[str]]]:
+    """(title, module names) of each section: a subpackage's modules, in file order."""
+    import pkgutil
+
+    out = []
+    for name in SUBPACKAGES:
+        package = importlib.import_module(f"suspension.{name}")
+        mods = sorted(m.name for m in pkgutil.iter_modules(package.__path__)
+                      if not m.name.startswith("_"))
+        out.append((f"suspension.{name}: {summary(package).rstrip('.')}",
+                    [f"{name}.{m}" for m in mods]))
+    out.append(("Shared by every layer", list(ROOT_MODULES)))
+    return out
+
 
 #: Words whose period does not end a sentence.
 _ABBREVIATIONS = ("e.g.", "i.e.", "Eq.", "Eqs.", "Fig.", "Figs.", "Sec.", "al.", "vs.", "cf.")
@@ -129,7 +132,7 @@ def write(out_dir: Path) -> None:
     out_dir.mkdir(parents=True, exist_ok=True)
     written = set()
     sections: list[str] = []
-    for title, short in SECTIONS:
+    for title, short in sections():
         modnames = [f"suspension.{m}" for m in short]
         for modname in modnames:
             page, pages = module_page(modname)

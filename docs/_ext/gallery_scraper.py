@@ -1,6 +1,6 @@
 """sphinx-gallery's matplotlib scraper, saving as the package saves its own figures.
 
-``suspension.plots.save`` and the CLI's ``--plot`` write figures with
+``suspension.figures.plots.save`` and the CLI's ``--plot`` write figures with
 ``bbox_inches="tight"``, and some figures (``plots.mode_shapes``) leave their long
 tick labels to that bounding box. The class lives in a module, not in ``conf.py``,
 because the configuration is pickled with the environment.

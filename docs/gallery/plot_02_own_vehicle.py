@@ -5,8 +5,8 @@ Your own vehicle from a scenario file
 A vehicle other than the paper's is described in a TOML scenario file: every table and
 key is optional, and anything not given takes the paper's value (the format is
 documented in :mod:`suspension.config`). The same file drives the command line
-(``suspension modes --config FILE``); here :func:`suspension.config.load` reads it and
-the :class:`~suspension.config.Scenario` it returns builds the parameters, the
+(``suspension modes --config FILE``); here :func:`suspension.app.config.load` reads it and
+the :class:`~suspension.app.config.Scenario` it returns builds the parameters, the
 probabilistic model and the frequency grid for the library's functions.
 
 The scenario is ``examples/modes.toml`` from the source tree: the platform carrying a
@@ -25,7 +25,8 @@ from pathlib import Path
 import numpy as np
 
 import suspension as s
-from suspension import config, plots
+from suspension.app import config
+from suspension.figures import plots
 
 repo = Path(os.environ.get("SUSPENSION_REPO", "../.."))
 path = repo / "examples" / "modes.toml"

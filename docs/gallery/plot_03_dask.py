@@ -25,7 +25,7 @@ import numpy as np
 from distributed import LocalCluster
 
 import suspension as s
-from suspension import plots
+from suspension.figures import plots
 
 cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
                        dashboard_address=None)
@@ -77,8 +77,8 @@ with tempfile.TemporaryDirectory() as tmp:
 # -----------------------------
 # ``sobol_indices`` takes the same ``scheduler`` and ``address``; only design rows and
 # quantities travel.
-from suspension.quantities import Quantities
-from suspension.sensitivity import sobol_indices
+from suspension.sensitivity.quantities import Quantities
+from suspension.sensitivity.sobol import sobol_indices
 
 q = Quantities(["peak:u_dd", "frequency:1"])
 r = sobol_indices(model, q, n_base=64, seed=1, bootstrap=50, batch_size=256,

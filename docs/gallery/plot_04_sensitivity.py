@@ -4,12 +4,12 @@ Which parameters matter: Sobol' indices and local elasticities
 
 Two complementary answers to the paper's closing question.
 
-* **Global** (:func:`suspension.sensitivity.sobol_indices`): Sobol' indices of the
+* **Global** (:func:`suspension.sensitivity.sobol.sobol_indices`): Sobol' indices of the
   uncertain variables under their Gamma laws, from Saltelli's design mapped through
   the Gamma quantile functions; first-order ``S1`` (Saltelli 2010) and total ``ST``
   (Jansen 1999) with bootstrap intervals, for scalar quantities and for whole FRF
   curves (indices per frequency). ``N (D + 2)`` model runs for base size ``N``.
-* **Local** (:func:`suspension.local_sensitivity.local_sensitivity`): derivatives of
+* **Local** (:func:`suspension.sensitivity.local.local_sensitivity`): derivatives of
   natural frequencies, FRF magnitudes and peaks with respect to all 40 parameters
   (masses and geometry included) at one platform, by CasADi's automatic
   differentiation of the generated model, and the elasticities ``(p / y) dy/dp``.
@@ -28,10 +28,10 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import suspension as s
-from suspension import plots
-from suspension.local_sensitivity import local_sensitivity
-from suspension.quantities import Quantities
-from suspension.sensitivity import sobol_indices
+from suspension.figures import plots
+from suspension.sensitivity.local import local_sensitivity
+from suspension.sensitivity.quantities import Quantities
+from suspension.sensitivity.sobol import sobol_indices
 
 q = Quantities(["peak:u_dd", "rms:u_dd", "peak:u_ss", "frequency:1", "frf:u_dd"],
                band_hz=(4.0, 20.0), freqs_hz=np.geomspace(0.1, 30.0, 200))

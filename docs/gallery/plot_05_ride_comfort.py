@@ -13,7 +13,7 @@ ride measure is one integral (:mod:`suspension.ride`, :mod:`suspension.comfort`)
 * ``travel_<corner>``: the RMS strut deflection, m, and with a rattle space
   ``travel_exceed_<corner>``, the probability of using it up.
 
-:class:`~suspension.ride.RideAnalysis` is an :class:`~suspension.analyses.Analysis`
+:class:`~suspension.ride.measures.RideAnalysis` is an :class:`~suspension.analyses.contract.Analysis`
 like the others, so the Monte Carlo engine, the Sobol' indices and Dask take it.
 """
 
@@ -24,9 +24,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import suspension as s
-from suspension import plots
-from suspension.comfort import reaction, ride_comfort, seat_acceleration, weighted_rms, wk
-from suspension.road import iso8608_profile, wheel_inputs
+from suspension.figures import plots
+from suspension.ride.comfort import reaction, ride_comfort, seat_acceleration, weighted_rms, wk
+from suspension.ride.road import iso8608_profile, wheel_inputs
 
 p = s.Parameters.paper()
 ride = s.RideAnalysis("C", speed_mps=20.0, seat_xy_m=(0.0, 0.0), rattle_space_m=0.08)
@@ -39,7 +39,7 @@ print("ISO 2631-1:", reaction(nominal["a_w"]))
 # %%
 # The weighted spectrum
 # ---------------------
-# :func:`~suspension.comfort.ride_comfort` returns the PSD of the Wk-weighted seat
+# :func:`~suspension.ride.comfort.ride_comfort` returns the PSD of the Wk-weighted seat
 # acceleration; the weighting (ISO 2631-1, vertical) favours 4-8 Hz, where the
 # body's heave and pitch do not sit, so the wheel hop around 10 Hz still counts.
 c = ride_comfort(p, "C", speed_mps=20.0)

@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from suspension import Parameters
-from suspension.frf import road_frf
-from suspension.measurements import FRFRecord, VehicleMeasurement, write_uff
+from suspension.solvers.frf import road_frf
+from suspension.measured.rig import FRFRecord, VehicleMeasurement, write_uff
 
 HERE = Path(__file__).resolve().parent
 CORNERS = ("dd", "di", "td", "ti")

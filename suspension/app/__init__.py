@@ -1,0 +1,1 @@
+"""The application layer: the command line and its scenario files."""

@@ -1,0 +1,617 @@
+"""The Monte Carlo engine: sample -> evaluate in batches -> accumulate -> report.
+
+Samples are organised in fixed blocks of :data:`suspension.uncertainty.parametric.BLOCK`
+samples. Each block's random stream, its evaluation and its partial statistics
+depend only on the block index, and partial statistics are merged in block
+order; hence the result is the same, to the last bit, whatever the batch size
+(batches are whole blocks) and whichever process evaluated each block.
+
+Memory stays bounded as ``n_samples`` grows: only the partial statistics,
+one Eq. (12) integral and the parameter values per sample are kept (8 + 8 d
+bytes, 136 for the paper's 16 variables; the result takes these arrays as they
+are and adds conv(N), 8 more), unless ``keep_responses=True`` asks for the full
+responses (which also makes the percentiles exact rather than histogram
+estimates; see :mod:`suspension.statistics`).
+
+The pieces live below it: the block evaluation that workers run in
+:mod:`suspension.blocks`, the run's state, checkpoints and kept responses in
+:mod:`suspension.checkpoint`, the result type in :mod:`suspension.mcresult`.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import json
+import os
+import sys
+import time
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from suspension.analyses.contract import (Analysis, check_analysis, check_same_variant, check_takes_model,
+                                 response_of)
+from suspension.engine.blocks import BlockResult, RunSpec, evaluate, evaluate_blocks, split
+from suspension.engine.checkpoint import (
+    STATE_GROUP,
+    ResponseSpool,
+    RunState,
+    responses_memmap,
+)
+from suspension.engine.checkpoint import fingerprint as run_fingerprint
+from suspension.engine import signals
+from suspension.errors import CheckpointError, InputError, OutputError, ResourceError
+from suspension.engine.mcresult import MonteCarloResult
+from suspension.model.equations import BACKENDS, _check_backend
+from suspension.io.netcdf import write_netcdf
+from suspension.io.outputs import (
+    check_free_space,
+    check_output_file,
+    output_lock,
+    remove_stale_temporaries,
+    require_memory,
+)
+from suspension.io.provenance import commit_id, package_version
+from suspension.engine.statistics import conv_curve, histogram_edges
+from suspension.uncertainty.parametric import BLOCK, ProbabilisticModel, check_sampler, check_seed
+from suspension.validate import integer, real
+
+DEFAULT_PERCENTILES = (1.0, 2.5, 5.0, 25.0, 50.0, 75.0, 95.0, 97.5, 99.0)
+#: Samples per solver call by default. Two blocks: as fast as 1000 (measured: the
+#: FRF Monte Carlo, 250 to 1000, within 3 %), and the solver's temporaries (the FRF's
+#: peak about 3x its output: 65 MB for 1000 samples x 200 frequencies) halve, which
+#: keeps a 10^6-sample run under 300 MB (``benchmarks/bench_engine.py``).
+DEFAULT_BATCH = 500
+
+
+def _local_blocks(spec: RunSpec, batches: Iterable[tuple[int, int]]) -> Iterator[BlockResult]:
+    for first, last in batches:
+        yield from evaluate_blocks(spec, first, last)
+
+
+class RunInterrupted(KeyboardInterrupt):
+    """A run was interrupted (Ctrl-C); what it finished is in its checkpoint.
+
+    Attributes: ``n_done``, ``n_total`` and ``checkpoint`` (path or None).
+    """
+
+    def __init__(self, n_done: int, n_total: int, checkpoint: Path | None) -> None:
+        where = f"; checkpoint {checkpoint}" if checkpoint is not None and n_done else ""
+        super().__init__(f"interrupted after {n_done} of {n_total} samples{where}")
+        self.n_done, self.n_total, self.checkpoint = n_done, n_total, checkpoint
+
+
+def _levels(percentiles: Any, confidence: float) -> np.ndarray:
+    """The percentile levels to report: the requested ones and the band's two.
+
+    Rounded to 10 decimals, so that 50 (1 - 0.95) = 2.5000000000000004 is 2.5.
+    """
+    if isinstance(percentiles, (str, bytes)) or not isinstance(percentiles, Iterable):
+        raise InputError(f"percentiles is {percentiles!r}; it must be a sequence of numbers "
+                         "in [0, 100]")
+    chosen = [real("percentiles", q, "in [0, 100]", lambda v: 0.0 <= v <= 100.0)
+              for q in percentiles]
+    band = [50.0 * (1 - confidence), 50.0 * (1 + confidence)]
+    return np.asarray(sorted({round(q, 10) for q in chosen + band}))
+
+
+def monte_carlo(
+    model: ProbabilisticModel,
+    analysis: Analysis,
+    n_samples: int,
+    seed: int,
+    sampler: str = "mc",
+    batch_size: int = DEFAULT_BATCH,
+    backend: str = "numpy",
+    keep_responses: bool = False,
+    keep_samples: bool = True,
+    keep_complex: bool = True,
+    confidence: float = 0.95,
+    percentiles: Sequence[float] = DEFAULT_PERCENTILES,
+    bins: int = 256,
+    stop_rtol: float | None = None,
+    output: str | os.PathLike | None = None,
+    resume: bool = False,
+    checkpoint_s: float = 30.0,
+    progress: bool | None = None,
+    scheduler: str = "local",
+    address: str | None = None,
+    n_workers: int | None = None,
+    overwrite: bool = False,
+    memory_limit_bytes: int | None = None,
+    log: Callable[[str], Any] | None = None,
+) -> MonteCarloResult:
+    """Propagate the parameter uncertainty of ``model`` through ``analysis``.
+
+    Parameters
+    ----------
+    model : ProbabilisticModel
+        Mean model and dispersions (e.g. ``ProbabilisticModel.paper(0.05)``).
+    analysis : Analysis
+        What to compute for each sample: a :class:`~suspension.FrequencyAnalysis`,
+        :class:`~suspension.TransientAnalysis`, :class:`~suspension.ModalAnalysis`,
+        :class:`~suspension.RideAnalysis`, or any object that satisfies
+        :class:`suspension.Analysis`.
+    n_samples : int
+        ``N_MS``, at least 1.
+    seed : int
+        Root of every random stream (``numpy.random.SeedSequence(seed)``).
+    sampler : {"mc", "lhs", "sobol"}
+    batch_size : int
+        Samples per solver call, rounded to whole blocks of 250 (memory vs speed;
+        the result does not depend on it); default :data:`DEFAULT_BATCH`.
+    backend : {"numpy", "casadi"}
+        Which generated model evaluates M, R, K and F.
+    keep_responses : bool
+        Keep every response (and compute exact percentiles).
+    keep_samples : bool
+        Keep the sampled parameter values (``result.samples``, ``N x d`` floats:
+        128 MB at 10^6 samples). With False the result's ``samples`` is None and
+        its file holds none: a statistics-only run then grows by 16 bytes per
+        sample (the energies and conv(N)). The values are not lost: sample ``i``
+        depends only on the seed, the sampler and ``i``, so
+        ``model.sample_values(0, N, seed, sampler, N)`` (``N = result.n_samples``;
+        the last argument, the design's size, matters to a Latin hypercube) gives them
+        back bit for bit.
+    keep_complex : bool
+        With ``keep_responses``, keep an FRF study's complex ``H`` too
+        (``result.raw``; ``H_real`` and ``H_imag`` in its file): twice the memory and
+        the disk of the magnitudes. False keeps the magnitudes alone (all that the
+        exact percentiles need). Analyses without a complex part ignore it.
+    confidence : float
+        Level of the central band, in (0, 1); default 0.95.
+    percentiles : sequence of float
+        Percentiles (0..100) to report; the band's two are added.
+    bins : int
+        Histogram bins per point for the streaming percentile estimate (without kept
+        responses): within one bin width of the exact percentile where both order
+        statistics it interpolates lie inside the edges (see
+        :meth:`suspension.engine.statistics.StreamingStats.percentiles`).
+    stop_rtol : float, optional
+        Stop early once conv(N) has settled: its relative spread over the last
+        tenth of the samples (at least one block) is below ``stop_rtol``.
+        Checked after every block, so the stopping point and every statistic
+        equal those of a plain run of the samples kept, whatever the batch size.
+        Only with ``sampler="mc"`` (a truncated design is no longer a design).
+    output : path, optional
+        Write the result to this NetCDF file (atomically), and checkpoints to
+        ``<output>.partial.nc`` while running. The path is checked before any
+        computation; a run holds a lock on it.
+    resume : bool
+        Continue the interrupted run of ``<output>.partial.nc`` to a result
+        bit-identical to an uninterrupted run's; or, when ``output`` holds the
+        finished run of the same settings, return it (nothing is recomputed), or
+        extend it to a larger ``n_samples`` (sampler "mc"), bit-identical to a
+        fresh run of that size. Other settings are refused, naming what differs.
+    checkpoint_s : float
+        Minimum seconds between checkpoints (written only between blocks).
+    progress : bool, optional
+        Show a progress bar; default: only when stderr is a terminal.
+    scheduler : {"local", "dask"}
+        Where blocks are evaluated (``"dask"`` needs the ``dask`` extra).
+    address, n_workers
+        For ``scheduler="dask"`` only: a scheduler address ``tcp://HOST:PORT``,
+        or the number of worker processes of a ``LocalCluster`` on this machine.
+    overwrite : bool
+        Replace a file at ``output`` that this package did not write, or discard
+        an interrupted run's checkpoint and start over.
+    memory_limit_bytes : int, optional
+        Refuse a run whose estimated memory exceeds this (default: the memory
+        available now), before anything is allocated.
+    log : callable, optional
+        Called with one line of text on resuming, extending, early stopping.
+
+    Returns
+    -------
+    MonteCarloResult
+
+    Raises
+    ------
+    InputError, BackendError
+        A bad argument (nothing is computed or written).
+    OutputError
+        ``output`` cannot be used (checked first), or the final write failed
+        (the result is then saved to a recovery path the message names).
+    CheckpointError
+        An interrupted run's checkpoint is in the way (``resume`` or
+        ``overwrite`` says what to do with it), corrupt, or of other settings.
+    ResourceError
+        The run would not fit in memory or on disk.
+    RunInterrupted
+        Ctrl-C; the samples finished so far are checkpointed.
+
+    Examples
+    --------
+    >>> import numpy as np, suspension as s
+    >>> r = s.monte_carlo(s.ProbabilisticModel.paper(0.05),
+    ...                   s.FrequencyAnalysis(np.geomspace(0.5, 20, 50)), 300, seed=1)
+    >>> r.mean.shape, r.n_samples, r.percentile_levels[[1, -2]].tolist()
+    ((50, 7), 300, [2.5, 97.5])
+    """
+    say = log if log is not None else (lambda text: None)
+    spec, levels, confidence, per_batch = _check_run(
+        model, analysis, n_samples, seed, sampler, batch_size, backend, keep_responses,
+        confidence, percentiles, bins, stop_rtol, resume, output, checkpoint_s, scheduler,
+        address, n_workers, keep_samples, keep_complex)
+    n_total = spec.n_total
+    if memory_limit_bytes is not None:
+        integer("memory_limit_bytes", memory_limit_bytes, 1)
+    check_memory(model, analysis, n_total, batch_size, spec.keep, to_disk=output is not None,
+                 memory_limit_bytes=memory_limit_bytes, keep_samples=spec.keep_samples,
+                 keep_complex=spec.keep_complex)
+    run = dict(stop_rtol=stop_rtol, checkpoint_s=float(checkpoint_s), progress=progress,
+               scheduler=scheduler, address=address, n_workers=n_workers,
+               per_batch=per_batch, say=say)
+    t_start = time.perf_counter()
+    if output is None:
+        state = _execute(spec, RunState.empty(n_total, len(model.variables), spec.keep_samples),
+                         None, "", **run)
+        return _finish(spec, state, levels, confidence, t_start, run, resumed_from=0)
+
+    output = check_output_file(output, overwrite=overwrite)
+    # Only the kind of path is checked here: an existing checkpoint is never
+    # replaced without resume (which verifies it) or overwrite (see _starting_state).
+    checkpoint = check_output_file(output.with_name(output.name + ".partial.nc"),
+                                   overwrite=True, what="checkpoint")
+    fingerprint = run_fingerprint(spec, stop_rtol)
+    with output_lock(output):
+        remove_stale_temporaries(output.parent, [output.name, checkpoint.name])
+        start = _starting_state(spec, fingerprint, output, checkpoint, resume, overwrite, say,
+                                (levels, confidence))
+        if isinstance(start, MonteCarloResult):
+            return start
+        state = start
+        # A checkpoint and the final file may coexist with a checkpoint's
+        # temporary copy: refuse a run whose files cannot fit.
+        check_free_space(output, 3 * _file_estimate(spec), "output")
+        resumed_from = state.n_done
+        P, C = len(analysis.points), len(analysis.components)
+        spool = None
+        if spec.keep:  # responses go to disk block by block, not to memory
+            # resumed from the spool its checkpoint names, or a new one (a fresh run,
+            # or a finished run extended: its responses come from its file)
+            resuming = bool(state.digests) and not state.responses
+            spool = ResponseSpool(output, n_total, P, C, complex_raw=spec.keeps_raw,
+                                  fresh=not resuming, run_id=state.spool_id or None)
+            state.attach_spool(spool, output)
+        elif state.n_done == 0:  # a fresh run keeps none: an earlier run's go (ours only)
+            ResponseSpool.discard(output)
+        state = _execute(spec, state, checkpoint, fingerprint, **run)
+        # Every block is merged: checkpoint it, so that an interruption or a failure
+        # from here on (the nominal model, exact percentiles, the final write) costs
+        # a resume that only writes the file.
+        _save_checkpoint(state, checkpoint, fingerprint)
+        try:
+            result = _finish(spec, state, levels, confidence, t_start, run, resumed_from)
+            dims = ("sample", analysis.point_dim, analysis.component_dim)
+            # The user's overwrite, again: the path may have changed during the run;
+            # if it can no longer be used, the result goes to a recovery file.
+            write_netcdf(result.to_xarray(), output, overwrite=overwrite, recover=True,
+                         groups={STATE_GROUP: state.to_dataset(fingerprint, samples=False)},
+                         after=None if spool is None else
+                         (lambda tmp: spool.copy_into(tmp, state.n_done, dims,
+                                                       result.variable_attrs())))
+        except KeyboardInterrupt:
+            raise RunInterrupted(state.n_done, n_total, checkpoint) from None
+        with contextlib.suppress(FileNotFoundError):
+            checkpoint.unlink()
+        if spool is not None:
+            spool.remove()
+            result = dataclasses.replace(
+                result, responses=responses_memmap(output, state.n_done, P, C))
+    return result
+
+
+def _check_run(model, analysis, n_samples, seed, sampler, batch_size, backend, keep_responses,
+               confidence, percentiles, bins, stop_rtol, resume, output, checkpoint_s,
+               scheduler, address, n_workers, keep_samples=True, keep_complex=True):
+    """Validate every argument of :func:`monte_carlo`; nothing is computed here."""
+    if not isinstance(model, ProbabilisticModel):
+        raise TypeError(f"model is a {type(model).__name__}; it must be a ProbabilisticModel")
+    check_analysis(analysis)
+    check_same_variant(analysis, model.mean)
+    check_takes_model(model, analysis)
+    n_total = integer("n_samples", n_samples, 1)
+    seed = check_seed(seed)
+    check_sampler(sampler)
+    batch_size = integer("batch_size", batch_size, 1)
+    _check_backend(backend)
+    bins = integer("bins", bins, 1)
+    if not isinstance(keep_responses, (bool, np.bool_)):
+        raise InputError(f"keep_responses is {keep_responses!r}; it must be True or False")
+    if not isinstance(keep_samples, (bool, np.bool_)):
+        raise InputError(f"keep_samples is {keep_samples!r}; it must be True or False")
+    if not isinstance(keep_complex, (bool, np.bool_)):
+        raise InputError(f"keep_complex is {keep_complex!r}; it must be True or False")
+    confidence = real("confidence", confidence, "in (0, 1)", lambda v: 0.0 < v < 1.0)
+    levels = _levels(percentiles, confidence)
+    if stop_rtol is not None:
+        real("stop_rtol", stop_rtol, "> 0", lambda v: v > 0)
+        if sampler != "mc":
+            raise InputError(f"stop_rtol needs sampler='mc'; a {sampler!r} design cut short "
+                             "is no longer that design")
+    real("checkpoint_s", checkpoint_s, ">= 0 (seconds)", lambda v: v >= 0)
+    if scheduler not in ("local", "dask"):
+        raise InputError(f"scheduler is {scheduler!r}; it must be 'local' or 'dask'")
+    if scheduler == "dask" and address is not None:
+        from suspension.engine.distributed import check_address
+
+        check_address(address)  # before the first block is computed: no hang, no waste
+    if scheduler == "local" and (address is not None or n_workers is not None):
+        raise InputError("address and n_workers are for scheduler='dask'; the local "
+                         "scheduler uses the threads of this process (SUSPENSION_THREADS)")
+    if n_workers is not None:
+        integer("n_workers", n_workers, 1)
+    if resume and output is None:
+        raise InputError("resume=True needs output, the file whose checkpoint to resume")
+    spec = RunSpec(model, analysis, seed, sampler, n_total, backend, bins, bool(keep_responses),
+                   keep_samples=bool(keep_samples), keep_complex=bool(keep_complex))
+    return spec, levels, confidence, max(1, batch_size // BLOCK)
+
+
+def _memory_estimate(spec: RunSpec, per_batch: int, to_disk: bool) -> int:
+    """Bytes a run holds at its peak: samples, statistics, one batch in flight
+    (responses, complex FRFs and solver temporaries: measured about 3x the
+    responses), kept responses with their concatenation and percentile copy
+    (unless they go to disk: runs with an output)."""
+    a = spec.analysis
+    pc = len(a.points) * len(a.components) * 8
+    n = spec.n_total
+    b = min(per_batch * BLOCK, n)
+    total = 2 * n * ((len(spec.model.variables) if spec.keep_samples else 0) + 1) * 8
+    total += pc * (8 + spec.bins + 2)
+    total += 5 * b * pc + 32_000_000
+    if spec.keep and not to_disk:
+        # Measured (FRF, 800 x 7, 20000 samples: 9.8 GB): the kept blocks, their
+        # concatenation and np.percentile's copy, and the complex FRFs twice over.
+        total += 4 * n * pc + (7 * n * pc if spec.keeps_raw else 0)
+    return int(total)
+
+
+def check_memory(model: ProbabilisticModel, analysis: Analysis, n_samples: int,
+                 batch_size: int = DEFAULT_BATCH, keep_responses: bool = False,
+                 to_disk: bool = False, memory_limit_bytes: int | None = None,
+                 keep_samples: bool = True, keep_complex: bool = True) -> int:
+    """Refuse (:class:`ResourceError`) a run that would not fit in memory; return
+    its estimated peak in bytes. :func:`monte_carlo` calls it before anything is
+    allocated; callers that run several studies call it up front."""
+    spec = RunSpec(model, analysis, 0, "mc", int(n_samples), "numpy", 256, bool(keep_responses),
+                   keep_samples=bool(keep_samples), keep_complex=bool(keep_complex))
+    need = _memory_estimate(spec, max(1, int(batch_size) // BLOCK), to_disk)
+    disk = " (or give an output: kept responses then go to disk)"
+    require_memory(
+        need, "this run needs",
+        f"{n_samples} samples x {len(analysis.points)} points x {len(analysis.components)} "
+        f"components{', responses kept' if keep_responses else ''}",
+        "lower n_samples or batch_size, or do not keep the responses"
+        + (disk if keep_responses and not to_disk else ""), memory_limit_bytes)
+    return need
+
+
+def _file_estimate(spec: RunSpec) -> int:
+    """Bytes of the final file: samples, statistics, histogram, kept responses."""
+    a = spec.analysis
+    pc = len(a.points) * len(a.components) * 8
+    n = spec.n_total
+    d = len(spec.model.variables) if spec.keep_samples else 0
+    total = n * (d + 2) * 8 + pc * (20 + spec.bins + 2) + (1 << 20)
+    if spec.keep:
+        total += n * pc * (3 if spec.keeps_raw else 1)
+    return int(total)
+
+
+
+def _starting_state(spec, fingerprint, output, checkpoint, resume, overwrite, say,
+                    presentation):
+    """Where a run with an output starts: fresh, from its checkpoint, from (or as)
+    the finished run in ``output``; or a refusal that says why."""
+    n_total, d = spec.n_total, len(spec.model.variables)
+    if checkpoint.exists():
+        if resume:
+            state = RunState.load(checkpoint, fingerprint)
+            say(f"resuming {output} from {state.n_done} of {n_total} samples "
+                f"(checkpoint {checkpoint})")
+            return state
+        if not overwrite:
+            done = _progress_of(checkpoint)
+            if done is None:
+                raise CheckpointError(
+                    f"{checkpoint} is in the way and is not a checkpoint that can be read; "
+                    "move it, or pass overwrite=True (--overwrite) to replace it")
+            raise CheckpointError(
+                f"{checkpoint} holds an interrupted run of {output} ({done} samples done); "
+                "pass resume=True (--resume) to continue it, or overwrite=True (--overwrite) "
+                "to discard it and start over")
+        say(f"discarding the interrupted run in {checkpoint}; starting over")
+    elif resume:
+        if output.exists():
+            try:
+                old_fp, state = RunState.load_finished(output)
+            except CheckpointError:
+                if not overwrite:
+                    raise
+                say(f"{output} cannot be resumed; replacing it (overwrite)")
+                return RunState.empty(n_total, d, spec.keep_samples)
+            old, new = json.loads(old_fp), json.loads(fingerprint)
+            if old == new:
+                stored = MonteCarloResult.from_netcdf(output)
+                if (not np.array_equal(stored.percentile_levels, presentation[0])
+                        or stored.confidence != presentation[1]):
+                    raise CheckpointError(
+                        f"{output} holds this finished run with other percentiles or "
+                        "confidence; run without resume to recompute it with these")
+                say(f"{output} already holds this finished run ({state.n_done} samples); "
+                    "nothing to compute")
+                return stored
+            differ = sorted(k for k in set(old) | set(new)
+                            if k != "n_total" and old.get(k) != new.get(k))
+            if differ:
+                raise CheckpointError(
+                    f"{output} holds a finished run with other settings ({', '.join(differ)} "
+                    "differ); resume continues or extends only the same run: choose another "
+                    "output, or run without resume to replace it")
+            if new["n_total"] < old["n_total"]:
+                raise CheckpointError(
+                    f"{output} holds a finished run of {old['n_total']} samples; resume can "
+                    f"extend it, not shrink it to {n_total}")
+            if spec.sampler != "mc":
+                raise CheckpointError(
+                    f"{output} was sampled with a {spec.sampler!r} design of {old['n_total']} "
+                    "points, which cannot be extended; only sampler='mc' runs can")
+            if old["n_total"] % BLOCK and state.n_done == old["n_total"]:
+                raise CheckpointError(
+                    f"{output} holds {old['n_total']} samples, which ends inside a block of "
+                    f"{BLOCK}; only runs of whole blocks (a multiple of {BLOCK} samples) can be "
+                    "extended bit for bit: run again with the larger number of samples")
+            say(f"extending {output} from {state.n_done} to {n_total} samples")
+            return state.grown(n_total)
+        say(f"nothing to resume at {output}; starting a new run")
+    return RunState.empty(n_total, d, spec.keep_samples)
+
+
+def _progress_of(checkpoint: Path) -> int | None:
+    """Samples a checkpoint holds, or None if it cannot be read as one."""
+    try:
+        import h5py
+
+        with h5py.File(checkpoint, "r") as f:
+            # stored as a 1-element array: int() of one is an error under NumPy 2
+            done = np.asarray(f.attrs["n_done"]).reshape(-1)
+        return int(done[0]) if done.size == 1 else None
+    except Exception:  # the message must not fail on a corrupt file
+        return None
+
+
+def _execute(spec: RunSpec, state: RunState, checkpoint: Path | None, fingerprint: str, *,
+             stop_rtol, checkpoint_s, progress, scheduler, address, n_workers, per_batch,
+             say) -> RunState:
+    """Evaluate and merge blocks from ``state`` on; checkpoint between blocks."""
+    n_total = spec.n_total
+    n_blocks = -(-n_total // BLOCK)
+    bar = _progress(progress, n_total, state.n_done)
+    try:
+        if state.blocks_done == 0:
+            # The first block sets the histogram edges for everyone.
+            evaluated = evaluate(spec, 0, 1)
+            lo, hi = histogram_edges(evaluated[2])
+            spec = dataclasses.replace(spec, lo=lo, hi=hi)
+            first = split(spec, 0, 1, evaluated)[0]
+            state.lo, state.hi = lo, hi
+            stopped = state.add(first, stop_rtol)
+            bar.update(first.energies.size)
+        else:
+            spec = dataclasses.replace(spec, lo=state.lo, hi=state.hi)
+            stopped = state.stopped(stop_rtol)
+        last_checkpoint = time.perf_counter()
+        batches = [(b, min(b + per_batch, n_blocks))
+                   for b in range(state.blocks_done, n_blocks, per_batch)]
+        if not stopped and batches:
+            source = (_local_blocks(spec, batches) if scheduler == "local"
+                      else _dask_blocks(spec, batches, address, n_workers, say=say))
+            try:
+                for block in source:
+                    stopped = state.add(block, stop_rtol)
+                    bar.update(block.energies.size)
+                    if stopped:
+                        break
+                    if checkpoint is not None and (
+                        time.perf_counter() - last_checkpoint >= checkpoint_s
+                    ):
+                        _save_checkpoint(state, checkpoint, fingerprint)
+                        last_checkpoint = time.perf_counter()
+                    # A Ctrl-C that Python swallowed (it lands in a finaliser now and
+                    # then) still stops the run here, between blocks.
+                    signals.check()
+            finally:
+                close = getattr(source, "close", None)
+                if close is not None:
+                    close()
+    except KeyboardInterrupt:
+        saved = _save_on_the_way_out(state, checkpoint, fingerprint)
+        raise RunInterrupted(state.n_done, n_total, saved) from None
+    except BaseException:
+        _save_on_the_way_out(state, checkpoint, fingerprint)
+        raise
+    finally:
+        bar.close()
+    if state.n_done < n_total and stop_rtol is not None:
+        say(f"stopped early at {state.n_done} of {n_total} samples: conv(N) settled within "
+            f"stop_rtol = {stop_rtol:g}")
+    return state
+
+
+def _save_checkpoint(state: RunState, checkpoint: Path | None, fingerprint: str) -> None:
+    """A checkpoint between blocks; a failure names the previous checkpoint, if any."""
+    if checkpoint is None:
+        return
+    had = checkpoint.exists()
+    try:
+        state.save(checkpoint, fingerprint)
+    except (OutputError, ResourceError) as exc:
+        hint = (f"; the previous checkpoint {checkpoint} stays: free the space and resume "
+                "(--resume)" if had else "")
+        raise type(exc)(f"cannot checkpoint the run: {exc}{hint}") from None
+
+
+def _save_on_the_way_out(state: RunState, checkpoint: Path | None, fingerprint: str):
+    """Checkpoint what was merged (every block in it whole); None if nothing was."""
+    if checkpoint is None or state.blocks_done == 0:
+        return None
+    try:
+        state.save(checkpoint, fingerprint)
+    except Exception:  # the original error matters more; the last checkpoint stays
+        return checkpoint if checkpoint.exists() else None
+    return checkpoint
+
+
+def _finish(spec, state, levels, confidence, t_start, run, resumed_from) -> MonteCarloResult:
+    model, analysis = spec.model, spec.analysis
+    stop_rtol = run["stop_rtol"]
+    nominal, _ = response_of(analysis, model.mean, spec.backend)
+    return state.result(spec, levels, confidence, nominal[0], {
+        "seed": spec.seed, "sampler": spec.sampler, "n_requested": spec.n_total,
+        "block": BLOCK, "backend": spec.backend, "scheduler": run["scheduler"],
+        "suspension_version": package_version(), "commit": commit_id(),
+        "elapsed_s": round(time.perf_counter() - t_start, 3),
+        "stop_rtol": "none" if stop_rtol is None else stop_rtol,
+        "stopped_early": "yes" if state.n_done < spec.n_total else "no",
+        "resumed_from": int(resumed_from), "model_variant": model.mean.variant,
+        **({} if spec.keep_samples else {
+            "samples_kept": "no: ProbabilisticModel.sample_values(0, N, seed, sampler, N) "
+                            "regenerates them"}),
+        **model.attrs(), **{f"analysis_{k}": v for k, v in analysis.describe().items()},
+    })
+
+
+class _NoBar:
+    def update(self, n: int) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
+def _progress(progress: bool | None, total: int, initial: int, desc: str = "Monte Carlo",
+              unit: str = "sample"):
+    """A tqdm bar on stderr (default: only when stderr is a terminal), or a no-op.
+    Shared by the engine and the Sobol' study."""
+    show = sys.stderr.isatty() if progress is None else progress
+    if not show:
+        return _NoBar()
+    from tqdm import tqdm
+
+    return tqdm(total=total, initial=initial, unit=unit, desc=desc,
+                file=sys.stderr, dynamic_ncols=True)
+
+
+def _dask_blocks(spec, batches, address, n_workers, say=None):
+    from suspension.engine.distributed import dask_blocks
+
+    return dask_blocks(spec, batches, address, n_workers, log=say)
+
+
+__all__ = ["BACKENDS", "BlockResult", "MonteCarloResult", "RunInterrupted", "RunSpec",
+           "check_memory", "conv_curve", "evaluate_blocks", "monte_carlo"]

@@ -1,0 +1,2 @@
+"""Probabilistic models: the parameters' maximum-entropy Gamma laws and their samplers
+(parametric), Soize's random matrices SE+ (nonparametric)."""
