@@ -42,7 +42,7 @@ from bench_solvers import paper_samples  # noqa: E402
 from suspension import matrices
 from suspension.solvers import frf_kernel  # noqa: E402
 from suspension.solvers.frf import PAPER_LOAD, frf  # noqa: E402
-from suspension.model.equations import check_conditioning  # noqa: E402
+from suspension.model.conditioning import check_conditioning  # noqa: E402
 from suspension.model.statespace import state_matrices  # noqa: E402
 
 frf_module = importlib.import_module("suspension.solvers.frf")  # (suspension.frf is the function)

@@ -10,8 +10,80 @@ import argparse
 import numpy as np
 
 import suspension as s
-from suspension.sensitivity.quantities import Quantities
-from suspension.sensitivity.sobol import sobol_indices
+
+try:  # the tree of subpackages (issue 25), or the flat one before it
+    from suspension.nonlinear.platform import NonlinearElements
+    from suspension.sensitivity.quantities import Quantities
+    from suspension.sensitivity.sobol import sobol_indices
+    from suspension.uncertainty.nonparametric import NonparametricModel
+except ImportError:  # pragma: no cover - the flat layout
+    from suspension.nonlinear import NonlinearElements
+    from suspension.nonparametric import NonparametricModel
+    from suspension.quantities import Quantities
+    from suspension.sensitivity import sobol_indices
+
+FIELDS = ("mean", "std", "min", "max", "percentiles", "band_low", "band_high", "conv",
+          "samples", "nominal")
+
+
+def _statistics(out: dict, name: str, r) -> None:
+    for f in FIELDS:
+        v = getattr(r, f)
+        if v is not None:
+            out[f"{name}/{f}"] = np.asarray(v)
+    if r.responses is not None:
+        out[f"{name}/responses"] = np.asarray(r.responses)
+
+
+def more() -> dict[str, np.ndarray]:
+    """Beyond the first set: single-platform solvers of both variants, ride measures
+    (with a seat and a bar), random matrices, the nonlinear model and the seat."""
+    out = {}
+    p = s.Parameters.paper().replace(K_arb_d=1e5)
+    seat = p.with_seat()
+    f = np.geomspace(0.3, 25, 90)
+    for tag, q in (("platform", p), ("seat", seat)):
+        out[f"{tag}/M"], out[f"{tag}/R"], out[f"{tag}/K"] = s.matrices(q)
+        out[f"{tag}/F"] = s.force(q, loads={"F_dd": 10.0}, z0={"z0_di": 0.01})
+        eq = s.equilibrium(q, loads={"F_td": 50.0})
+        out[f"{tag}/eq/U"], out[f"{tag}/eq/tire"] = eq.U, eq.tire_compression_m
+        m = s.modes(q)
+        for k in ("freqs_hz", "shapes", "eigenvalues", "damping_ratios"):
+            out[f"{tag}/modes/{k}"] = getattr(m, k)
+        out[f"{tag}/frf/load"] = s.frf(q, f, load=s.PAPER_LOAD).H
+        out[f"{tag}/frf/road"] = s.frf(q, f, road={"z0_dd": 1.0, "z0_ti": 0.5},
+                                       output="acceleration").H
+        t = np.linspace(0, 1.5, 301)
+        z = np.zeros((t.size, 4))
+        z[:, 1] = 0.02 * np.sin(2 * np.pi * 3 * t)
+        out[f"{tag}/transient/road"] = s.transient(q, t, U0="static", z0=z, derivatives=True).ddU
+        out[f"{tag}/transient/step"] = s.transient(q, t, loads={"F_ss": 1e3}, part="dynamic").U
+        ride = s.RideAnalysis("C", 20.0, seat_xy_m=(0.5, 0.4), rattle_space_m=0.08, floor=True)
+        for k, v in ride.measures(q).items():
+            out[f"{tag}/ride/{k}"] = v
+        el = NonlinearElements(tire_lift_off=True, bump_clearance_m=0.03,
+                               stop_stiffness_N_per_m=2e5, rebound_damping=1.3)
+        out[f"{tag}/nonlinear"] = s.transient(q, t, U0="static", z0=5 * z, model="nonlinear",
+                                              elements=el).U
+    for tag, model in (("paper", s.ProbabilisticModel.paper(0.1)),
+                       ("seat", s.ProbabilisticModel(seat, {"K_dd": 0.1, "R_seat": 0.2}))):
+        for a_name, a in (("ride", s.RideAnalysis("D", 15.0, floor=True)),
+                          ("modal", s.ModalAnalysis(variant=model.mean.variant))):
+            _statistics(out, f"mc/{tag}/{a_name}", s.monte_carlo(model, a, 600, seed=7,
+                                                                 keep_responses=True))
+    np_model = NonparametricModel(p, {"K_dd": 0.05}, delta_K=0.2, delta_R=0.1)
+    for a_name, a in (("frf", s.FrequencyAnalysis(f)), ("modal", s.ModalAnalysis()),
+                      ("ride", s.RideAnalysis("C", 20.0)),
+                      ("transient", s.TransientAnalysis(np.linspace(0, 1, 201), U0="static",
+                                                        loads={"F_dd": 500.0}))):
+        _statistics(out, f"np/{a_name}", s.monte_carlo(np_model, a, 500, seed=9,
+                                                         keep_responses=True))
+    nl = s.TransientAnalysis(np.linspace(0, 0.6, 121), U0="static", dU0=[0, 0, 0, 0, 0.2, 0.1, 0],
+                             model="nonlinear",
+                             elements=NonlinearElements(tire_lift_off=True))
+    _statistics(out, "mc/nonlinear", s.monte_carlo(s.ProbabilisticModel.paper(0.05), nl, 300,
+                                                   seed=4, keep_responses=True))
+    return out
 
 
 def fingerprint() -> dict[str, np.ndarray]:
@@ -40,7 +112,7 @@ def fingerprint() -> dict[str, np.ndarray]:
     for name, ix in sb.indices.items():
         for f in ("S1", "S1_conf", "ST", "ST_conf"):
             out[f"sobol/{name}/{f}"] = getattr(ix, f)
-
+    out.update(more())
     return out
 
 

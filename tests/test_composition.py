@@ -571,7 +571,8 @@ def test_sobol_indices_of_a_random_matrix_equal_a_brute_force_double_loop():
     nor the estimators. Tolerance: the indices' 95 % bootstrap half-width plus three
     standard errors of the brute force (by bootstrap over its outer loop)."""
     from suspension.solvers.modal import natural_frequencies
-    from suspension.model.equations import MatrixSample, matrices
+    from suspension.model.equations import matrices
+    from suspension.model.system import System
     from suspension.uncertainty.nonparametric import NonparametricModel, germs, randomise
     from suspension.sensitivity.quantities import Quantities
     from suspension.sensitivity.sobol import sobol_indices
@@ -584,8 +585,8 @@ def test_sobol_indices_of_a_random_matrix_equal_a_brute_force_double_loop():
     def f(values, G):
         p = m.parameters(values)
         M, R, K = matrices(p)
-        return natural_frequencies(MatrixSample(p, M, R, randomise(K, G, "K"),
-                                                K_params=K))[:, 0]
+        return natural_frequencies(System.from_matrices(p, M, R, randomise(K, G, "K"),
+                                                        K_params=K))[:, 0]
 
     rng = np.random.default_rng(7)
 
@@ -712,7 +713,8 @@ def test_nonlinear_random_matrices_keep_the_static_state_and_vanish_at_the_mean(
     """At rest in the static state the random model stays there (the matrices act on
     the motion about it); with the mean matrices as the 'random' ones the nonlinear
     model comes back bit for bit (on the NumPy loop, the route random matrices take)."""
-    from suspension.model.equations import MatrixSample, matrices
+    from suspension.model.equations import matrices
+    from suspension.model.system import System
     from suspension.nonlinear.platform import NonlinearElements, integrate, static_state
     from suspension.uncertainty.nonparametric import NonparametricModel
 
@@ -725,7 +727,7 @@ def test_nonlinear_random_matrices_keep_the_static_state_and_vanish_at_the_mean(
     assert np.abs(rest.U - rest.U_static[:, None]).max() < 1e-9
     ps = p.replace(M_s=np.full(3, p.M_s))
     M, R, K = (np.broadcast_to(a, (3, 7, 7)).copy() for a in matrices(ps))
-    mean = MatrixSample(ps, M, R, K)
+    mean = System.from_matrices(ps, M, R, K)
     static = static_state(ps, el)
     x0 = np.concatenate([static, np.tile([0, 0, 0, 0, 0.3, 0.2, 0.1], (3, 1))], axis=1)
     a, _ = integrate(mean, t, x0, el, static=static)

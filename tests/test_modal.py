@@ -132,8 +132,6 @@ def test_natural_frequencies_alone_are_the_modes_frequencies_to_the_bit():
     p = ProbabilisticModel.paper(0.2).sample(64, seed=4)
     np.testing.assert_array_equal(natural_frequencies(p), modes(p).freqs_hz)
     # sampled matrices (a full M): the Cholesky route
-    from suspension.uncertainty.nonparametric import realise
-
     model = NonparametricModel(ProbabilisticModel.paper(0.0).mean, delta_M=0.1, delta_K=0.1)
-    samples = realise(model, np.empty((16, 0)), 0, 16, 3)
+    samples = model.realise(np.empty((16, 0)), 0, 16, 3)
     np.testing.assert_array_equal(natural_frequencies(samples), modes(samples).freqs_hz)

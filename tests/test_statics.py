@@ -87,7 +87,7 @@ def test_ill_conditioned_platforms_are_refused_by_every_solver(solver, change, m
 
 
 def test_conditioning_names_the_first_bad_sample():
-    from suspension.model.equations import check_conditioning
+    from suspension.model.conditioning import check_conditioning
 
     p = Parameters.paper().replace(K_dd=[1.5e5, 1.6e5, 1e300, 1e300])
     with pytest.raises(ParameterError, match=r"K is ill-conditioned in sample 2: condition number"):

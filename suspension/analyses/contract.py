@@ -89,12 +89,15 @@ class Analysis(Protocol):
         ``dict`` of str to str: the settings a checkpoint must match and a result
         records.
 
-    An optional attribute ``random_matrices = True`` declares that ``evaluate`` honours
-    random matrices: given a :class:`~suspension.model.equations.MatrixSample` (what a
-    :class:`~suspension.uncertainty.nonparametric.NonparametricModel` hands it), it computes with the
-    sample's M, R, K (``suspension.matrices(params)``, or any solver of the package),
-    not with the parameters alone. Without it, a nonparametric model is refused
-    (:func:`check_takes_model`): its random matrices would be ignored.
+    ``evaluate`` is given the batch as the model's :meth:`realise` gives it: the
+    :class:`~suspension.Parameters` of a parametric model, or the assembled
+    :class:`~suspension.model.system.System` of a model with random matrices (a
+    :class:`~suspension.uncertainty.nonparametric.NonparametricModel`). The package's
+    solvers take either. An optional attribute ``random_matrices = True`` declares that
+    ``evaluate`` honours random matrices (it computes with the system's M, R, K, as every
+    solver of the package does, not with its parameters alone); without it, a
+    nonparametric model is refused (:func:`check_takes_model`): its random matrices
+    would be ignored.
     """
 
     kind: str
@@ -180,9 +183,9 @@ def check_takes_model(model: Any, analysis: Any, what: str = "analysis") -> None
         raise InputError(
             f"{what} {getattr(analysis, 'kind', type(analysis).__name__)!r} does not declare "
             "that it takes random matrices (random_matrices = True), so the model's SE+ "
-            "matrices would be ignored; its evaluate() gets a MatrixSample whose M, R, K "
-            "are random (suspension.matrices(params) gives them): declare it once evaluate "
-            "uses them, or give a ProbabilisticModel")
+            "matrices would be ignored; its evaluate() gets an assembled System whose M, R, "
+            "K are random (system.M, system.R, system.K; the package's solvers take it): "
+            "declare it once evaluate uses them, or give a ProbabilisticModel")
 
 
 def response_of(analysis: Any, params: Parameters, backend: str) -> tuple[np.ndarray, Any]:

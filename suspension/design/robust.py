@@ -385,7 +385,7 @@ def _sample_function(problem: DesignProblem, deltas: tuple[float, float, float])
         dyn.append(A)
     Kz, Rz = fns["road_stiffness_matrix"](p), fns["road_damping_matrix"](p)
     # static loads Kn (Ln - u_c) of K_p U_S = F_p: the parameters' static state, which
-    # random matrices keep (MatrixSample)
+    # random matrices keep (System.from_matrices)
     n_u = fns["force_vector"].size_in(1)[0]
     U = casadi.solve(K, fns["force_vector"](p, casadi.DM.zeros(n_u)))
     Kn = casadi.vertcat(*[p[idx[f"Kn_{c}"]] for c in CORNERS])

@@ -19,7 +19,6 @@ import numpy as np
 from suspension.engine import stats_kernel
 from suspension._parallel import for_chunks, import_numba
 from suspension.analyses.contract import Analysis, has_raw, response_of
-from suspension.uncertainty.nonparametric import realise
 from suspension.engine.statistics import StreamingStats
 from suspension.uncertainty.parametric import BLOCK, ProbabilisticModel
 
@@ -66,7 +65,7 @@ class RunSpec:
 def evaluate(spec: RunSpec, first: int, last: int):
     start, stop = first * BLOCK, min(last * BLOCK, spec.n_total)
     values = spec.model.sample_values(start, stop, spec.seed, spec.sampler, spec.n_total)
-    samples = realise(spec.model, values, start, stop, spec.seed)
+    samples = spec.model.realise(values, start, stop, spec.seed)
     response, raw = response_of(spec.analysis, samples, spec.backend)
     if not spec.keeps_raw:
         raw = None  # the complex FRFs (twice the responses) are not needed: free them now

@@ -9,14 +9,14 @@ import numpy as np
 
 from suspension._generated import ROAD_NAMES, ROAD_RATE_NAMES
 from suspension.errors import InputError
-from suspension.model.equations import _check_params, matrices, road_input_matrices
+from suspension.model.system import System, assembled, solver_input
 from suspension.model.parameters import Parameters, show
 from suspension.model.statespace import state_matrices
 
 OUTPUTS = ("displacement", "velocity", "acceleration", "state")
 
 
-def to_statespace(params: Parameters, inputs: str = "loads", outputs: str = "displacement",
+def to_statespace(params: Parameters | System, inputs: str = "loads", outputs: str = "displacement",
                   library: str = "scipy") -> Any:
     """``x' = A x + B u``, ``y = C x + D u`` of one platform, ``x = [U, U']``.
 
@@ -40,7 +40,7 @@ def to_statespace(params: Parameters, inputs: str = "loads", outputs: str = "dis
     >>> sys.A.shape, sys.B.shape, sys.C.shape
     ((14, 14), (14, 7), (7, 14))
     """
-    params = _check_params(params)
+    params = solver_input(params)
     if params.n_samples is not None:
         raise InputError("to_statespace takes one parameter set, not samples")
     if not isinstance(inputs, str) or inputs not in ("loads", "road"):
@@ -49,11 +49,12 @@ def to_statespace(params: Parameters, inputs: str = "loads", outputs: str = "dis
         raise InputError(f"outputs is {show(outputs)}; it must be one of {', '.join(OUTPUTS)}")
     if not isinstance(library, str) or library not in ("scipy", "control"):
         raise InputError(f"library is {show(library)}; it must be 'scipy' or 'control'")
-    M, R, K = matrices(params)
+    system = assembled(params)
+    M, R, K = system.M, system.R, system.K
     A, Bf = state_matrices(M, R, K)          # Bf: per unit force on each DOF
     d = M.shape[-1]
     if inputs == "road":
-        Kz, Rz = road_input_matrices(params)
+        Kz, Rz = system.road_input
         B = Bf @ np.hstack([Kz, Rz])
         in_names = ROAD_NAMES + ROAD_RATE_NAMES
     else:

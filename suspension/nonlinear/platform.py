@@ -24,8 +24,8 @@ right-hand side (:func:`casadi_rhs`), meant for algorithmic differentiation, use
 smooth forms of the same laws (``max(0, x)`` becomes ``w log(1 + exp(x / w))``, a switch
 becomes a logistic ramp), with widths given in :class:`NonlinearElements`.
 
-**Random matrices** (Soize's SE+, :mod:`suspension.nonparametric`): given a
-:class:`~suspension.model.equations.MatrixSample` (what a
+**Random matrices** (Soize's SE+, :mod:`suspension.uncertainty.nonparametric`): given a
+:class:`~suspension.model.system.System` of random matrices (what a
 :class:`~suspension.uncertainty.nonparametric.NonparametricModel` hands the solvers), the random
 ``M~, R~, K~`` replace the linear part of the motion about the static state while the
 nonlinear model keeps its deviation from it. With ``M, R, K`` the mean (Eq. 1) matrices
@@ -189,17 +189,18 @@ def _columns(values: list, n: int) -> np.ndarray:
 
 
 def _random_parts(params) -> tuple[Parameters, tuple | None]:
-    """The parameters of a batch and, for a MatrixSample (random matrices), the
-    deviations ``(M~ - M, R~ - R, K~ - K)`` of its matrices from their parameters' (each
-    ``(n, d, d)``, or None where the matrix is not random)."""
-    from suspension.model.equations import MatrixSample, matrices
+    """The parameters of a batch (Parameters, or an assembled System) and, for a system
+    of random matrices, the deviations ``(M~ - M, R~ - R, K~ - K)`` of its matrices from
+    their parameters' (each ``(n, d, d)``, or None where the matrix is not random)."""
+    from suspension.model.equations import matrices
+    from suspension.model.system import System, solver_input
 
-    if not isinstance(params, MatrixSample):
+    params = solver_input(params)
+    if not isinstance(params, System):
         return params, None
-    n = params.n_samples
-    base = params.params
-    if base.n_samples is None:  # one platform under n random matrices
-        base = base.replace(M_s=np.full(n, base.M_s))
+    if not params.random_matrices:
+        return params.params, None
+    base = params.params  # one platform under n random matrices is n samples of it
     mean = matrices(base)
     dev = tuple(None if A is A0 or np.array_equal(A, np.broadcast_to(A0, A.shape))
                 else A - A0 for A, A0 in zip((params.M, params.R, params.K), mean))
@@ -427,17 +428,22 @@ class NonlinearHistory:
     n_steps: int
 
 
-def static_state(params: Parameters, elements: NonlinearElements, loads=None,
+def static_state(params: Parameters | Any, elements: NonlinearElements, loads=None,
                  tol: float = 1e-12, max_iter: int = 50) -> np.ndarray:
     """The nonlinear static equilibrium ``h(q, 0) + G(q) f(q, 0) = 0`` of every sample,
     ``(n, d)``, by Newton's method from the linear one (finite-difference Jacobian)."""
     from suspension.model.equations import force, matrices
     from suspension.model.static import static_state as linear_static
+    from suspension.model.system import System
 
+    system = params if isinstance(params, System) and not params.random_matrices else None
     # random matrices act about the parameters' static state, which they leave in place
     params, _ = _random_parts(params)
-    M, R, K = matrices(params)
-    q = np.atleast_2d(linear_static(params, K, force(params, loads=loads)).U).copy()
+    if system is not None and loads is None:  # the assembled system's linear static state
+        q = np.atleast_2d(system.static.U).copy()
+    else:
+        M, R, K = matrices(params)
+        q = np.atleast_2d(linear_static(params, K, force(params, loads=loads)).U).copy()
     model = _Model(params, NonlinearElements(I_zz_kg_m2=elements.I_zz_kg_m2))
     inputs = _Inputs(params, np.array([0.0, 1.0]), loads, None, None).at(0.0)
     zero = np.zeros_like(q)
@@ -762,14 +768,13 @@ def _too_many_steps(max_steps: int, i: int, t_now: float, t_end: float) -> Param
 def _use_kernel(kernel: bool | None, params: Parameters) -> bool:
     """Whether :func:`integrate` takes the compiled route (see its ``kernel``)."""
     from suspension.nonlinear import kernel as nonlinear_kernel
-    from suspension.model.equations import MatrixSample
 
     if kernel is not None and not isinstance(kernel, (bool, np.bool_)):
         raise InputError(f"kernel is {show(kernel)}; it must be True, False or None")
-    if isinstance(params, MatrixSample):  # random matrices: the NumPy loop carries them
+    if getattr(params, "random_matrices", False):  # the NumPy loop carries them
         if kernel:
             raise InputError("kernel=True: the compiled route does not take random matrices "
-                             "(a MatrixSample); give kernel=None or False")
+                             "(a System of them); give kernel=None or False")
         return False
     supported = VARIANTS[params.variant].numpy_nonlinear_module in nonlinear_kernel.MODULES
     if kernel and not (nonlinear_kernel.available() and supported):
@@ -880,11 +885,11 @@ def casadi_rhs(params: Parameters, elements: NonlinearElements = NonlinearElemen
     in the variant's order, ``p`` the variant's parameters, ``s`` the four static strut
     compressions the stops count from). For gradients and optimisation; the NumPy
     integrator uses the exact forms."""
-    from suspension.model.equations import MatrixSample
+    from suspension.model.system import System
 
-    if isinstance(params, MatrixSample):
-        raise InputError("casadi_rhs is a function of the parameters p; random matrices (a "
-                         "MatrixSample) are not parameters: give the mean Parameters, or "
+    if isinstance(params, System):
+        raise InputError("casadi_rhs is a function of the parameters p; a System (and its "
+                         "random matrices) is not: give its Parameters (system.params), or "
                          "integrate the random matrices with integrate() or transient()")
     import casadi
 

@@ -28,7 +28,7 @@ import numpy as np
 
 from suspension.errors import InputError
 from suspension.solvers.frf import check_frequencies, road_frf
-from suspension.model.equations import _check_params
+from suspension.model.system import System, assembled, solver_input
 from suspension.model.parameters import Parameters, corner_values, real_array, show
 from suspension.ride.road import ISO8608_GD0, TRACK, iso8608_psd
 from suspension.ride.weighting import response
@@ -253,7 +253,7 @@ def check_ride_inputs(road_class: Any, speed_mps: Any, seat_xy_m: Any, freqs_hz:
     return road_class, speed, (float(xy[0]), float(xy[1])), f, w
 
 
-def road_spectra(params: Parameters, road_class: str, speed_mps: float,
+def road_spectra(params: Parameters | System, road_class: str, speed_mps: float,
                  seat_xy_m: tuple[float, float] = (0.0, 0.0), freqs_hz=None,
                  waviness: float = 2.0, responses=("seat", "tire_load", "travel"),
                  backend: str = "numpy") -> RoadSpectra:
@@ -269,14 +269,16 @@ def road_spectra(params: Parameters, road_class: str, speed_mps: float,
     delays ``exp(i w x_c / v)``, and ``S = (|T_right|^2 + |T_left|^2) S_z``.
     Batched over parameter samples.
     """
-    _check_params(params)
+    params = solver_input(params)
     road_class, speed_mps, (x_s, y_s), f, waviness = check_ride_inputs(
         road_class, speed_mps, seat_xy_m, freqs_hz, waviness)
+    system = assembled(params, backend)
+    params = system.params
     n = params.n_samples or 1
     w = 2 * np.pi * f
     S_z = iso8608_psd(road_class, f / speed_mps, waviness) / speed_mps
     L, xs = ride_outputs(params, (x_s, y_s))
-    Y = road_frf(params, f, backend=backend, outputs=L)  # (n, nf, 4 inputs, r)
+    Y = road_frf(system, f, backend=backend, outputs=L)  # (n, nf, 4 inputs, r)
     for k in range(4):
         Y[:, :, k, 5 + k] += 1.0  # the road under this tire
     Y[..., 0] *= -(w**2)[None, :, None]  # seat acceleration

@@ -18,9 +18,9 @@ import numpy as np
 from suspension.ride.comfort import TRACK_WHEELS, ride_outputs
 from suspension._numba_cache import guarded
 from suspension._parallel import for_chunks, import_numba, numba_threads
-from suspension.solvers.frf import modal_basis, road_input_matrices
-from suspension.model.equations import check_conditioning, matrices
+from suspension.solvers.frf import modal_basis
 from suspension.model.parameters import Parameters, corner_values
+from suspension.model.system import System, assembled
 
 # An optional accelerator (the NumPy route gives the same numbers to round-off): None
 # without Numba, or with its JIT disabled (then the NumPy route is faster).
@@ -175,18 +175,19 @@ _kernel = (guarded(numba.njit(parallel=True, cache=True, error_model="numpy")(_i
            if numba is not None else None)
 
 
-def ride_integrals(params: Parameters, f: np.ndarray, S_z: np.ndarray, wk2: np.ndarray,
+def ride_integrals(params: Parameters | System, f: np.ndarray, S_z: np.ndarray, wk2: np.ndarray,
                    seat_xy: tuple[float, float], speed_mps: float,
                    backend: str = "numpy") -> tuple[np.ndarray, np.ndarray]:
     """``(I, good)``: the integrals ``(n, r)`` (seat a_w^2, strut deflection^2 x 4, tire
     force^2 x 4, and with an occupant the plate point's a_w^2) for the samples whose modal basis is well conditioned (``good``),
     NaN elsewhere (the caller uses the NumPy route for those)."""
+    system = assembled(params, backend)
+    params = system.params
     n = params.n_samples or 1
-    M, R, K = matrices(params, backend=backend)
-    check_conditioning(params, M, K, R)
+    M, R, K = system.M, system.R, system.K
     nd = M.shape[-1]
     M, R, K = (np.broadcast_to(a, (n, nd, nd)) for a in (M, R, K))
-    Kz, Rz = (np.broadcast_to(a, (n, nd, 4)) for a in road_input_matrices(params))
+    Kz, Rz = (np.broadcast_to(a, (n, nd, 4)) for a in system.road_input)
     L, xs = ride_outputs(params, seat_xy)
     nr = L.shape[1]
     lam = np.empty((n, 2 * nd), dtype=complex)

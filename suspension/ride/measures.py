@@ -40,7 +40,7 @@ from suspension.ride.comfort import CORNERS, check_ride_inputs, road_spectra, wk
 from suspension.ride.road import iso8608_psd
 from suspension.errors import InputError, ParameterError
 from suspension.model.parameters import Parameters, corner_values, real_array, show
-from suspension.solvers.statics import equilibrium
+from suspension.model.system import System, assembled
 
 G = 9.81  # only for the dimensionless energy of conv(N)
 
@@ -129,13 +129,14 @@ class RideAnalysis:
                 *(("1",) * 4 if self.rattle_space_m is not None else ()),
                 *(("m/s^2",) if self.floor else ()))
 
-    def measures(self, params: Parameters, backend: str = "numpy",
+    def measures(self, params: Parameters | System, backend: str = "numpy",
                  kernel: bool | None = None) -> dict[str, np.ndarray]:
-        """Every measure by name, ``(n,)`` each. ``kernel``: use the fused compiled
-        kernel (default: when Numba is installed) or the NumPy spectra (False); the two
-        agree to round-off."""
-        a_w, load_rms, travel_rms, a_floor = self._rms(params, backend, kernel)
-        static = static_tire_loads(params)                              # (n, 4), N
+        """Every measure by name, ``(n,)`` each, from one assembly of the batch's system.
+        ``kernel``: use the fused compiled kernel (default: when Numba is installed) or
+        the NumPy spectra (False); the two agree to round-off."""
+        system = assembled(params, backend)
+        a_w, load_rms, travel_rms, a_floor = self._rms(system, kernel)
+        static = static_tire_loads(system)                              # (n, 4), N
         ratio = load_rms / static
         out = {"a_w": a_w}
         for k, c in enumerate(CORNERS):
@@ -151,7 +152,7 @@ class RideAnalysis:
             out["a_w_floor"] = a_w if a_floor is None else a_floor
         return out
 
-    def _rms(self, params: Parameters, backend: str, kernel: bool | None):
+    def _rms(self, system: System, kernel: bool | None):
         """a_w (n,), RMS tire force (n, 4) in N, RMS travel (n, 4) in m, and with a
         seated occupant the plate point's a_w (n,) (else None)."""
         from suspension.ride import kernel as ride_kernel
@@ -162,16 +163,16 @@ class RideAnalysis:
         f = self.freqs_hz
         if use:
             S_z = iso8608_psd(self.road_class, f / self.speed_mps, self.waviness) / self.speed_mps
-            I, good = ride_kernel.ride_integrals(params, f, S_z, np.abs(wk(f)) ** 2,
-                                                 self.seat_xy_m, self.speed_mps, backend)
+            I, good = ride_kernel.ride_integrals(system, f, S_z, np.abs(wk(f)) ** 2,
+                                                 self.seat_xy_m, self.speed_mps,
+                                                 system.backend)
             if not good.all():  # ill-conditioned modal bases: the NumPy route, as frf() does
-                sub = _rows(params, ~good)
-                a, t, r, fl = self._rms(sub, backend, kernel=False)
+                a, t, r, fl = self._rms(system.subset(~good), kernel=False)
                 I[~good] = np.column_stack([a**2, r**2, t**2] + ([] if fl is None else [fl**2]))
-            floor = np.sqrt(I[:, 9]) if params.has_seat else None
+            floor = np.sqrt(I[:, 9]) if system.has_seat else None
             return np.sqrt(I[:, 0]), np.sqrt(I[:, 5:9]), np.sqrt(I[:, 1:5]), floor
-        sp = road_spectra(params, self.road_class, self.speed_mps, self.seat_xy_m, f,
-                          self.waviness, backend=backend)
+        sp = road_spectra(system, self.road_class, self.speed_mps, self.seat_xy_m, f,
+                          self.waviness, backend=system.backend)
         wk2 = np.abs(wk(f)) ** 2
         a_w = np.sqrt(np.trapezoid(wk2 * sp.seat_acceleration, f, axis=-1))
         load_rms = np.sqrt(np.trapezoid(sp.tire_load, f, axis=1))      # (n, 4), N
@@ -180,7 +181,7 @@ class RideAnalysis:
                  else np.sqrt(np.trapezoid(wk2 * sp.plate_acceleration, f, axis=-1)))
         return a_w, load_rms, travel_rms, floor
 
-    def evaluate(self, params: Parameters, backend: str = "numpy"):
+    def evaluate(self, params: Parameters | System, backend: str = "numpy"):
         m = self.measures(params, backend)
         return np.stack([m[name] for name in self.components], axis=-1)[:, None, :], None
 
@@ -199,21 +200,12 @@ class RideAnalysis:
                 **({"floor": "True"} if self.floor else {})}
 
 
-def _rows(params, keep: np.ndarray):
-    """The samples ``keep`` of a batch, random matrices (a MatrixSample) included."""
-    from suspension.model.equations import MatrixSample
-
-    if isinstance(params, MatrixSample):
-        return MatrixSample(_rows(params.params, keep) if params.params.n_samples else
-                            params.params, params.M[keep], params.R[keep], params.K[keep])
-    return params.replace(**{k: v[keep] for k, v in params.to_dict().items() if np.ndim(v)})
-
-
-def static_tire_loads(params: Parameters) -> np.ndarray:
+def static_tire_loads(params: Parameters | System) -> np.ndarray:
     """Static tire loads ``Kn (tire compression)``, N, ``(n, 4)``; a tire that does
     not press on the road at rest has no ride measures and is refused."""
-    eq = equilibrium(params, check=False)
-    comp = np.atleast_2d(eq.tire_compression_m)
+    system = assembled(params)
+    params = system.params
+    comp = np.atleast_2d(system.static.tire_compression_m)
     Kn, Ln = corner_values(params, "Kn"), corner_values(params, "Ln")
     load = Kn * comp
     nothing = load <= 1e-9 * Kn * np.maximum(Ln, 1e-3)  # zero up to round-off

@@ -209,7 +209,7 @@ def local_sensitivity(params: Parameters, quantities, load: Any = None,
 def _check_one_parameter_set(params: Any) -> None:
     """Refuse a model or random matrices: the derivatives are taken at one parameter set,
     and neither a scatter nor a random matrix has one to give."""
-    from suspension.model.equations import MatrixSample
+    from suspension.model.system import System
     from suspension.uncertainty.parametric import ProbabilisticModel
 
     if isinstance(params, ProbabilisticModel):
@@ -218,10 +218,10 @@ def _check_one_parameter_set(params: Any) -> None:
                         "parameter set: give its mean parameters (model.mean), whose "
                         "elasticities are the mean model's (random matrices, if any, are "
                         "centred there and have no parameter to differentiate)")
-    if isinstance(params, MatrixSample):
-        raise InputError("params holds random matrices (a MatrixSample); local sensitivities "
-                         "are derivatives with respect to the parameters, which random "
-                         "matrices do not have: give the mean Parameters")
+    if isinstance(params, System):
+        raise InputError("params is an assembled System; local sensitivities are derivatives "
+                         "with respect to the parameters, which its matrices (random ones "
+                         "above all) no longer are: give the Parameters (system.params)")
 
 
 def _elasticity(values: np.ndarray, gradient: np.ndarray, p0: np.ndarray) -> np.ndarray:

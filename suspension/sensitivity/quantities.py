@@ -34,6 +34,7 @@ from suspension.errors import InputError
 from suspension.solvers.frf import OUTPUTS, PAPER_LOAD, check_frequencies, frf
 from suspension.solvers.modal import natural_frequencies
 from suspension.model.parameters import Parameters
+from suspension.model.system import assembled
 from suspension.solvers.transient import check_time_grid, transient
 
 KINDS = ("peak", "peak_frequency", "rms", "frf", "frequency", "transient_peak", "airborne",
@@ -270,20 +271,24 @@ class Quantities:
         check_same_variant(self, params)
         kinds = {k for _, k, _ in self._parsed}
         n = params.n_samples or 1
+        solvers = kinds - {"user"}
+        # one assembly of the batch for every solver below (a user's function gets the
+        # batch as it was given)
+        system = assembled(params, backend) if solvers else None
         out: dict[str, np.ndarray] = {}
         mag: dict[int, np.ndarray] = {}
         dofs = sorted({a for _, k, a in self._parsed if k in ("peak", "peak_frequency", "rms",
                                                                "frf")})
         if dofs:
-            H = frf(params, self.freqs_hz, load=self.load, road=self.road, output=self.output,
+            H = frf(system, self.freqs_hz, load=self.load, road=self.road, output=self.output,
                     backend=backend, dofs=[params.dof_names[d] for d in dofs]).H
             H = H if H.ndim == 3 else H[None]                             # (n, nf, len(dofs))
             mag = {dof: np.abs(H[:, :, k]) for k, dof in enumerate(dofs)}  # (n, nf) each
         if "frequency" in kinds:
-            fn = natural_frequencies(params, backend=backend)  # = modes(...).freqs_hz
+            fn = natural_frequencies(system, backend=backend)  # = modes(...).freqs_hz
             fn = fn if fn.ndim == 2 else fn[None]
         if kinds & {"transient_peak", *NONLINEAR_KINDS}:
-            tr = transient(params, self.t, backend=backend, **self.transient_kwargs)
+            tr = transient(system, self.t, backend=backend, **self.transient_kwargs)
             U = tr.U if tr.U.ndim == 3 else tr.U[None]
             history = tr.history
         f = self.freqs_hz

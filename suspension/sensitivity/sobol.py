@@ -269,7 +269,8 @@ def _evaluate_rows(model: ProbabilisticModel, quantities: Quantities, values: np
     matrix name, ``(rows, d, d)``) those matrices drawn from SE+ around each row's."""
     params = model.parameters(values)
     if germs:
-        from suspension.model.equations import MatrixSample, matrices
+        from suspension.model.equations import matrices
+        from suspension.model.system import System
         from suspension.uncertainty.nonparametric import MATRICES, randomise
 
         mean = dict(zip(MATRICES, (np.broadcast_to(a, (values.shape[0],) + a.shape[-2:])
@@ -277,8 +278,8 @@ def _evaluate_rows(model: ProbabilisticModel, quantities: Quantities, values: np
         random = {name: randomise(mean[name], G, name) if name in germs
                   else np.ascontiguousarray(mean[name]) for name, G in
                   ((n, germs.get(n)) for n in MATRICES)}
-        params = MatrixSample(params, random["M"], random["R"], random["K"],
-                              K_params=mean["K"])
+        params = System.from_matrices(params, random["M"], random["R"], random["K"],
+                                      K_params=mean["K"])
     return quantities.values(params, backend=backend)
 
 

@@ -20,8 +20,8 @@ import numpy as np
 
 from suspension._generated import DOF_NAMES, ROAD_NAMES
 from suspension.errors import InputError, ParameterError
-from suspension.model.equations import (_check_params, _largest, as_vector, check_conditioning, matrices,
-                              road_input_matrices)
+from suspension.model.equations import _largest, as_vector
+from suspension.model.system import System, assembled, solver_input
 from suspension.model.parameters import UNIT_OF, Parameters, real_array, show
 from suspension._parallel import for_chunks
 from suspension.model.statespace import state_matrices
@@ -102,7 +102,7 @@ def check_frequencies(freqs_hz: Any) -> np.ndarray:
 
 
 def frf(
-    params: Parameters,
+    params: Parameters | System,
     freqs_hz: Any,
     load: Any = None,
     road: Any = None,
@@ -116,8 +116,9 @@ def frf(
 
     Parameters
     ----------
-    params : Parameters
-        One platform or ``n`` samples.
+    params : Parameters or System
+        One platform or ``n`` samples, or their assembled system
+        (:class:`~suspension.model.system.System`).
     freqs_hz : array_like, (n_freqs,)
         Frequencies, Hz, >= 0.
     load : mapping or array_like, optional
@@ -149,7 +150,7 @@ def frf(
     InputError
         A frequency whose ``(2 pi f)^2`` times the largest entry of M overflows.
     ParameterError
-        An ill-conditioned platform (:func:`~suspension.model.equations.check_conditioning`), or
+        An ill-conditioned platform (:func:`~suspension.model.conditioning.check_conditioning`), or
         a response that is not finite (an undamped natural frequency hit exactly),
         naming the frequency and the sample.
 
@@ -161,7 +162,7 @@ def frf(
     >>> frf(Parameters.paper(), [1.0], load=PAPER_LOAD, dofs=["u_ss", "u_dd"]).dof_names
     ('u_ss', 'u_dd')
     """
-    params = _check_params(params)
+    params = solver_input(params)
     f_hz = check_frequencies(freqs_hz)
     if not isinstance(output, str) or output not in OUTPUTS:
         raise InputError(f"output is {show(output)}; it must be one of {', '.join(OUTPUTS)}")
@@ -172,8 +173,9 @@ def frf(
     names = params.dof_names if dofs is None else _check_dofs(dofs, params.dof_names)
     n = params.n_samples
     batch = n or 1
-    M, R, K = matrices(params, backend=backend)
-    check_conditioning(params, M, K, R)
+    system = assembled(params, backend)
+    params = system.params
+    M, R, K = system.M, system.R, system.K
     nd = M.shape[-1]
     M, R, K = (np.broadcast_to(a, (batch, nd, nd)) for a in (M, R, K))
     # Input in DOF space: f(w) = f0 + i w f1.
@@ -182,7 +184,7 @@ def frf(
     input_unit = _input_unit(f0, road is not None, params)
     if road is not None:
         Z = np.broadcast_to(as_vector("road", road, ROAD_NAMES, n), (batch, 4))
-        Kz, Rz = (np.broadcast_to(a, (batch, nd, 4)) for a in road_input_matrices(params))
+        Kz, Rz = (np.broadcast_to(a, (batch, nd, 4)) for a in system.road_input)
         f0 = f0 + np.einsum("nij,nj->ni", Kz, Z)
         f1 = f1 + np.einsum("nij,nj->ni", Rz, Z)
     w = 2 * np.pi * f_hz
@@ -347,7 +349,7 @@ class FrequencyMatrix:
                           attrs={"output": self.output, "title": what})
 
 
-def frf_matrix(params: Parameters, freqs_hz: Any, inputs: str = "loads",
+def frf_matrix(params: Parameters | System, freqs_hz: Any, inputs: str = "loads",
                output: Output = "displacement") -> FrequencyMatrix:
     """The MIMO frequency response (outputs x inputs x frequencies) that python-control
     and MATLAB users expect: every DOF to every applied load (``inputs="loads"``, the
@@ -361,20 +363,21 @@ def frf_matrix(params: Parameters, freqs_hz: Any, inputs: str = "loads",
     >>> r.H.shape, r.input_names[:2]
     ((2, 7, 7), ('F_dd', 'F_di'))
     """
-    params = _check_params(params)
+    params = solver_input(params)
     f_hz = check_frequencies(freqs_hz)
     if not isinstance(inputs, str) or inputs not in ("loads", "road"):
         raise InputError(f"inputs is {show(inputs)}; it must be 'loads' or 'road'")
     if not isinstance(output, str) or output not in OUTPUTS:
         raise InputError(f"output is {show(output)}; it must be one of {', '.join(OUTPUTS)}")
     w = 2 * np.pi * f_hz
+    system = assembled(params)
+    params = system.params
     if inputs == "road":
-        H = np.swapaxes(road_frf(params, f_hz), -1, -2)     # (n, nf, d, 4)
+        H = np.swapaxes(road_frf(system, f_hz), -1, -2)     # (n, nf, d, 4)
         names = ROAD_NAMES
     else:
         n = params.n_samples or 1
-        M, R, K = matrices(params)
-        check_conditioning(params, M, K, R)
+        M, R, K = system.M, system.R, system.K
         nd = M.shape[-1]
         M, R, K = (np.broadcast_to(a, (n, nd, nd)) for a in (M, R, K))
         eye = np.broadcast_to(np.eye(nd), (n, nd, nd))
@@ -504,22 +507,23 @@ def _modal_sum_numpy(lg, C, w, m, r):
     return Hg
 
 
-def road_frf(params: Parameters, freqs_hz: Any, backend: str = "numpy",
+def road_frf(params: Parameters | System, freqs_hz: Any, backend: str = "numpy",
              outputs: np.ndarray | None = None) -> np.ndarray:
     """Displacement FRFs of the ``d`` DOFs to a unit road elevation under each tire in
     turn, from one modal decomposition per sample: ``(n, n_freqs, 4, d)`` (inputs
     in the order dd, di, td, ti). The same numbers as four :func:`frf` calls with
     ``road={"z0_<corner>": 1.0}``, at about the cost of one. ``outputs`` ``(n, r, d)``
     gives r linear combinations of the DOFs instead: ``(n, n_freqs, 4, r)``."""
-    params = _check_params(params)
+    params = solver_input(params)
     f_hz = check_frequencies(freqs_hz)
+    system = assembled(params, backend)
+    params = system.params
     batch = params.n_samples or 1
-    M, R, K = matrices(params, backend=backend)
-    check_conditioning(params, M, K, R)
+    M, R, K = system.M, system.R, system.K
     nd = M.shape[-1]
     M, R, K = (np.broadcast_to(a, (batch, nd, nd)) for a in (M, R, K))
     Kz, Rz = (np.ascontiguousarray(np.broadcast_to(a, (batch, nd, 4)))
-              for a in road_input_matrices(params))
+              for a in system.road_input)
     w = 2 * np.pi * f_hz
     r = nd if outputs is None else outputs.shape[1]
     if outputs is not None:

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from suspension._generated import DOF_NAMES
-from suspension.model.equations import _check_params, check_conditioning, matrices
+from suspension.model.system import System, assembled
 from suspension.model.parameters import UNIT_OF, Parameters
 from suspension.model.statespace import state_matrices
 
@@ -195,7 +195,7 @@ def _undamped(M: np.ndarray, K: np.ndarray) -> tuple[np.ndarray, np.ndarray, boo
     return w2, shapes, diagonal
 
 
-def natural_frequencies(params: Parameters, backend: str = "numpy") -> np.ndarray:
+def natural_frequencies(params: Parameters | System, backend: str = "numpy") -> np.ndarray:
     """The undamped natural frequencies (Hz, ascending) alone: ``modes(params).freqs_hz``
     to the bit, without the labels, the damped modes and their pairing (for quantities
     such as ``frequency:1``).
@@ -204,21 +204,19 @@ def natural_frequencies(params: Parameters, backend: str = "numpy") -> np.ndarra
     >>> bool(np.array_equal(f, modes(Parameters.paper()).freqs_hz))
     True
     """
-    params = _check_params(params)
-    M, R, K = matrices(params, backend=backend)
-    check_conditioning(params, M, K, R)
-    w2, _, _ = _undamped(*(a if a.ndim == 3 else a[None] for a in (M, K)))
+    system = assembled(params, backend)
+    w2, _, _ = _undamped(*(a if a.ndim == 3 else a[None] for a in (system.M, system.K)))
     freqs = np.sqrt(np.clip(w2, 0.0, None)) / (2 * np.pi)
-    return freqs if params.n_samples is not None else freqs[0]
+    return freqs if system.n_samples is not None else freqs[0]
 
 
-def modes(params: Parameters, backend: str = "numpy") -> ModalResult:
+def modes(params: Parameters | System, backend: str = "numpy") -> ModalResult:
     """Undamped and damped modes of the platform.
 
     Parameters
     ----------
-    params : Parameters
-        One platform or ``n`` samples.
+    params : Parameters or System
+        One platform or ``n`` samples, or their assembled system.
     backend : {"numpy", "casadi"}
 
     Returns
@@ -231,11 +229,9 @@ def modes(params: Parameters, backend: str = "numpy") -> ModalResult:
     >>> [round(float(f), 2) for f in m.freqs_hz[:3]], [str(s) for s in m.labels[:3]]
     ([0.85, 1.04, 1.19], ['plate heave', 'plate pitch', 'plate roll'])
     """
-    params = _check_params(params)
-    M, R, K = matrices(params, backend=backend)
-    check_conditioning(params, M, K, R)
-    scalar = params.n_samples is None
-    M, R, K = (a if a.ndim == 3 else a[None] for a in (M, R, K))
+    system = assembled(params, backend)
+    scalar = system.n_samples is None
+    M, R, K = (a if a.ndim == 3 else a[None] for a in (system.M, system.R, system.K))
     w2, shapes, diagonal = _undamped(M, K)
     idx = np.argmax(np.abs(shapes), axis=1)
     sign = np.sign(np.take_along_axis(shapes, idx[:, None, :], axis=1))
@@ -263,7 +259,7 @@ def modes(params: Parameters, backend: str = "numpy") -> ModalResult:
         damping_ratios=np.where(absl > 0, -lam.real / np.where(absl > 0, absl, 1.0), 0.0),
         kinetic_fractions=fractions,
         **paired,
-        dof_names=params.dof_names,
+        dof_names=system.dof_names,
     )
     if scalar:
         out = ModalResult(**{k: (v[0] if isinstance(v, np.ndarray) else v)

@@ -7,19 +7,20 @@ from typing import Any
 import numpy as np
 
 from suspension.errors import ParameterError
-from suspension.model.equations import _check_params, check_conditioning, force, matrices
 from suspension.model.parameters import Parameters
 from suspension.model.static import CORNERS, EquilibriumResult, _road, static_state
+from suspension.model.system import System, assembled
 
 
-def equilibrium(params: Parameters, loads: Any = None, z0: Any = None,
+def equilibrium(params: Parameters | System, loads: Any = None, z0: Any = None,
                 backend: str = "numpy", check: bool = True) -> EquilibriumResult:
     """Static equilibrium of Eq. (1): solve ``K U_S = F_S``.
 
     Parameters
     ----------
-    params : Parameters
-        One platform or ``n`` samples.
+    params : Parameters or System
+        One platform or ``n`` samples, or their assembled system
+        (:class:`~suspension.model.system.System`).
     loads, z0 : optional
         Constant loads and road elevations (see :func:`suspension.force`);
         by default none and a flat road, the paper's static case.
@@ -33,7 +34,7 @@ def equilibrium(params: Parameters, loads: Any = None, z0: Any = None,
         spring compressed by more than ``L``) or a tire in tension (tires carry
         no tension). ``check=False`` returns the linear model's solution anyway.
         Singular or ill-conditioned M or K are refused either way
-        (:func:`suspension.model.equations.check_conditioning`).
+        (:func:`suspension.model.conditioning.check_conditioning`).
 
     Returns
     -------
@@ -54,11 +55,12 @@ def equilibrium(params: Parameters, loads: Any = None, z0: Any = None,
     >>> round(float(eq.tire_compression_m[0]), 4)  # front tire: lever-rule share + wheel
     0.0419
     """
-    params = _check_params(params)
-    M, R, K = matrices(params, backend=backend)
-    check_conditioning(params, M, K, R)
-    F = force(params, loads=loads, z0=z0, backend=backend)
-    eq = static_state(params, K, F, z0)
+    system = assembled(params, backend)
+    params = system.params
+    if loads is None and z0 is None:
+        eq = system.static
+    else:
+        eq = static_state(params, system.K, system.force(loads=loads, z0=z0), z0)
     if check:
         _check_physical(params, eq, None if z0 is None else _road(params, z0),
                         given=loads is not None or z0 is not None)

@@ -21,12 +21,11 @@ from scipy.linalg import expm
 from suspension._generated import DOF_NAMES, ROAD_NAMES, ROAD_RATE_NAMES
 from suspension.errors import InputError, ParameterError, ResourceError
 from suspension.io.outputs import require_memory, size_text
-from suspension.model.equations import (_check_params, _largest, as_vector, check_conditioning, force,
-                              matrices, road_input_matrices)
+from suspension.model.equations import _largest, as_vector
 from suspension.model.parameters import UNIT_OF, Parameters, real_array, show
 from suspension.model.inputs import check_time_grid
 from suspension.model.inputs import time_input as _time_input
-from suspension.model.static import static_state
+from suspension.model.system import System, assembled, solver_input
 from suspension._parallel import for_chunks, n_threads
 from suspension.model.statespace import discretise, state_matrices
 
@@ -115,7 +114,7 @@ def _initial(arg: str, value: Any, n: int | None, static: np.ndarray,
 
 
 def transient(
-    params: Parameters,
+    params: Parameters | System,
     t: Any,
     U0: Any = None,
     dU0: Any = None,
@@ -134,8 +133,9 @@ def transient(
 
     Parameters
     ----------
-    params : Parameters
-        One platform or ``n`` samples.
+    params : Parameters or System
+        One platform or ``n`` samples, or their assembled system
+        (:class:`~suspension.model.system.System`).
     t : array_like, (n_times,)
         Uniform, strictly increasing times, s; the initial state is at ``t[0]``.
     U0, dU0 : array_like, mapping or "static", optional
@@ -196,7 +196,7 @@ def transient(
     >>> r.U.shape
     (5001, 7)
     """
-    params = _check_params(params)
+    params = solver_input(params)
     if not isinstance(part, str) or part not in ("full", "dynamic"):
         raise InputError(f"part is {show(part)}; it must be 'full' or 'dynamic'")
     if not isinstance(derivatives, (bool, np.bool_)):
@@ -208,15 +208,16 @@ def transient(
         raise InputError(f"backend is {show(backend)}; the nonlinear model is integrated by "
                          "its NumPy (or Numba) route: give backend='numpy'")
     n = params.n_samples
-    M, R, K = matrices(params, backend=backend)
-    check_conditioning(params, M, K, R)
+    system = assembled(params, backend)
     if model == "nonlinear":
-        return _nonlinear(params, t, U0, dU0, loads, z0, dz0, part, derivatives, elements,
+        return _nonlinear(system, t, U0, dU0, loads, z0, dz0, part, derivatives, elements,
                           rtol)
     if elements is not None:
         raise InputError("elements are the nonlinear model's; give model='nonlinear'")
+    params = system.params
+    M, R, K = system.M, system.R, system.K
     # The static/dynamic split needs U_S whatever its physics (see statics.equilibrium).
-    static = static_state(params, K, force(params, backend=backend))
+    static = system.static
     F_static, U_static = static.F, static.U
 
     L_series, L = _time_input("loads", loads, params.load_names, t, n)
@@ -225,7 +226,7 @@ def transient(
         dZ_series, dZ = True, None
     else:
         dZ_series, dZ = _time_input("dz0", dz0, ROAD_RATE_NAMES, t, n)
-    Kz, Rz = road_input_matrices(params)
+    Kz, Rz = system.road_input
     need = check_memory(n or 1, t.size, len(params.dof_names), derivatives,
                         stepped=L_series or Z_series or dZ_series)
 

@@ -38,7 +38,8 @@ from typing import Any
 import numpy as np
 
 from suspension.errors import DispersionError, ParameterError
-from suspension.model.equations import MatrixSample, matrices
+from suspension.model.equations import matrices
+from suspension.model.system import System
 from suspension.model.parameters import Parameters, show
 from suspension.uncertainty.parametric import BLOCK, DELTA_MIN, ProbabilisticModel, check_seed
 
@@ -159,27 +160,16 @@ class NonparametricModel(ProbabilisticModel):
     def deltas(self) -> tuple[float, float, float]:
         return (self.delta_M, self.delta_R, self.delta_K)
 
-    def realise(self, values: np.ndarray, start: int, stop: int, seed: int) -> MatrixSample:
+    def realise(self, values: np.ndarray, start: int, stop: int, seed: int) -> System:
         """Samples ``start..stop-1``: the parameters of ``values`` (the parametric part)
-        with their matrices drawn from SE+ around each sample's."""
+        with their matrices drawn from SE+ around each sample's, as an assembled
+        :class:`~suspension.model.system.System`."""
         params = self.parameters(values)
         n = stop - start
         M, R, K = (np.broadcast_to(a, (n,) + a.shape[-2:]) for a in matrices(params))
-        d = M.shape[-1]
-        parts = {name: [] for name in MATRICES}
-        for b in range(start // BLOCK, -(-stop // BLOCK)):
-            block = _germ_block(check_seed(seed), b, d, self.deltas)
-            lo = max(start, b * BLOCK) - b * BLOCK
-            hi = min(stop, (b + 1) * BLOCK) - b * BLOCK
-            for name, G in zip(MATRICES, block):
-                parts[name].append(None if G is None else G[lo:hi])
-        out = []
-        for name, A in zip(MATRICES, (M, R, K)):
-            if parts[name][0] is None:
-                out.append(np.ascontiguousarray(A))
-            else:
-                out.append(randomise(A, np.concatenate(parts[name], axis=0), name))
-        return MatrixSample(params, *out, K_params=K)
+        out = [np.ascontiguousarray(A) if G is None else randomise(A, G, name)
+               for name, A, G in zip(MATRICES, (M, R, K), self.germ_samples(n, seed, start))]
+        return System.from_matrices(params, *out, K_params=K)
 
     def germ_samples(self, n: int, seed: int, start: int = 0) -> tuple:
         """The germs ``G`` of samples ``start..start+n-1`` that :meth:`realise` draws,
@@ -201,7 +191,7 @@ class NonparametricModel(ProbabilisticModel):
             out.append(np.concatenate(parts, axis=0))
         return tuple(out)
 
-    def matrix_samples(self, n: int, seed: int, start: int = 0) -> MatrixSample:
+    def matrix_samples(self, n: int, seed: int, start: int = 0) -> System:
         """``n`` samples (from index ``start``) with their random matrices."""
         values = self.sample_values(start, start + n, seed)
         return self.realise(values, start, start + n, seed)
@@ -215,13 +205,4 @@ class NonparametricModel(ProbabilisticModel):
         return {f"delta_{name}": getattr(self, f"delta_{name}") for name in MATRICES}
 
 
-def realise(model: ProbabilisticModel, values: np.ndarray, start: int, stop: int,
-            seed: int):
-    """The samples ``start..stop-1`` of any model: parameters, or (nonparametric)
-    parameters with random matrices."""
-    if isinstance(model, NonparametricModel):
-        return model.realise(values, start, stop, seed)
-    return model.parameters(values)
-
-
-__all__ = ["NonparametricModel", "check_delta", "delta_bound", "germs", "randomise", "realise"]
+__all__ = ["NonparametricModel", "check_delta", "delta_bound", "germs", "randomise"]

@@ -295,6 +295,12 @@ class ProbabilisticModel:
             return self.mean.replace(M_s=np.full(values.shape[0], self.mean.M_s))
         return self.mean.replace(**{name: values[:, j] for j, name in enumerate(self.variables)})
 
+    def realise(self, values: np.ndarray, start: int, stop: int, seed: int) -> Parameters:
+        """The samples ``start..stop-1`` of the model from their ``values``, as the
+        solvers take them: here the parameters (:meth:`parameters`); a model with more
+        to its samples (random matrices) gives their assembled system instead."""
+        return self.parameters(values)
+
     def sample(self, n: int, seed: int, sampler: str = "mc", start: int = 0,
                n_total: int | None = None) -> Parameters:
         """``n`` samples (from index ``start``) as a batched :class:`Parameters`."""
