@@ -20,6 +20,7 @@ ValueError: math domain error
 
 from __future__ import annotations
 
+import os
 import pickle
 import subprocess
 import sys
@@ -41,7 +42,10 @@ class SideCall:
 
     def __init__(self, fn: Callable[..., Any], *args: Any, **kwargs: Any) -> None:
         payload = pickle.dumps((fn, args, kwargs))
-        self.proc = subprocess.Popen([sys.executable, "-m", "suspension._side_process"],
+        # the caller's pid travels: a worker slow to start may be orphaned before it
+        # can read its parent's pid itself
+        self.proc = subprocess.Popen([sys.executable, "-m", "suspension._side_process",
+                                      str(os.getpid())],
                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE)
         self._reply: tuple[str, Any] | None = None
         self._writer = threading.Thread(target=self._write, args=(payload,), daemon=True,
@@ -121,26 +125,28 @@ def send(stdout, data: bytes) -> bool:
     return True
 
 
-def _exit_with_parent(interval_s: float = 0.5) -> None:
-    """End this worker soon after its caller is gone, however it went (a SIGKILL
-    closes no pipe this worker still reads): a thread watches the parent's pid."""
+def _exit_with_parent(parent: int | None = None, interval_s: float = 0.5) -> None:
+    """End this worker soon after its caller ``parent`` (its pid; default the present
+    parent) is gone, however it went (a SIGKILL closes no pipe this worker still
+    reads): a thread watches the parent's pid. A caller killed while this worker was
+    still starting is seen at once (the worker is already someone else's child)."""
     import os
     import time
 
-    parent = os.getppid()
+    parent = os.getppid() if parent is None else parent
 
     def watch() -> None:
         while True:
-            time.sleep(interval_s)
             if os.getppid() != parent:  # re-parented: the caller died
                 os._exit(1)
+            time.sleep(interval_s)
 
     threading.Thread(target=watch, daemon=True, name="suspension-parent-watch").start()
 
 
-def _serve() -> None:
+def _serve(parent: int | None = None) -> None:
     """The worker: one call from stdin, its value or exception to stdout."""
-    _exit_with_parent()
+    _exit_with_parent(parent)
     stdin, stdout = worker_streams()
     try:
         fn, args, kwargs = pickle.load(stdin)
@@ -165,9 +171,7 @@ def _serve() -> None:
 
 
 if __name__ == "__main__":
-    import os
-
-    _serve()
+    _serve(int(sys.argv[1]) if len(sys.argv) > 1 else None)
     os._exit(0)  # no flush at exit into a pipe whose reader may be gone
 
 

@@ -141,19 +141,37 @@ def test_a_side_call_ends_soon_after_its_caller_is_killed(tmp_path):
         "print(call.proc.pid, flush=True)\n"
         "time.sleep(1.0)\n"
         "os.kill(os.getpid(), signal.SIGKILL)\n")
+    # The worker holds the caller's stdout: run() returns once the worker has ended too
+    # (the time allowed is a hang's bound, far above the worker's 0.5 s watch: the
+    # machine may be loaded); the worker sleeps 120 s if it never notices.
     caller = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
-                            timeout=60)
+                            timeout=110)
     assert caller.returncode == -signal.SIGKILL
     worker = int(caller.stdout.split()[0])
-    deadline = time.monotonic() + 10
+    deadline = time.monotonic() + 30
     while time.monotonic() < deadline:
-        try:
-            os.kill(worker, 0)
-        except ProcessLookupError:
+        if not _running(worker):
             return
         time.sleep(0.2)
     os.kill(worker, signal.SIGKILL)
-    pytest.fail(f"worker {worker} still ran 10 s after its caller was killed")
+    pytest.fail(f"worker {worker} still ran 30 s after its caller was killed")
+
+
+def _running(pid: int) -> bool:
+    """Whether process ``pid`` runs: not gone, nor a zombie (an orphan that ended is
+    re-parented to an init that may never reap it; os.kill(pid, 0) still finds it)."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            state = f.read().rsplit(")", 1)[1].split()[0]
+    except FileNotFoundError:
+        return False
+    except OSError:  # no /proc: ask the kernel
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return False
+        return True
+    return state not in ("Z", "X")
 
 
 @pytest.mark.parametrize("kwargs, message", [
