@@ -38,11 +38,13 @@ from suspension.solvers.frf import PAPER_LOAD, FrequencyMatrix, FrequencyResult,
 from suspension.model.lti import to_statespace
 from suspension.solvers.modal import ModalResult, modes
 from suspension.model.equations import force, matrices, road_input_matrices
+from suspension.model.system import System
 from suspension.model.parameters import UNITS, Parameters
 from suspension.model.static import EquilibriumResult
 from suspension.solvers.statics import equilibrium
 from suspension.engine.montecarlo import MonteCarloResult, monte_carlo
 from suspension.uncertainty.parametric import DELTA_MAX, PAPER_VARIABLES, ProbabilisticModel
+from suspension.uncertainty.nonparametric import NonparametricModel
 from suspension.solvers.transient import TransientResult, transient
 from suspension.ride.measures import RideAnalysis
 from suspension.fmi.export import FmuExport, export_fmu
@@ -75,6 +77,8 @@ __all__ = [
     "ModalAnalysis",
     "MonteCarloResult",
     "ProbabilisticModel",
+    "NonparametricModel",
+    "System",
     "TransientAnalysis",
     "monte_carlo",
     "PAPER_LOAD",
