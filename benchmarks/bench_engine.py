@@ -22,7 +22,7 @@ statistics alone, the sampled values regenerable from the seed.
 final NetCDF write).
 
 The statistics of a block are computed by NumPy unless Numba is loaded in the
-process already (then by the compiled kernel, :mod:`suspension.stats_kernel`, the
+process already (then by the compiled kernel, :mod:`suspension.engine.stats_kernel`, the
 same bits): the rows "Numba loaded" import Numba first, to show that route's time
 and the memory that loading Numba costs.
 

@@ -1,7 +1,7 @@
 """One function call in a second process, while this one computes.
 
 :class:`SideCall` runs ``fn(*args, **kwargs)`` in a worker process (``python -m
-suspension.side_process``: no ``multiprocessing``, so a user's script needs no
+suspension._side_process``: no ``multiprocessing``, so a user's script needs no
 ``__main__`` guard) and hands back its value, or re-raises its exception. It is for
 work that holds the GIL and needs nothing else of the caller: the paper study runs
 Exudyn's multibody release (Fig. 2; Exudyn keeps the GIL while it solves) beside its
@@ -102,7 +102,7 @@ def worker_streams():
     stdin and stdout as binary streams, with ``sys.stdout`` sent to stderr so that a
     stray print cannot corrupt a reply; file descriptor 1 too (the replies go out on
     a duplicate of it), so that neither can a C or Fortran library's, or a
-    subprocess's, output. Shared with :mod:`suspension.figure_process`."""
+    subprocess's, output. Shared with :mod:`suspension.figures.process`."""
     import os
     import signal
 

@@ -1,4 +1,4 @@
-"""The composition rule (suspension.config, "Which command takes which setting"): every
+"""The composition rule (suspension.app.config, "Which command takes which setting"): every
 command run with every setting either changes the result, or refuses the setting by name
 (one line, exit 2, nothing written), or -- for a table that configures an analysis the
 command does not run -- changes nothing, bit for bit.

@@ -716,7 +716,7 @@ def test_a_run_resumes_only_by_the_same_compiled_route(monkeypatch):
     tspec = RunSpec(ProbabilisticModel.paper(0.05), TransientAnalysis(np.linspace(0, 1, 11)),
                     1, "mc", 10, "numpy", 256, False)
     assert "kernels" not in fingerprint(tspec)
-    # a nonlinear one has (suspension.nonlinear_kernel)
+    # a nonlinear one has (suspension.nonlinear.kernel)
     nspec = RunSpec(ProbabilisticModel.paper(0.05),
                     TransientAnalysis(np.linspace(0, 1, 11), model="nonlinear"),
                     1, "mc", 10, "numpy", 256, False)

@@ -902,7 +902,8 @@ def test_ck_kill_nojit_resume_frf_environment(tmp_path):
     import subprocess
 
     pytest.importorskip("numba")
-    code = ("from suspension import frf_kernel, ride_kernel, nonlinear_kernel, stats_kernel\n"
+    code = ("from suspension.solvers import frf_kernel\nfrom suspension.ride import kernel as ride_kernel\n"
+            "from suspension.nonlinear import kernel as nonlinear_kernel\nfrom suspension.engine import stats_kernel\n"
             "import numba\n"
             "from suspension.engine.checkpoint import compiled_route\n"
             "print(compiled_route(), frf_kernel.available(), ride_kernel.available(), "
@@ -1480,7 +1481,7 @@ def little_memory(monkeypatch):
     """The memory the system reports available, set to 50 MB."""
     import suspension.io.outputs
 
-    monkeypatch.setattr(suspension.outputs, "available_memory_bytes", lambda: 50_000_000)
+    monkeypatch.setattr(suspension.io.outputs, "available_memory_bytes", lambda: 50_000_000)
 
 
 @pytest.mark.parametrize("case", ["api", "road", "monte_carlo"])

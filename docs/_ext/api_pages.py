@@ -38,8 +38,9 @@ def sections() -> list[tuple[str, list[str]]]:
         package = importlib.import_module(f"suspension.{name}")
         mods = sorted(m.name for m in pkgutil.iter_modules(package.__path__)
                       if not m.name.startswith("_"))
+        own = [name] if any(defined_here(package).values()) else []  # e.g. the study's entry
         out.append((f"suspension.{name}: {summary(package).rstrip('.')}",
-                    [f"{name}.{m}" for m in mods]))
+                    own + [f"{name}.{m}" for m in mods]))
     out.append(("Shared by every layer", list(ROOT_MODULES)))
     return out
 
@@ -131,7 +132,7 @@ def write(out_dir: Path) -> None:
     remove pages of objects that no longer exist."""
     out_dir.mkdir(parents=True, exist_ok=True)
     written = set()
-    sections: list[str] = []
+    toc: list[str] = []
     for title, short in sections():
         modnames = [f"suspension.{m}" for m in short]
         for modname in modnames:
@@ -139,11 +140,11 @@ def write(out_dir: Path) -> None:
             for name, text in {modname: page, **pages}.items():
                 _write_if_changed(out_dir / f"{name}.rst", text)
                 written.add(f"{name}.rst")
-        sections += [title, "-" * len(title), "", ".. toctree::", "   :hidden:", ""]
-        sections += [f"   generated/{m}" for m in modnames] + [""]
-        sections += [f"* :mod:`{m}`: {summary(importlib.import_module(m))}"
-                     for m in modnames] + [""]
-    _write_if_changed(out_dir / "sections.rst.inc", "\n".join(sections))
+        toc += [title, "-" * len(title), "", ".. toctree::", "   :hidden:", ""]
+        toc += [f"   generated/{m}" for m in modnames] + [""]
+        toc += [f"* :mod:`{m}`: {summary(importlib.import_module(m))}"
+                for m in modnames] + [""]
+    _write_if_changed(out_dir / "sections.rst.inc", "\n".join(toc))
     for stale in out_dir.glob("*.rst"):
         if stale.name not in written:
             stale.unlink()

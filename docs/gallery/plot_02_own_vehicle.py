@@ -4,7 +4,7 @@ Your own vehicle from a scenario file
 
 A vehicle other than the paper's is described in a TOML scenario file: every table and
 key is optional, and anything not given takes the paper's value (the format is
-documented in :mod:`suspension.config`). The same file drives the command line
+documented in :mod:`suspension.app.config`). The same file drives the command line
 (``suspension modes --config FILE``); here :func:`suspension.app.config.load` reads it and
 the :class:`~suspension.app.config.Scenario` it returns builds the parameters, the
 probabilistic model and the frequency grid for the library's functions.

@@ -7,7 +7,7 @@ sample blocks on a Dask cluster (``pip install "suspension[dask]"``). Only the r
 specification (mean parameters, dispersions, analysis settings, seed) travels to the
 workers and only partial statistics come back, merged in block order, so the result is
 bit-identical to the local run whatever the number of workers
-(:mod:`suspension.distributed`).
+(:mod:`suspension.engine.distributed`).
 
 Here the cluster is a ``LocalCluster`` of two workers as threads of this process
 (``processes=False``), so that the example is quick to build; the engine treats it like

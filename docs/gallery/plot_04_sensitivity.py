@@ -21,7 +21,7 @@ are half as wide.
 # %%
 # Quantities of interest
 # ----------------------
-# Named ``"KIND:ARGUMENT"`` (:mod:`suspension.quantities`): the peak of the loaded
+# Named ``"KIND:ARGUMENT"`` (:mod:`suspension.sensitivity.quantities`): the peak of the loaded
 # right front wheel's FRF, its RMS over 4-20 Hz, the plate heave's peak, the first
 # natural frequency, and the wheel's whole curve.
 import matplotlib.pyplot as plt

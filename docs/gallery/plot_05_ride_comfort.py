@@ -5,7 +5,7 @@ Ride comfort, road holding and suspension travel
 For a drive at constant speed over an ISO 8608 random road (left and right tracks
 independent, the rear wheels one wheelbase behind the front ones), the stationary
 responses are Gaussian with spectra from one modal decomposition per sample, so each
-ride measure is one integral (:mod:`suspension.ride`, :mod:`suspension.comfort`):
+ride measure is one integral (:mod:`suspension.ride`, :mod:`suspension.ride.comfort`):
 
 * ``a_w``: the ISO 2631-1 Wk-weighted RMS vertical acceleration at the seat, m/s^2;
 * ``tire_load_<corner>``: the RMS dynamic tire load over the static load, and

@@ -2,7 +2,7 @@
 
 ``suspension paper`` reproduces the paper's study; ``modes``, ``transient``,
 ``frf`` and ``mc`` run one analysis from a TOML scenario file (see
-:mod:`suspension.config`) with command-line overrides; ``derive --check``
+:mod:`suspension.app.config`) with command-line overrides; ``derive --check``
 checks the generated code. Errors in the input print one line and exit with
 status 2; output files are written under temporary names and moved into place
 only when complete. Output paths are checked before anything is computed: a
@@ -120,7 +120,7 @@ def _scenario(args: argparse.Namespace) -> cfg.Scenario:
     return sc
 
 
-# -- what each command honours (the composition rule of suspension.config) -------
+# -- what each command honours (the composition rule of suspension.app.config) -------
 
 #: Honoured by every command that takes a scenario.
 _EVERYWHERE = {"[model] variant", "[parameters]"}
@@ -486,7 +486,7 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
 #: Quantity kinds of the sensitivity command by the analysis that computes them.
 _FRF_KINDS = ("peak", "rms", "frf", "peak_frequency")
 _TRANSIENT_KINDS = ("transient_peak", "airborne", "stop_force", "max_travel")
-#: The kinds that have local elasticities (suspension.local_sensitivity).
+#: The kinds that have local elasticities (suspension.sensitivity.local).
 _LOCAL_KINDS = ("frequency", "peak", "peak_frequency")
 
 
@@ -965,7 +965,7 @@ def _fallback(table: str, key: str, value: Any, unit: str = "") -> str:
 
 def _scenario_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", metavar="FILE",
-                   help="TOML scenario file, see suspension.config (default: none: the "
+                   help="TOML scenario file, see suspension.app.config (default: none: the "
                         "paper's Sec. 4 platform and the built-in settings)")
     p.add_argument("--variant", choices=("platform", "platform+seat"), default=None,
                    help="model variant (default: the scenario's [model] variant, else "
@@ -1149,7 +1149,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "design on the Gamma laws) and local (CasADi AD elasticities) sensitivity "
                        "of quantities such as peak:u_dd (m/N), rms:u_ss (m/N over band_hz), "
                        "frequency:1 (Hz), frf:u_dd (|H| per frequency); see [sensitivity] in "
-                       "suspension.config.")
+                       "suspension.app.config.")
     _common(p, "sensitivity.nc")
     _delta_options(p, "the scenario's [dispersions], else paper=0.05")
     p.add_argument("--seed", dest="sens_seed", type=int, metavar="S",

@@ -4,8 +4,8 @@ Samples are organised in fixed blocks of :data:`suspension.uncertainty.parametri
 samples. Each block's random stream, its evaluation and its partial statistics
 depend only on the block index, so merging them in block order gives the same
 result, to the last bit, whatever the batching and whichever process evaluated
-each block. This module sits below both the engine (:mod:`suspension.montecarlo`)
-and the Dask backend (:mod:`suspension.distributed`) and imports neither, nor
+each block. This module sits below both the engine (:mod:`suspension.engine.montecarlo`)
+and the Dask backend (:mod:`suspension.engine.distributed`) and imports neither, nor
 the package root.
 """
 
@@ -125,7 +125,7 @@ KERNEL_KINDS = ("frf", "ride", "quantities")
 
 def runs_a_kernel(analysis) -> bool:
     """Whether the analysis's evaluation takes a compiled route when Numba imports: the
-    kinds above, and transient runs of the nonlinear model (suspension.nonlinear_kernel;
+    kinds above, and transient runs of the nonlinear model (suspension.nonlinear.kernel;
     a linear transient run has no kernel)."""
     return analysis.kind in KERNEL_KINDS or (
         analysis.kind == "transient" and getattr(analysis, "model", "linear") == "nonlinear")

@@ -11,11 +11,11 @@ one Eq. (12) integral and the parameter values per sample are kept (8 + 8 d
 bytes, 136 for the paper's 16 variables; the result takes these arrays as they
 are and adds conv(N), 8 more), unless ``keep_responses=True`` asks for the full
 responses (which also makes the percentiles exact rather than histogram
-estimates; see :mod:`suspension.statistics`).
+estimates; see :mod:`suspension.engine.statistics`).
 
 The pieces live below it: the block evaluation that workers run in
-:mod:`suspension.blocks`, the run's state, checkpoints and kept responses in
-:mod:`suspension.checkpoint`, the result type in :mod:`suspension.mcresult`.
+:mod:`suspension.engine.blocks`, the run's state, checkpoints and kept responses in
+:mod:`suspension.engine.checkpoint`, the result type in :mod:`suspension.engine.mcresult`.
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 Building a figure (its layout measures every text) and drawing it (``savefig`` as
 PNG and PDF) is pure-Python work under the GIL: a fifth of the paper study's time.
-:class:`FigureProcess` hands each figure, pickled, to a worker process (``python -m suspension.figure_process``,
+:class:`FigureProcess` hands each figure, pickled, to a worker process (``python -m suspension.figures.process``,
 started once; no ``multiprocessing``, so a user's script needs no ``__main__``
 guard) and gets the files' bytes back; the caller writes them where and how it
 writes any file. Requests and replies are pickles on the worker's stdin and
@@ -24,7 +24,7 @@ builds it too and the caller never spends time on matplotlib.
 ('line', ['pdf', 'png'], b'\\x89PNG')
 >>> import functools
 >>> import numpy as np
->>> from suspension import plots
+>>> from suspension.figures import plots
 >>> recipe = functools.partial(plots.convergence, {"run": np.array([1.0, 0.9, 0.95])},
 ...                            {"run": "conv(N) (m)"})
 >>> with FigureProcess() as fp:

@@ -1,5 +1,5 @@
 """Figures of measured records and road profiles (matplotlib, headless), in the
-conventions of :mod:`suspension.plots`: each function returns a figure."""
+conventions of :mod:`suspension.figures.plots`: each function returns a figure."""
 
 from __future__ import annotations
 

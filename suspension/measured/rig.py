@@ -12,7 +12,7 @@ Node convention (the default; :class:`NodeMap` maps plate points)
 * response (output) nodes 11-14: the hubs (corner masses) dd, di, td, ti, +Z;
 * nodes 21 and up: points of the plate at ``(x, y)`` m from its CG (ISO 8855: x
   forward, y left) given by the scenario's ``[calibrate.sensors]``; their vertical
-  motion is ``u_ss + y phi_xx - x phi_yy`` (as :mod:`suspension.comfort`);
+  motion is ``u_ss + y phi_xx - x phi_yy`` (as :mod:`suspension.ride.comfort`);
 * node 31: the seated occupant (variant ``"platform+seat"``).
 
 Ordinates are accelerations in m/s^2 (UFF specific data type 12) or displacements in

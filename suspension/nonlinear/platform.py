@@ -497,7 +497,7 @@ def integrate(params: Parameters, t: np.ndarray, x0: np.ndarray,
         stiff problem (a stop or tire far stiffer than the rest) that an explicit
         integrator crawls through.
     kernel : bool, optional
-        Run the compiled route (:mod:`suspension.nonlinear_kernel`: the same algorithm
+        Run the compiled route (:mod:`suspension.nonlinear.kernel`: the same algorithm
         sample by sample in Numba, equal to this loop to round-off) or this NumPy loop;
         default: the compiled route when Numba is installed.
 
@@ -790,7 +790,7 @@ KERNEL_CHUNK = 256
 
 def _integrate_compiled(model: _Model, inputs: _Inputs, t, x0, x_ref, G, rtol, atol,
                         derivatives, max_steps):
-    """:func:`integrate` by :mod:`suspension.nonlinear_kernel` (same arguments, same
+    """:func:`integrate` by :mod:`suspension.nonlinear.kernel` (same arguments, same
     results to round-off, the same errors)."""
     from suspension.nonlinear import kernel as nonlinear_kernel
 

@@ -45,7 +45,7 @@ REACTIONS = ((0.315, "not uncomfortable"), (0.63, "a little uncomfortable"),
 
 def wk(freqs_hz) -> np.ndarray:
     """Complex Wk weighting at ``freqs_hz`` (band-limiting x transition x upward step):
-    the one definition of :mod:`suspension.weighting`, which the time-domain filters
+    the one definition of :mod:`suspension.ride.weighting`, which the time-domain filters
     of records use too."""
     return response("Wk", freqs_hz)
 

@@ -429,7 +429,7 @@ def _modal(M, R, K, f0, f1, w, outputs=None, kernel=None, out=None):
     With ``b = V^-1 B f0``, ``b' = V^-1 B f1`` the displacement response is
     ``H_k = sum_j V_kj (b_j + lambda_j b'_j) / (i w - lambda_j)`` (the ``f1``
     part's constant term vanishes because B has no displacement rows). The sum is
-    the compiled kernel of :mod:`suspension.frf_kernel` when Numba is installed
+    the compiled kernel of :mod:`suspension.solvers.frf_kernel` when Numba is installed
     (``kernel=None``; ``False`` forces the NumPy route, ``True`` needs the kernel),
     which sums conjugate pairs together and writes the result in place; the NumPy
     route puts real and imaginary parts of ``1 / (i w - lambda)`` side by side into
