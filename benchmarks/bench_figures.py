@@ -3,7 +3,7 @@
     python benchmarks/bench_figures.py [--samples 50] [--repeat 3] [--reference TREE]
 
 A small study (``--samples`` per Monte Carlo study; the figures' cost hardly depends on
-it) is run once to capture its figure recipes (what :func:`suspension.study.run._figure`
+it) is run once to capture its figure recipes (what :func:`suspension.study.saving.figure`
 sends to the figure process). Each repeat then draws all of them (PNG and PDF, the
 study's options) in a fresh process with this tree's ``suspension`` and, with
 ``--reference``, with another tree's (e.g. ``git archive <commit> suspension | tar -x -C
@@ -29,7 +29,7 @@ HERE = Path(__file__).resolve().parents[1]
 
 def _capture(samples: int, path: Path) -> int:
     from suspension.figures import process as figure_process
-    from suspension.study.run import run_paper_study
+    from suspension.study import run_paper_study
 
     captured = []
     real = figure_process.FigureProcess.submit

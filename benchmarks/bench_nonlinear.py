@@ -18,7 +18,7 @@ Rows (default):
 3. the accuracy of both on the loop's samples, against DOP853 at rtol 1e-11: the
    largest error of any DOF over time, relative to that DOF's motion.
 
-``--study``: the nonlinear runs of ``study._nonlinear_section`` (releases of the two
+``--study``: the nonlinear runs of ``suspension.study.nonlinear.section`` (releases of the two
 platforms, their static runs, the bump sweep and its refinement), each
 ``transient(..., model="nonlinear")`` call timed, summed per repeat, median over
 ``--repeats``. With ``--old PATH`` (a tree holding an older ``suspension`` package, e.g.
@@ -49,8 +49,13 @@ RTOL, ATOL = 1e-6, 1e-9
 def study_runs(out: str | None = None) -> float:
     """The nonlinear runs of the study's nonlinear section; their summed seconds (the
     results saved to ``out``, .npz, when given)."""
-    from suspension.study.run import (BUMP_HEIGHTS_M, BUMP_LENGTH_M, BUMP_SPEED_MPS, CORNERS,
-                                  RELEASE_ANGLES, _relative_gap)
+    try:
+        from suspension.study.common import CORNERS
+        from suspension.study.nonlinear import (BUMP_HEIGHTS_M, BUMP_LENGTH_M, BUMP_SPEED_MPS,
+                                                RELEASE_ANGLES, _relative_gap)
+    except ImportError:  # a tree before the study became a package (issue 25)
+        from suspension.study.run import (BUMP_HEIGHTS_M, BUMP_LENGTH_M, BUMP_SPEED_MPS,
+                                          CORNERS, RELEASE_ANGLES, _relative_gap)
 
     spent = 0.0
     saved: dict[str, np.ndarray] = {}

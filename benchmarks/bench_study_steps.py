@@ -3,8 +3,8 @@
     python benchmarks/bench_study_steps.py [--old /tmp/oldq] [--repeat 3] [--samples 1000]
                                            [--steps sensitivity,ride] [--save DIR]
 
-Each step's workload is the one of ``suspension/study/run.py`` without its files and
-figures:
+Each step's workload is the one of the study's section (``suspension/study/sensitivity.py``,
+``suspension/study/ride.py``) without its files and figures:
 
 * ``sensitivity``: ``sobol_indices`` of the six scalar quantities and the two FRF
   curves (N = 1024, 18432 runs, 200 bootstrap resamples) and the AD elasticities
@@ -43,7 +43,11 @@ def _sensitivity() -> dict[str, np.ndarray]:
     from suspension.sensitivity.local import local_sensitivity
     from suspension.sensitivity.quantities import Quantities
     from suspension.sensitivity.sobol import sobol_indices
-    from suspension.study.run import BAND_HZ, SENSITIVITY_QUANTITIES
+    try:
+        from suspension.study.common import BAND_HZ
+        from suspension.study.sensitivity import SENSITIVITY_QUANTITIES
+    except ImportError:  # a tree before the study became a package (issue 25)
+        from suspension.study.run import BAND_HZ, SENSITIVITY_QUANTITIES
 
     model = ProbabilisticModel.paper(0.05)
     q = Quantities([*SENSITIVITY_QUANTITIES, "frf:u_dd", "frf:u_ss"],
@@ -61,7 +65,11 @@ def _ride(n: int) -> dict[str, np.ndarray]:
     from suspension import Parameters, ProbabilisticModel, monte_carlo
     from suspension.ride.measures import RideAnalysis
     from suspension.sensitivity.sobol import sobol_indices
-    from suspension.study.run import CORNERS, DAMPER_SCALES, RIDE_ROAD, RIDE_SPEED_MPS
+    try:
+        from suspension.study.common import CORNERS, RIDE_ROAD, RIDE_SPEED_MPS
+        from suspension.study.ride import DAMPER_SCALES
+    except ImportError:  # a tree before the study became a package (issue 25)
+        from suspension.study.run import CORNERS, DAMPER_SCALES, RIDE_ROAD, RIDE_SPEED_MPS
 
     ride = RideAnalysis(RIDE_ROAD, RIDE_SPEED_MPS, freqs_hz=np.geomspace(0.3, 80.0, 400),
                         rattle_space_m=0.08)

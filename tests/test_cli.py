@@ -11,7 +11,7 @@ import xarray as xr
 
 import suspension
 from suspension.engine.montecarlo import MonteCarloResult
-from suspension.study.run import FREQS_HZ
+from suspension.study.common import FREQS_HZ
 
 
 def run(*args, cwd, check=True):
@@ -301,7 +301,7 @@ def test_sensitivity_seed_defaults_to_the_paper_studys_seed():
 
     from suspension.app import cli
     from suspension.app import config as cfg
-    from suspension.study.run import run_paper_study
+    from suspension.study import run_paper_study
 
     study_seed = inspect.signature(run_paper_study).parameters["seed"].default
     assert cfg.parse({}).sens_seed == study_seed

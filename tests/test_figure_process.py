@@ -66,7 +66,8 @@ def test_a_recipe_is_built_by_the_worker_into_the_same_files(monkeypatch):
 
 def test_the_study_sends_recipes_without_the_per_sample_responses(monkeypatch):
     import suspension as s
-    from suspension.study import run as study
+    from suspension.figures import plots
+    from suspension.study import saving
 
     r = s.monte_carlo(s.ProbabilisticModel.paper(0.05), s.FrequencyAnalysis([1.0, 2.0]), 8,
                       seed=1, keep_responses=True, progress=False)
@@ -78,11 +79,11 @@ def test_the_study_sends_recipes_without_the_per_sample_responses(monkeypatch):
             sent.append((stem, recipe))
             return True
 
-    monkeypatch.setitem(study._SAVERS, id("target"), Saver())
-    study._figure("target", "band", study.plots.frf_band, r, ["u_dd"], "title",
+    monkeypatch.setitem(saving._SAVERS, id("target"), Saver())
+    saving.figure("target", "band", plots.frf_band, r, ["u_dd"], "title",
                   reference={"a": [r]})
     ((stem, recipe),) = sent
-    assert stem == "band" and recipe.func is study.plots.frf_band
+    assert stem == "band" and recipe.func is plots.frf_band
     light, = recipe.args[:1]
     assert light.responses is None and light.raw is None
     assert np.array_equal(light.band_high, r.band_high)

@@ -73,7 +73,7 @@ def test_side_call_names_a_function_the_worker_cannot_import(monkeypatch):
 
 
 def test_waiting_for_warm_up_interrupted_stops_its_process():
-    from suspension.study import run as study
+    from suspension.study.common import wait_for_warming
 
     call = SideCall(time.sleep, 60)
     try:
@@ -82,7 +82,7 @@ def test_waiting_for_warm_up_interrupted_stops_its_process():
         call.result = interrupted
         ctx = SimpleNamespace(results={"warm": {"nonlinear": call}})
         with pytest.raises(KeyboardInterrupt):
-            study._wait_for_warming(ctx, "nonlinear")
+            wait_for_warming(ctx, "nonlinear")
         # the study's handler can no longer reach it (taken out of results["warm"]): it
         # must be stopped here, not left running after the study has gone
         assert call.proc.poll() is not None
@@ -1142,11 +1142,11 @@ def test_d8_study_files_carry_their_own_name(tmp_path):
 
     from suspension.io.netcdf import write_netcdf
     from suspension.io.outputs import OutputDirectory, is_own_result
-    from suspension.study.run import _netcdf
+    from suspension.study.saving import netcdf
 
     rel = "results/frf_delta_0.05.nc"
     target = OutputDirectory(tmp_path / "study", [rel], {}).open()
-    _netcdf(target, xr.Dataset({"x": (("i",), np.arange(3.0))}), "frf_delta_0.05.nc")
+    netcdf(target, xr.Dataset({"x": (("i",), np.arange(3.0))}), "frf_delta_0.05.nc")
     target.close()
     path = tmp_path / "study" / rel
     with xr.open_dataset(path, engine="h5netcdf") as ds:

@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 import xarray as xr
 
-import suspension.study.run as study
+import suspension.study as study
+from suspension.study import runner
 from suspension.errors import OutputError
 from suspension.io.netcdf import write_netcdf
 from suspension.io.outputs import (
@@ -130,7 +131,7 @@ def fake_study(monkeypatch):
             tmp, engine="h5netcdf"))
         return "V9-V12"
 
-    monkeypatch.setattr(study, "_study", fast)
+    monkeypatch.setattr(runner, "run", fast)
     return study.run_paper_study
 
 
@@ -171,7 +172,7 @@ def test_study_output_that_is_a_file_or_empty_is_refused_before_computing(tmp_pa
     def never(*args, **kwargs):
         raise AssertionError("computed although the output was unusable")
 
-    monkeypatch.setattr(study, "_study", never)
+    monkeypatch.setattr(runner, "run", never)
     f = tmp_path / "afile"
     f.write_text("x")
     with pytest.raises(OutputError, match="exists and is not a directory"):
@@ -186,7 +187,7 @@ def test_interrupted_study_keeps_what_it_finished(tmp_path, monkeypatch):
         target.write("report.md", lambda tmp: Path(tmp).write_text("first part"))
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(study, "_study", dies)
+    monkeypatch.setattr(runner, "run", dies)
     out = tmp_path / "study"
     with pytest.raises(KeyboardInterrupt):
         study.run_paper_study(out, n_samples=20)
@@ -316,7 +317,7 @@ def test_previous_study_survives_until_each_file_is_replaced(tmp_path, monkeypat
     def dies(target, n, seed, progress, log, t_start):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(study, "_study", dies)
+    monkeypatch.setattr(runner, "run", dies)
     with pytest.raises(KeyboardInterrupt):
         study.run_paper_study(out, n_samples=30)
     now = _tree(out)

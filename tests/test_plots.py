@@ -11,7 +11,9 @@ matplotlib.use("Agg", force=True)
 
 import suspension as s  # noqa: E402
 from suspension.figures import plots
-from suspension.study import run as study  # noqa: E402
+from suspension.study import frf as study_frf  # noqa: E402
+from suspension.study import sensitivity as study_sensitivity  # noqa: E402
+from suspension.study.common import Study, release_parameters  # noqa: E402
 from suspension.analyses.contract import UNIT_OF  # noqa: E402
 from suspension.sensitivity.sobol import Indices, SobolResult  # noqa: E402
 
@@ -52,9 +54,9 @@ def test_the_studys_sobol_bar_chart_shows_every_scalar_quantity(monkeypatch):
     import suspension.sensitivity.sobol as sensitivity
 
     figures, results = {}, []
-    monkeypatch.setattr(study, "_figure", lambda target, stem, plot, *a, **k:
+    monkeypatch.setattr(study_sensitivity, "figure", lambda target, stem, plot, *a, **k:
                         figures.update({stem: plot(*a, **k)}))
-    monkeypatch.setattr(study, "_netcdf", lambda target, ds, name: None)
+    monkeypatch.setattr(study_sensitivity, "netcdf", lambda target, ds, name: None)
     real = sensitivity.sobol_indices
 
     def keep(*args, **kwargs):
@@ -62,7 +64,8 @@ def test_the_studys_sobol_bar_chart_shows_every_scalar_quantity(monkeypatch):
         return results[-1]
 
     monkeypatch.setattr(sensitivity, "sobol_indices", keep)
-    study._sensitivity_section(None, seed=1, n_base=32)
+    study_sensitivity.section(Study(target=None, n=1, seed=1, progress=False,
+                                    log=lambda *a: None), n_base=32)
     (r,) = results
     scalars = {q for q, ix in r.indices.items() if ix.ST.ndim == 1}
     assert len(scalars) == 6
@@ -130,18 +133,18 @@ def frf_studies():
     analysis = s.FrequencyAnalysis(freqs)
     r5 = s.monte_carlo(s.ProbabilisticModel.paper(0.05), analysis, 40, seed=1, progress=False)
     high = {label: s.monte_carlo(m, analysis, 40, seed=1, progress=False)
-            for label, m in study.damping_readings().items()}
+            for label, m in study_frf.damping_readings().items()}
     return r5, high
 
 
 def test_figs_7_8_share_the_axes_of_figs_5_6_and_show_their_band(monkeypatch, frf_studies):
     r5, high = frf_studies
     figures = {}
-    monkeypatch.setattr(study, "_figure", lambda target, stem, plot, *a, **k:
+    monkeypatch.setattr(study_frf, "figure", lambda target, stem, plot, *a, **k:
                         figures.update({stem: plot(*a, **k)}))
-    ctx = study._Study(target=None, n=40, seed=1, progress=False, log=lambda *a: None,
-                       results={"r5": r5, "high": high})
-    study._frf_sections(ctx)
+    ctx = Study(target=None, n=40, seed=1, progress=False, log=lambda *a: None,
+                results={"r5": r5, "high": high})
+    study_frf.section(ctx)
     reference = {"u_dd": _axis_of(figures["fig5_frf_front"], "u_dd"),
                  "u_ss": _axis_of(figures["fig6_frf_plate"], "u_ss")}
     for (stem, dof), r in [(("fig7a_frf_front", "u_dd"), list(high.values())[0]),
@@ -176,7 +179,7 @@ def test_figs_7_8_share_the_axes_of_figs_5_6_and_show_their_band(monkeypatch, fr
 
 def test_a_dof_that_does_not_move_is_a_flat_line_with_a_note():
     t = np.linspace(0.0, 1.0, 1001)
-    ours = s.transient(study.release_parameters(), t).U
+    ours = s.transient(release_parameters(), t).U
     k_roll, k_pitch = 5, 6
     assert 0 < np.abs(ours[:, k_roll]).max() < 1e-12  # symmetric in roll: round-off
     theirs = ours * (1 + 1e-4)
@@ -192,7 +195,7 @@ def test_a_dof_that_does_not_move_is_a_flat_line_with_a_note():
     assert "identically zero" not in _texts(pitch)
     plots._pyplot().close(fig)
     # a platform released with some roll keeps its roll curve
-    rolled = s.transient(study.release_parameters(), t,
+    rolled = s.transient(release_parameters(), t,
                          U0=np.array([0, 0, 0, 0, 0, 1e-3, 0.0])).U
     fig = plots.transient_comparison(t, rolled, None)
     roll = _axis_of(fig, "phi_xx")

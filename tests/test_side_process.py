@@ -54,19 +54,20 @@ def test_a_call_that_cannot_be_pickled_is_refused_before_any_process_starts(monk
 
 def test_the_studys_exudyn_release_is_the_same_there_and_here():
     pytest.importorskip("exudyn")
-    from suspension.study import run as study
     from suspension.solvers.multibody import exudyn_transient
+    from suspension.study import multibody, runner
+    from suspension.study.common import Study, release_parameters, release_times
 
-    rp, t = study.release_parameters(), study._release_times()[:501]
-    ctx = study._Study(target=None, n=1, seed=1, progress=False, log=print)
-    ctx.results["exudyn"] = study._start_exudyn(rp, t)
-    there = study._exudyn_release(ctx, rp, t)
-    here = exudyn_transient(rp, t, step_s=study.EXUDYN_STEP_S).U
+    rp, t = release_parameters(), release_times()[:501]
+    ctx = Study(target=None, n=1, seed=1, progress=False, log=print)
+    ctx.results["exudyn"] = runner.start_exudyn(rp, t)
+    there = multibody.exudyn_release(ctx, rp, t)
+    here = exudyn_transient(rp, t, step_s=multibody.EXUDYN_STEP_S).U
     assert np.array_equal(there, here)
     # a lost worker: computed here instead, the same numbers
-    ctx.results["exudyn"] = study._start_exudyn(rp, t)
+    ctx.results["exudyn"] = runner.start_exudyn(rp, t)
     ctx.results["exudyn"].proc.kill()
-    assert np.array_equal(study._exudyn_release(ctx, rp, t), here)
+    assert np.array_equal(multibody.exudyn_release(ctx, rp, t), here)
 
 
 def test_a_value_that_cannot_be_pickled_is_a_lost_call_that_says_why():
@@ -77,42 +78,44 @@ def test_a_value_that_cannot_be_pickled_is_a_lost_call_that_says_why():
 
 
 def test_the_studys_warm_up_compiles_what_its_steps_run(monkeypatch):
-    """The second processes' warm-up (study._warm_kernels) must compile each kernel
+    """The second processes' warm-up (runner.warm_kernels) must compile each kernel
     for the very signatures its step calls it with: otherwise a first run compiles
     them again, in the study's own process. Here both run in this process, and the
     steps add no signature to the ones the warm-up made."""
     pytest.importorskip("numba")
     from suspension.nonlinear import kernel as nonlinear_kernel
     from suspension.ride import kernel as ride_kernel
-    from suspension.study import run as study
+    from suspension.study import nonlinear, ride, runner
+    from suspension.study.common import Study
 
-    assert set(study.WARMED) == {"ride", "nonlinear"}
-    for kind in study.WARMED:
-        study._warm_kernels(kind)
+    assert set(runner.WARMED) == {"ride", "nonlinear"}
+    for kind in runner.WARMED:
+        runner.warm_kernels(kind)
     kernels = {"ride": ride_kernel._kernel, "nonlinear": nonlinear_kernel._kernel}
     made = {kind: set(k.signatures) for kind, k in kernels.items()}
     assert all(made.values())
-    monkeypatch.setattr(study, "_figure", lambda *a, **k: None)
-    monkeypatch.setattr(study, "_netcdf", lambda *a, **k: None)
-    ctx = study._Study(target=None, n=1, seed=1, progress=False, log=print)
-    study._nonlinear_section(ctx)
-    study._ride_section(None, 20, 1, False)
+    for section in (nonlinear, ride):
+        monkeypatch.setattr(section, "figure", lambda *a, **k: None)
+        monkeypatch.setattr(section, "netcdf", lambda *a, **k: None)
+    nonlinear.section(Study(target=None, n=1, seed=1, progress=False, log=print))
+    ride.section(Study(target=None, n=20, seed=1, progress=False, log=print))
     assert {kind: set(k.signatures) for kind, k in kernels.items()} == made
 
 
 def test_told_to_use_one_thread_the_study_starts_no_second_process(monkeypatch):
     """SUSPENSION_THREADS=1: Exudyn's release, the kernel's warm-up and the figures
     stay in the study's own process (Fig. 2 is then computed when its step comes)."""
-    from suspension.study import run as study
+    from suspension.study import runner
+    from suspension.study.common import release_parameters, release_times
 
     monkeypatch.setenv("SUSPENSION_THREADS", "1")
-    rp, t = study.release_parameters(), study._release_times()[:11]
-    assert study._start_exudyn(rp, t) is None and study._start_warming() == {}
+    rp, t = release_parameters(), release_times()[:11]
+    assert runner.start_exudyn(rp, t) is None and runner.start_warming() == {}
     monkeypatch.setenv("SUSPENSION_THREADS", "2")
     import importlib.util
 
-    monkeypatch.setattr(study, "_kernel_cached", lambda kind: False)  # a first run
-    exudyn, warm = study._start_exudyn(rp, t), study._start_warming()
+    monkeypatch.setattr(runner, "kernel_cached", lambda kind: False)  # a first run
+    exudyn, warm = runner.start_exudyn(rp, t), runner.start_warming()
     try:  # with two threads they do start (where Exudyn and Numba are installed)
         assert (exudyn is not None) == (importlib.util.find_spec("exudyn") is not None)
         assert bool(warm) == (importlib.util.find_spec("numba") is not None)
@@ -122,13 +125,27 @@ def test_told_to_use_one_thread_the_study_starts_no_second_process(monkeypatch):
                 c.cancel()
 
 
+def _stand_ins(step):
+    """The study's sections with ``step(name, ctx)`` as each one's run, and their names
+    (``module.function`` of the run they stand in for), in the report's order."""
+    import dataclasses
+
+    from suspension.study.sections import SECTIONS
+
+    names = [f"{s.run.__module__.rsplit('.', 1)[1]}.{s.run.__name__}" for s in SECTIONS]
+    sections = tuple(dataclasses.replace(s, run=lambda ctx, name=name: step(name, ctx))
+                     for s, name in zip(SECTIONS, names))
+    return sections, names
+
+
 def test_told_to_use_one_thread_the_study_draws_its_figures_in_its_own_process(
         monkeypatch, tmp_path):
-    """_study with SUSPENSION_THREADS=1 never starts the figure process: every step
+    """The runner with SUSPENSION_THREADS=1 never starts the figure process: every step
     (stand-ins here, each drawing one figure) has its figure drawn and written inline."""
     import subprocess
 
-    from suspension.study import run as study
+    from suspension.figures import plots
+    from suspension.study import runner, saving
 
     monkeypatch.setenv("SUSPENSION_THREADS", "1")
 
@@ -136,23 +153,17 @@ def test_told_to_use_one_thread_the_study_draws_its_figures_in_its_own_process(
         def __init__(self, *a, **k):
             raise AssertionError("a second process was started")
 
-    monkeypatch.setattr(study, "_FigureSaver", NoProcess)
+    monkeypatch.setattr(runner, "FigureSaver", NoProcess)
     monkeypatch.setattr(subprocess, "Popen", NoProcess)
-    names = ["_model_section", "_fig2_section", "_frf_studies", "_transient_study",
-             "_convergence_section", "_frf_sections", "_sensitivity_step", "_ride_step",
-             "_bar_and_seat_section", "_nonlinear_section", "_nonparametric_section"]
 
-    def stand_in(name):
-        def step(ctx):
-            study._figure(ctx.target, name.strip("_"), study.plots.convergence,
-                          {"run": np.array([1.0, 0.9])}, {"run": "conv(N) (m)"})
-            ctx.results["verdict"] = "stand-in"
-            return [f"## {name}"]
-        return step
+    def step(name, ctx):
+        saving.figure(ctx.target, name.replace(".", "_"), plots.convergence,
+                      {"run": np.array([1.0, 0.9])}, {"run": "conv(N) (m)"})
+        ctx.results["verdict"] = "stand-in"
+        return [f"## {name}"]
 
-    for name in names:
-        monkeypatch.setattr(study, name, stand_in(name))
-    monkeypatch.setattr(study, "_render_report", lambda ctx, lines, timings, t: "\n".join(lines))
+    sections, names = _stand_ins(step)
+    monkeypatch.setattr(runner, "render_report", lambda ctx, lines, timings, t: "\n".join(lines))
 
     class Target:
         written: dict = {}
@@ -163,11 +174,12 @@ def test_told_to_use_one_thread_the_study_draws_its_figures_in_its_own_process(
             self.written[rel] = path.read_bytes()
 
     target = Target()
-    assert study._study(target, 1, 1, False, print, 0.0) == "stand-in"
+    assert runner.run(target, 1, 1, False, print, 0.0, sections=sections) == "stand-in"
     figures = {rel for rel in target.written if rel.startswith("figures/")}
-    assert figures == {f"figures/{n.strip('_')}.{ext}" for n in names for ext in ("png", "pdf")}
+    assert figures == {f"figures/{n.replace('.', '_')}.{ext}" for n in names
+                       for ext in ("png", "pdf")}
     assert target.written["report.md"].decode().split("\n") == [f"## {n}" for n in names]
-    assert target.written["figures/model_section.png"].startswith(b"\x89PNG")
+    assert target.written["figures/modes_section.png"].startswith(b"\x89PNG")
 
 
 def test_fig2s_step_runs_once_the_release_is_back_and_the_report_keeps_its_order(
@@ -175,48 +187,44 @@ def test_fig2s_step_runs_once_the_release_is_back_and_the_report_keeps_its_order
     """Fig. 2's step waits for Exudyn's release: it runs right after the first step at
     whose end the release is back (here: the transient study's), or last without one;
     either way the report is in the paper's order."""
-    from suspension.study import run as study
+    from suspension.study import runner
 
-    names = ["_model_section", "_fig2_section", "_frf_studies", "_transient_study",
-             "_convergence_section", "_frf_sections", "_sensitivity_step", "_ride_step",
-             "_bar_and_seat_section", "_nonlinear_section", "_nonparametric_section"]
     ran = []
 
-    def stand_in(name):
-        def step(ctx):
-            ran.append(name)
-            ctx.results["verdict"] = "stand-in"
-            return [f"## {name}"]
-        return step
+    def step(name, ctx):
+        ran.append(name)
+        ctx.results["verdict"] = "stand-in"
+        return [f"## {name}"]
+
+    sections, names = _stand_ins(step)
+    assert names[1] == "multibody.section"  # Fig. 2's, second in the report
 
     class Release:  # a SideCall whose reply comes once the transient study has run
         def done(self):
-            return "_transient_study" in ran
+            return "transient.study" in ran
 
         def cancel(self):
             pass
 
-    for name in names:
-        monkeypatch.setattr(study, name, stand_in(name))
-    monkeypatch.setattr(study, "_render_report", lambda ctx, lines, timings, t: "\n".join(lines))
-    monkeypatch.setattr(study, "_start_warming", lambda: {})
+    monkeypatch.setattr(runner, "render_report", lambda ctx, lines, timings, t: "\n".join(lines))
+    monkeypatch.setattr(runner, "start_warming", lambda: {})
     monkeypatch.setenv("SUSPENSION_THREADS", "1")  # no figure process
 
     class Target:
         def write(self, rel, writer):
             writer(tmp_path / "report.md")
 
-    for release, where in ((Release(), names.index("_transient_study") + 1), (None, None)):
+    for release, where in ((Release(), names.index("transient.study") + 1), (None, None)):
         ran.clear()
-        monkeypatch.setattr(study, "_start_exudyn", lambda rp, t, r=release: r)
-        study._study(Target(), 1, 1, False, print, 0.0)
+        monkeypatch.setattr(runner, "start_exudyn", lambda rp, t, r=release: r)
+        runner.run(Target(), 1, 1, False, print, 0.0, sections=sections)
         report = (tmp_path / "report.md").read_text()
         assert report.split("\n") == [f"## {n}" for n in names]
-        rest = [n for n in names if n != "_fig2_section"]
+        rest = [n for n in names if n != "multibody.section"]
         if where is None:
-            assert ran == [*rest, "_fig2_section"]
+            assert ran == [*rest, "multibody.section"]
         else:
-            assert ran == rest[:where - 1] + ["_fig2_section"] + rest[where - 1:]
+            assert ran == rest[:where - 1] + ["multibody.section"] + rest[where - 1:]
 
 
 def test_numba_cache_holds_a_kernel_once_compiled_and_not_after_its_source_changes(
@@ -253,10 +261,10 @@ def test_the_study_starts_no_warm_up_for_a_kernel_numba_has_cached(monkeypatch):
     """Once the warm-up has compiled a kernel (a first run), later studies start no
     process for it."""
     pytest.importorskip("numba")
-    from suspension.study import run as study
+    from suspension.study import runner
 
     monkeypatch.setenv("SUSPENSION_THREADS", "2")
-    for kind in study.WARMED:
-        study._warm_kernels(kind)  # compiles, or loads from the cache: cached either way
-        assert study._kernel_cached(kind)
-    assert study._start_warming() == {}
+    for kind in runner.WARMED:
+        runner.warm_kernels(kind)  # compiles, or loads from the cache: cached either way
+        assert runner.kernel_cached(kind)
+    assert runner.start_warming() == {}

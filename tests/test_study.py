@@ -1,14 +1,18 @@
 """The paper study's definitions: the two readings of Figs. 7-8, the release case, the
-files it may write."""
+files it may write, its table of contents."""
 
 from __future__ import annotations
 
-import suspension.study.run as study
+import re
+
+import suspension.study as study
+from suspension.study import common, frf
+from suspension.study.sections import SECTIONS
 from suspension.uncertainty.parametric import DELTA_MAX, PAPER_VARIABLES
 
 
 def test_the_two_readings_of_figs_7_8():
-    a, b = study.damping_readings(0.05).values()
+    a, b = frf.damping_readings(0.05).values()
     for model, high in ((a, "R_"), (b, "Rn_")):
         assert set(model.variables) == set(PAPER_VARIABLES)
         for v in PAPER_VARIABLES:
@@ -20,9 +24,9 @@ def test_the_two_readings_of_figs_7_8():
 def test_release_case_has_no_tire_damping_and_nothing_else_changes():
     from suspension import Parameters
 
-    p, r = Parameters.paper().to_dict(), study.release_parameters().to_dict()
-    assert {k for k in p if p[k] != r[k]} == {f"Rn_{c}" for c in study.CORNERS}
-    assert all(r[f"Rn_{c}"] == 0.0 for c in study.CORNERS)
+    p, r = Parameters.paper().to_dict(), common.release_parameters().to_dict()
+    assert {k for k in p if p[k] != r[k]} == {f"Rn_{c}" for c in common.CORNERS}
+    assert all(r[f"Rn_{c}"] == 0.0 for c in common.CORNERS)
 
 
 def test_planned_files_are_unique_and_inside_the_study():
@@ -33,6 +37,28 @@ def test_planned_files_are_unique_and_inside_the_study():
     # every figure in both formats
     stems = {f.rsplit(".", 1)[0] for f in files if f.startswith("figures/")}
     assert all(f"{s}.png" in files and f"{s}.pdf" in files for s in stems)
+    # each file is one section's: two sections writing one file would overwrite it
+    owned = [f for s in SECTIONS for f in (*s.figures, *s.results)]
+    assert len(owned) == len(set(owned)) == len(files) - len(stems) - 1
+
+
+def test_the_table_of_contents_is_the_table_the_runner_runs():
+    """The package docstring lists the sections in the report's order, each with its
+    module: the same modules, in the same order, as ``SECTIONS``; and every section
+    module is in the study's layers contract (else nothing checks its imports)."""
+    import tomllib
+    from pathlib import Path
+
+    listed = re.findall(r"^\d+\. :mod:`~suspension\.study\.(\w+)`", study.__doc__, re.M)
+    ran = [s.run.__module__ for s in SECTIONS]
+    assert [f"suspension.study.{m}" for m in listed] == ran
+    # only the Fig. 2 section waits for a second process, and it is the second one
+    assert [k for k, s in enumerate(SECTIONS) if s.waits_for] == [1]
+    config = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())
+    (contract,) = [c for c in config["tool"]["importlinter"]["contracts"]
+                   if c["containers"] == ["suspension.study"]]
+    layered = {m.strip() for layer in contract["layers"] for m in layer.split("|")}
+    assert {m.rsplit(".", 1)[1] for m in ran} <= layered
 
 
 

@@ -110,12 +110,12 @@ print(f"95 % band of u_dd, 4-20 Hz: {100 * band[inside, k_dd].mean():.1f} % of t
 # -------------------------------------------
 # The paper puts the largest dispersion, ``1/sqrt(3)``, on "the damping coefficients
 # of the lower part of the suspension subsystems" but numbers them V13-V16, the
-# suspension dampers; the tire damping is V9-V12. :func:`suspension.study.run.damping_readings`
+# suspension dampers; the tire damping is V9-V12. :func:`suspension.study.frf.damping_readings`
 # gives both readings. Only the tire-damping reading does what the paper describes:
 # the wheel's band between 4 and 20 Hz widens several times while the plate's band at
 # its heave peak stays as it was; with the suspension dampers the plate's band widens
 # too.
-from suspension.study.run import damping_readings
+from suspension.study.frf import damping_readings
 
 results = {"delta = 0.05": mc}
 for label, m_high in damping_readings(0.05).items():

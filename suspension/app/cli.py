@@ -224,7 +224,7 @@ def _done(written: list[Path], what: str) -> None:
 # -- commands -----------------------------------------------------------------
 
 def _cmd_paper(args: argparse.Namespace) -> int:
-    from suspension.study.run import run_paper_study
+    from suspension.study import run_paper_study
 
     progress = False if args.no_progress else None
     s = run_paper_study(args.out, n_samples=args.samples, seed=args.seed, progress=progress,
