@@ -31,7 +31,7 @@ class Study:
     n: int
     seed: int
     progress: bool | None
-    log: Any
+    log: Callable[..., Any]
     results: dict = field(default_factory=dict)
 
 
