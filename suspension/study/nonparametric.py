@@ -93,7 +93,7 @@ def _text(n: int, n_dof: int, delta_K: float, goal: float,
              "The paper's Gamma laws make the *parameters* uncertain in a model taken as exact; "
              "Soize's nonparametric approach (the paper's own references) makes the *matrices* "
              "random, from the maximum-entropy ensemble SE+ of positive-definite matrices, so "
-             "that errors of the model itself are represented too (`suspension.nonparametric`, "
+             "that errors of the model itself are represented too (`suspension.uncertainty.nonparametric`, "
              "the dispersion bound sqrt((n+1)/(n+5)) = "
              f"{delta_bound(n_dof):.3f} for n = {n_dof}). Here only K is "
              f"random, with delta_K = {delta_K:.4f}, calibrated (bisection, {n} samples, "
