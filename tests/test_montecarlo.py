@@ -10,6 +10,7 @@ import pytest
 import suspension
 from suspension import InputError, frf, transient
 from suspension.analyses.contract import FrequencyAnalysis, ModalAnalysis, TransientAnalysis
+from suspension.engine.blocks import RunSpec
 from suspension.engine.montecarlo import MonteCarloResult, monte_carlo
 from suspension.uncertainty.parametric import BLOCK, ProbabilisticModel
 
@@ -388,9 +389,8 @@ def test_kept_responses_without_the_complex_frfs_are_the_same_run_in_memory_and_
     assert without < with_h
     # no complex part (a transient): keep_complex changes nothing, not even the fingerprint
     t = TransientAnalysis(np.linspace(0.0, 0.1, 11))
-    specs = [mc_module._check_run(model, t, n, 1, "mc", BLOCK, "numpy", True, 0.95, (50.0,),
-                                  256, None, False, None, 30.0, "local", None, None,
-                                  keep_complex=k)[0] for k in (True, False)]
+    specs = [RunSpec(model, t, 1, "mc", n, "numpy", 256, True, keep_complex=k)
+             for k in (True, False)]
     assert run_fingerprint(specs[0], None) == run_fingerprint(specs[1], None)
 
 

@@ -334,68 +334,19 @@ class RunState:
 
     @classmethod
     def _read(cls, path: Path, group: str | None) -> tuple[RunState, str]:
-        import xarray as xr
+        """The verified state and fingerprint of a checkpoint (``group`` None) or of a
+        finished result's engine-state ``group``; refused when it is not whole."""
+        stored = _Stored.read(path, group)
+        return cls._from_stored(stored), stored.fingerprint
 
-        def refuse(why: str) -> CheckpointError:
-            return CheckpointError(
-                f"{'checkpoint ' if group is None else ''}{path} {why}; it cannot be resumed: "
-                f"delete it (rm '{path}') or pass overwrite=True (--overwrite) to start over")
-
-        try:
-            with xr.open_dataset(path, engine="h5netcdf", group=group) as ds:
-                ds = ds.load()
-            main = None
-            if group is not None:
-                with xr.open_dataset(path, engine="h5netcdf") as m:
-                    main = m.load()
-        except Exception as exc:  # truncated, not HDF5, no such group, ...
-            detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-            if group is not None and "group" in detail.lower():
-                raise refuse("holds no engine state (written by to_netcdf or an older "
-                             "version)") from None
-            raise refuse(f"is corrupt or truncated ({detail})") from None
-        try:
-            if int(ds.attrs.get("format", 1)) != CHECKPOINT_FORMAT:
-                raise refuse(f"has format {ds.attrs.get('format', 1)}, this version reads "
-                             f"format {CHECKPOINT_FORMAT}")
-            fingerprint = str(ds.attrs["fingerprint"])
-            n_done = int(ds.attrs["n_done"])
-            meta = {"format": CHECKPOINT_FORMAT, "blocks_done": int(ds.attrs["blocks_done"]),
-                    "n_done": n_done, "count": int(ds.attrs["count"]),
-                    "block_digests": str(ds.attrs.get("block_digests", ""))}
-            if "spool_id" in ds.attrs:
-                meta["spool_id"] = str(ds.attrs["spool_id"])
-            digests = [d for d in meta["block_digests"].split(",") if d]
-            src = ds if main is None else main
-            names = {"energies": "energies", "values": "values", "responses": "responses",
-                     "raw_real": "raw_real", "raw_imag": "raw_imag"}
-            if main is not None:
-                names = {"energies": "energy", "values": "samples", "responses": "response",
-                         "raw_real": "H_real", "raw_imag": "H_imag"}
-            arrays = {k: ds[k].values for k in ("mean", "m2", "min", "max", "lo", "hi")}
-            if "hist" in ds:
-                arrays["hist"] = ds["hist"].values
-            arrays["energies"] = src[names["energies"]].values
-            if names["values"] in src:  # absent: a run that does not keep its samples
-                arrays["values"] = src[names["values"]].values
-            held = {}  # responses checked block by block against their digests instead
-            if names["responses"] in src:
-                held["responses"] = src[names["responses"]].values
-            if names["raw_real"] in src:
-                held["raw"] = complex_from_parts(src[names["raw_real"]].values,
-                                       src[names["raw_imag"]].values)
-            if not digests:
-                arrays.update(held)
-            ok = digest(fingerprint, meta, arrays) == str(ds.attrs["sha256"])
-        except CheckpointError:
-            raise
-        except Exception as exc:
-            raise refuse(f"is incomplete ({type(exc).__name__}: {exc})") from None
-        if not ok:
-            raise refuse("fails its checksum (its bytes changed after it was written)")
-        spec = json.loads(fingerprint)
+    @classmethod
+    def _from_stored(cls, stored: _Stored) -> RunState:
+        """The state that ``stored`` holds, in arrays sized for its run."""
+        arrays, held, meta = stored.arrays, stored.held, stored.meta
+        n_done = meta["n_done"]
         kept = "values" in arrays
-        state = cls.empty(int(spec["n_total"]), arrays["values"].shape[1] if kept else 0, kept)
+        state = cls.empty(int(json.loads(stored.fingerprint)["n_total"]),
+                          arrays["values"].shape[1] if kept else 0, kept)
         state.energies[:n_done] = arrays["energies"]
         for b0 in range(0, n_done, BLOCK):  # block by block, as the run summed them
             state.energy_sum += float(state.energies[b0:min(b0 + BLOCK, n_done)].sum())
@@ -408,12 +359,111 @@ class RunState:
             state.responses.append(held["responses"])
         if "raw" in held:
             state.raw.append(held["raw"])
-        state.digests = digests
+        state.digests = stored.digests
         state.spool_id = meta.get("spool_id", "")
         state.blocks_done = meta["blocks_done"]
         state.n_done = n_done
         state.lo, state.hi = arrays["lo"], arrays["hi"]
-        return state, fingerprint
+        return state
+
+
+#: The per-sample variables as a checkpoint names them, and as a finished result's
+#: main group does (its engine-state group holds the rest).
+_CHECKPOINT_NAMES = {"energies": "energies", "values": "values", "responses": "responses",
+                     "raw_real": "raw_real", "raw_imag": "raw_imag"}
+_RESULT_NAMES = {"energies": "energy", "values": "samples", "responses": "response",
+                 "raw_real": "H_real", "raw_imag": "H_imag"}
+
+
+@dataclass(frozen=True)
+class _Stored:
+    """What a checkpoint, or a finished result's engine state, holds: its settings
+    (``fingerprint``), counters (``meta``), the arrays its checksum covers, the kept
+    responses (``held``: in ``arrays`` too unless ``digests`` check them block by
+    block) and the spool's block digests."""
+
+    fingerprint: str
+    meta: dict
+    arrays: dict
+    held: dict
+    digests: list
+
+    @classmethod
+    def read(cls, path: Path, group: str | None) -> _Stored:
+        """Read and verify (format, completeness, checksum); refuse what is not whole."""
+        ds, main = _open_state(path, group)
+        try:
+            stored = cls._parse(ds, main, _refusal(path, group))
+            ok = digest(stored.fingerprint, stored.meta, stored.arrays) == str(ds.attrs["sha256"])
+        except CheckpointError:
+            raise
+        except Exception as exc:
+            raise _refusal(path, group)(f"is incomplete ({type(exc).__name__}: {exc})") from None
+        if not ok:
+            raise _refusal(path, group)(
+                "fails its checksum (its bytes changed after it was written)")
+        return stored
+
+    @classmethod
+    def _parse(cls, ds, main, refuse) -> _Stored:
+        if int(ds.attrs.get("format", 1)) != CHECKPOINT_FORMAT:
+            raise refuse(f"has format {ds.attrs.get('format', 1)}, this version reads "
+                         f"format {CHECKPOINT_FORMAT}")
+        fingerprint = str(ds.attrs["fingerprint"])
+        n_done = int(ds.attrs["n_done"])
+        meta = {"format": CHECKPOINT_FORMAT, "blocks_done": int(ds.attrs["blocks_done"]),
+                "n_done": n_done, "count": int(ds.attrs["count"]),
+                "block_digests": str(ds.attrs.get("block_digests", ""))}
+        if "spool_id" in ds.attrs:
+            meta["spool_id"] = str(ds.attrs["spool_id"])
+        digests = [d for d in meta["block_digests"].split(",") if d]
+        src, names = (ds, _CHECKPOINT_NAMES) if main is None else (main, _RESULT_NAMES)
+        arrays = {k: ds[k].values for k in ("mean", "m2", "min", "max", "lo", "hi")}
+        if "hist" in ds:
+            arrays["hist"] = ds["hist"].values
+        arrays["energies"] = src[names["energies"]].values
+        if names["values"] in src:  # absent: a run that does not keep its samples
+            arrays["values"] = src[names["values"]].values
+        held = {}  # responses checked block by block against their digests instead
+        if names["responses"] in src:
+            held["responses"] = src[names["responses"]].values
+        if names["raw_real"] in src:
+            held["raw"] = complex_from_parts(src[names["raw_real"]].values,
+                                             src[names["raw_imag"]].values)
+        if not digests:
+            arrays.update(held)
+        return cls(fingerprint, meta, arrays, held, digests)
+
+
+def _refusal(path: Path, group: str | None):
+    """The refusal of a state that cannot be resumed, saying why (``refuse(why)``)."""
+    def refuse(why: str) -> CheckpointError:
+        return CheckpointError(
+            f"{'checkpoint ' if group is None else ''}{path} {why}; it cannot be resumed: "
+            f"delete it (rm '{path}') or pass overwrite=True (--overwrite) to start over")
+
+    return refuse
+
+
+def _open_state(path: Path, group: str | None):
+    """The state's dataset, loaded, and for a finished result (``group``) its main
+    group too (which holds the per-sample arrays), else None."""
+    import xarray as xr
+
+    try:
+        with xr.open_dataset(path, engine="h5netcdf", group=group) as ds:
+            ds = ds.load()
+        main = None
+        if group is not None:
+            with xr.open_dataset(path, engine="h5netcdf") as m:
+                main = m.load()
+    except Exception as exc:  # truncated, not HDF5, no such group, ...
+        detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        if group is not None and "group" in detail.lower():
+            raise _refusal(path, group)("holds no engine state (written by to_netcdf or an "
+                                        "older version)") from None
+        raise _refusal(path, group)(f"is corrupt or truncated ({detail})") from None
+    return ds, main
 
 
 class ResponseSpool:

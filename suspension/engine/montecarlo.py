@@ -11,11 +11,11 @@ one Eq. (12) integral and the parameter values per sample are kept (8 + 8 d
 bytes, 136 for the paper's 16 variables; the result takes these arrays as they
 are and adds conv(N), 8 more), unless ``keep_responses=True`` asks for the full
 responses (which also makes the percentiles exact rather than histogram
-estimates; see :mod:`suspension.statistics`).
+estimates; see :mod:`suspension.engine.statistics`).
 
 The pieces live below it: the block evaluation that workers run in
-:mod:`suspension.blocks`, the run's state, checkpoints and kept responses in
-:mod:`suspension.checkpoint`, the result type in :mod:`suspension.mcresult`.
+:mod:`suspension.engine.blocks`, the run's state, checkpoints and kept responses in
+:mod:`suspension.engine.checkpoint`, the result type in :mod:`suspension.engine.mcresult`.
 """
 
 from __future__ import annotations
@@ -231,84 +231,72 @@ def monte_carlo(
     >>> r.mean.shape, r.n_samples, r.percentile_levels[[1, -2]].tolist()
     ((50, 7), 300, [2.5, 97.5])
     """
-    say = log if log is not None else (lambda text: None)
-    spec, levels, confidence, per_batch = _check_run(
-        model, analysis, n_samples, seed, sampler, batch_size, backend, keep_responses,
-        confidence, percentiles, bins, stop_rtol, resume, output, checkpoint_s, scheduler,
-        address, n_workers, keep_samples, keep_complex)
-    n_total = spec.n_total
-    if memory_limit_bytes is not None:
-        integer("memory_limit_bytes", memory_limit_bytes, 1)
-    check_memory(model, analysis, n_total, batch_size, spec.keep, to_disk=output is not None,
-                 memory_limit_bytes=memory_limit_bytes, keep_samples=spec.keep_samples,
-                 keep_complex=spec.keep_complex)
-    run = dict(stop_rtol=stop_rtol, checkpoint_s=float(checkpoint_s), progress=progress,
-               scheduler=scheduler, address=address, n_workers=n_workers,
-               per_batch=per_batch, say=say)
+    plan = _check_run(model, analysis, n_samples, seed, sampler, batch_size, backend,
+                      keep_responses, keep_samples, keep_complex, confidence, percentiles, bins,
+                      stop_rtol, output, resume, checkpoint_s, progress, scheduler, address,
+                      n_workers, overwrite, memory_limit_bytes, log)
+    _check_resources(plan)
     t_start = time.perf_counter()
-    if output is None:
-        state = _execute(spec, RunState.empty(n_total, len(model.variables), spec.keep_samples),
-                         None, "", **run)
-        return _finish(spec, state, levels, confidence, t_start, run, resumed_from=0)
-
-    output = check_output_file(output, overwrite=overwrite)
-    # Only the kind of path is checked here: an existing checkpoint is never
-    # replaced without resume (which verifies it) or overwrite (see _starting_state).
-    checkpoint = check_output_file(output.with_name(output.name + ".partial.nc"),
-                                   overwrite=True, what="checkpoint")
-    fingerprint = run_fingerprint(spec, stop_rtol)
-    with output_lock(output):
-        remove_stale_temporaries(output.parent, [output.name, checkpoint.name])
-        start = _starting_state(spec, fingerprint, output, checkpoint, resume, overwrite, say,
-                                (levels, confidence))
+    if plan.output is None:
+        state = _execute(plan, _fresh_state(plan.spec))
+        return _finish(plan, state, t_start, resumed_from=0)
+    files = _output_files(plan)
+    with output_lock(files.output):
+        remove_stale_temporaries(files.output.parent, [files.output.name, files.checkpoint.name])
+        start = _starting_state(plan, files)
         if isinstance(start, MonteCarloResult):
             return start
-        state = start
         # A checkpoint and the final file may coexist with a checkpoint's
         # temporary copy: refuse a run whose files cannot fit.
-        check_free_space(output, 3 * _file_estimate(spec), "output")
-        resumed_from = state.n_done
-        P, C = len(analysis.points), len(analysis.components)
-        spool = None
-        if spec.keep:  # responses go to disk block by block, not to memory
-            # resumed from the spool its checkpoint names, or a new one (a fresh run,
-            # or a finished run extended: its responses come from its file)
-            resuming = bool(state.digests) and not state.responses
-            spool = ResponseSpool(output, n_total, P, C, complex_raw=spec.keeps_raw,
-                                  fresh=not resuming, run_id=state.spool_id or None)
-            state.attach_spool(spool, output)
-        elif state.n_done == 0:  # a fresh run keeps none: an earlier run's go (ours only)
-            ResponseSpool.discard(output)
-        state = _execute(spec, state, checkpoint, fingerprint, **run)
+        check_free_space(files.output, 3 * _file_estimate(plan.spec), "output")
+        resumed_from = start.n_done
+        spool = _response_spool(plan.spec, start, files.output)
+        state = _execute(plan, start, files)
         # Every block is merged: checkpoint it, so that an interruption or a failure
         # from here on (the nominal model, exact percentiles, the final write) costs
         # a resume that only writes the file.
-        _save_checkpoint(state, checkpoint, fingerprint)
-        try:
-            result = _finish(spec, state, levels, confidence, t_start, run, resumed_from)
-            dims = ("sample", analysis.point_dim, analysis.component_dim)
-            # The user's overwrite, again: the path may have changed during the run;
-            # if it can no longer be used, the result goes to a recovery file.
-            write_netcdf(result.to_xarray(), output, overwrite=overwrite, recover=True,
-                         groups={STATE_GROUP: state.to_dataset(fingerprint, samples=False)},
-                         after=None if spool is None else
-                         (lambda tmp: spool.copy_into(tmp, state.n_done, dims,
-                                                       result.variable_attrs())))
-        except KeyboardInterrupt:
-            raise RunInterrupted(state.n_done, n_total, checkpoint) from None
-        with contextlib.suppress(FileNotFoundError):
-            checkpoint.unlink()
-        if spool is not None:
-            spool.remove()
-            result = dataclasses.replace(
-                result, responses=responses_memmap(output, state.n_done, P, C))
-    return result
+        _save_checkpoint(state, files.checkpoint, files.fingerprint)
+        return _write(plan, files, state, spool, t_start, resumed_from)
+
+
+@dataclasses.dataclass(frozen=True)
+class RunPlan:
+    """A run of :func:`monte_carlo` as its arguments decided it, validated: what it
+    computes (:attr:`spec`, all that a worker needs) and how it goes about it."""
+
+    spec: RunSpec
+    levels: np.ndarray  #: the percentile levels reported (the band's two included)
+    confidence: float
+    per_batch: int  #: blocks per solver call
+    stop_rtol: float | None
+    checkpoint_s: float
+    progress: bool | None
+    scheduler: str
+    address: str | None
+    n_workers: int | None
+    output: str | os.PathLike | None  #: as given; checked by :func:`_output_files`
+    resume: bool
+    overwrite: bool
+    memory_limit_bytes: int | None
+    say: Callable[[str], Any]  #: the run's log (a no-op without one)
+
+
+@dataclasses.dataclass(frozen=True)
+class OutputFiles:
+    """Where a run with an output writes: the result, its checkpoint, and the
+    settings (JSON) that a checkpoint must match to be resumed."""
+
+    output: Path
+    checkpoint: Path
+    fingerprint: str
 
 
 def _check_run(model, analysis, n_samples, seed, sampler, batch_size, backend, keep_responses,
-               confidence, percentiles, bins, stop_rtol, resume, output, checkpoint_s,
-               scheduler, address, n_workers, keep_samples=True, keep_complex=True):
-    """Validate every argument of :func:`monte_carlo`; nothing is computed here."""
+               keep_samples, keep_complex, confidence, percentiles, bins, stop_rtol, output,
+               resume, checkpoint_s, progress, scheduler, address, n_workers, overwrite,
+               memory_limit_bytes, log) -> RunPlan:
+    """Validate every argument of :func:`monte_carlo` (in its order); nothing is
+    computed here."""
     if not isinstance(model, ProbabilisticModel):
         raise TypeError(f"model is a {type(model).__name__}; it must be a ProbabilisticModel")
     check_analysis(analysis)
@@ -320,12 +308,10 @@ def _check_run(model, analysis, n_samples, seed, sampler, batch_size, backend, k
     batch_size = integer("batch_size", batch_size, 1)
     _check_backend(backend)
     bins = integer("bins", bins, 1)
-    if not isinstance(keep_responses, (bool, np.bool_)):
-        raise InputError(f"keep_responses is {keep_responses!r}; it must be True or False")
-    if not isinstance(keep_samples, (bool, np.bool_)):
-        raise InputError(f"keep_samples is {keep_samples!r}; it must be True or False")
-    if not isinstance(keep_complex, (bool, np.bool_)):
-        raise InputError(f"keep_complex is {keep_complex!r}; it must be True or False")
+    for name, flag in (("keep_responses", keep_responses), ("keep_samples", keep_samples),
+                       ("keep_complex", keep_complex)):
+        if not isinstance(flag, (bool, np.bool_)):
+            raise InputError(f"{name} is {flag!r}; it must be True or False")
     confidence = real("confidence", confidence, "in (0, 1)", lambda v: 0.0 < v < 1.0)
     levels = _levels(percentiles, confidence)
     if stop_rtol is not None:
@@ -334,6 +320,20 @@ def _check_run(model, analysis, n_samples, seed, sampler, batch_size, backend, k
             raise InputError(f"stop_rtol needs sampler='mc'; a {sampler!r} design cut short "
                              "is no longer that design")
     real("checkpoint_s", checkpoint_s, ">= 0 (seconds)", lambda v: v >= 0)
+    _check_scheduler(scheduler, address, n_workers)
+    if resume and output is None:
+        raise InputError("resume=True needs output, the file whose checkpoint to resume")
+    if memory_limit_bytes is not None:
+        integer("memory_limit_bytes", memory_limit_bytes, 1)
+    spec = RunSpec(model, analysis, seed, sampler, n_total, backend, bins, bool(keep_responses),
+                   keep_samples=bool(keep_samples), keep_complex=bool(keep_complex))
+    return RunPlan(spec, levels, confidence, max(1, batch_size // BLOCK), stop_rtol,
+                   float(checkpoint_s), progress, scheduler, address, n_workers, output, resume,
+                   overwrite, memory_limit_bytes,
+                   say=log if log is not None else (lambda text: None))
+
+
+def _check_scheduler(scheduler, address, n_workers) -> None:
     if scheduler not in ("local", "dask"):
         raise InputError(f"scheduler is {scheduler!r}; it must be 'local' or 'dask'")
     if scheduler == "dask" and address is not None:
@@ -345,11 +345,71 @@ def _check_run(model, analysis, n_samples, seed, sampler, batch_size, backend, k
                          "scheduler uses the threads of this process (SUSPENSION_THREADS)")
     if n_workers is not None:
         integer("n_workers", n_workers, 1)
-    if resume and output is None:
-        raise InputError("resume=True needs output, the file whose checkpoint to resume")
-    spec = RunSpec(model, analysis, seed, sampler, n_total, backend, bins, bool(keep_responses),
-                   keep_samples=bool(keep_samples), keep_complex=bool(keep_complex))
-    return spec, levels, confidence, max(1, batch_size // BLOCK)
+
+
+def _check_resources(plan: RunPlan) -> None:
+    """Refuse a run that would not fit in memory, before anything is allocated."""
+    spec = plan.spec
+    check_memory(spec.model, spec.analysis, spec.n_total, plan.per_batch * BLOCK, spec.keep,
+                 to_disk=plan.output is not None, memory_limit_bytes=plan.memory_limit_bytes,
+                 keep_samples=spec.keep_samples, keep_complex=spec.keep_complex)
+
+
+def _fresh_state(spec: RunSpec) -> RunState:
+    return RunState.empty(spec.n_total, len(spec.model.variables), spec.keep_samples)
+
+
+def _output_files(plan: RunPlan) -> OutputFiles:
+    """Check the output's path (before any computation) and its checkpoint's."""
+    output = check_output_file(plan.output, overwrite=plan.overwrite)
+    # Only the kind of path is checked here: an existing checkpoint is never
+    # replaced without resume (which verifies it) or overwrite (see _starting_state).
+    checkpoint = check_output_file(output.with_name(output.name + ".partial.nc"),
+                                   overwrite=True, what="checkpoint")
+    return OutputFiles(output, checkpoint, run_fingerprint(plan.spec, plan.stop_rtol))
+
+
+def _response_spool(spec: RunSpec, state: RunState, output: Path) -> ResponseSpool | None:
+    """Where a run with an output keeps its responses: on disk block by block, not in
+    memory (None for a run that keeps none)."""
+    if not spec.keep:
+        if state.n_done == 0:  # a fresh run keeps none: an earlier run's go (ours only)
+            ResponseSpool.discard(output)
+        return None
+    # resumed from the spool its checkpoint names, or a new one (a fresh run,
+    # or a finished run extended: its responses come from its file)
+    resuming = bool(state.digests) and not state.responses
+    spool = ResponseSpool(output, spec.n_total, len(spec.analysis.points),
+                          len(spec.analysis.components), complex_raw=spec.keeps_raw,
+                          fresh=not resuming, run_id=state.spool_id or None)
+    state.attach_spool(spool, output)
+    return spool
+
+
+def _write(plan: RunPlan, files: OutputFiles, state: RunState, spool: ResponseSpool | None,
+           t_start: float, resumed_from: int) -> MonteCarloResult:
+    """The result, written to the output (atomically, the kept responses copied in
+    from the spool); then the checkpoint and the spool go."""
+    analysis = plan.spec.analysis
+    try:
+        result = _finish(plan, state, t_start, resumed_from)
+        dims = ("sample", analysis.point_dim, analysis.component_dim)
+        # The user's overwrite, again: the path may have changed during the run;
+        # if it can no longer be used, the result goes to a recovery file.
+        write_netcdf(result.to_xarray(), files.output, overwrite=plan.overwrite, recover=True,
+                     groups={STATE_GROUP: state.to_dataset(files.fingerprint, samples=False)},
+                     after=None if spool is None else
+                     (lambda tmp: spool.copy_into(tmp, state.n_done, dims,
+                                                   result.variable_attrs())))
+    except KeyboardInterrupt:
+        raise RunInterrupted(state.n_done, plan.spec.n_total, files.checkpoint) from None
+    with contextlib.suppress(FileNotFoundError):
+        files.checkpoint.unlink()
+    if spool is None:
+        return result
+    spool.remove()
+    return dataclasses.replace(result, responses=responses_memmap(
+        files.output, state.n_done, len(analysis.points), len(analysis.components)))
 
 
 def _memory_estimate(spec: RunSpec, per_batch: int, to_disk: bool) -> int:
@@ -404,18 +464,17 @@ def _file_estimate(spec: RunSpec) -> int:
 
 
 
-def _starting_state(spec, fingerprint, output, checkpoint, resume, overwrite, say,
-                    presentation):
+def _starting_state(plan: RunPlan, files: OutputFiles) -> RunState | MonteCarloResult:
     """Where a run with an output starts: fresh, from its checkpoint, from (or as)
     the finished run in ``output``; or a refusal that says why."""
-    n_total, d = spec.n_total, len(spec.model.variables)
+    output, checkpoint, say = files.output, files.checkpoint, plan.say
     if checkpoint.exists():
-        if resume:
-            state = RunState.load(checkpoint, fingerprint)
-            say(f"resuming {output} from {state.n_done} of {n_total} samples "
+        if plan.resume:
+            state = RunState.load(checkpoint, files.fingerprint)
+            say(f"resuming {output} from {state.n_done} of {plan.spec.n_total} samples "
                 f"(checkpoint {checkpoint})")
             return state
-        if not overwrite:
+        if not plan.overwrite:
             done = _progress_of(checkpoint)
             if done is None:
                 raise CheckpointError(
@@ -426,50 +485,57 @@ def _starting_state(spec, fingerprint, output, checkpoint, resume, overwrite, sa
                 "pass resume=True (--resume) to continue it, or overwrite=True (--overwrite) "
                 "to discard it and start over")
         say(f"discarding the interrupted run in {checkpoint}; starting over")
-    elif resume:
+    elif plan.resume:
         if output.exists():
-            try:
-                old_fp, state = RunState.load_finished(output)
-            except CheckpointError:
-                if not overwrite:
-                    raise
-                say(f"{output} cannot be resumed; replacing it (overwrite)")
-                return RunState.empty(n_total, d, spec.keep_samples)
-            old, new = json.loads(old_fp), json.loads(fingerprint)
-            if old == new:
-                stored = MonteCarloResult.from_netcdf(output)
-                if (not np.array_equal(stored.percentile_levels, presentation[0])
-                        or stored.confidence != presentation[1]):
-                    raise CheckpointError(
-                        f"{output} holds this finished run with other percentiles or "
-                        "confidence; run without resume to recompute it with these")
-                say(f"{output} already holds this finished run ({state.n_done} samples); "
-                    "nothing to compute")
-                return stored
-            differ = sorted(k for k in set(old) | set(new)
-                            if k != "n_total" and old.get(k) != new.get(k))
-            if differ:
-                raise CheckpointError(
-                    f"{output} holds a finished run with other settings ({', '.join(differ)} "
-                    "differ); resume continues or extends only the same run: choose another "
-                    "output, or run without resume to replace it")
-            if new["n_total"] < old["n_total"]:
-                raise CheckpointError(
-                    f"{output} holds a finished run of {old['n_total']} samples; resume can "
-                    f"extend it, not shrink it to {n_total}")
-            if spec.sampler != "mc":
-                raise CheckpointError(
-                    f"{output} was sampled with a {spec.sampler!r} design of {old['n_total']} "
-                    "points, which cannot be extended; only sampler='mc' runs can")
-            if old["n_total"] % BLOCK and state.n_done == old["n_total"]:
-                raise CheckpointError(
-                    f"{output} holds {old['n_total']} samples, which ends inside a block of "
-                    f"{BLOCK}; only runs of whole blocks (a multiple of {BLOCK} samples) can be "
-                    "extended bit for bit: run again with the larger number of samples")
-            say(f"extending {output} from {state.n_done} to {n_total} samples")
-            return state.grown(n_total)
+            return _resume_finished(plan, files)
         say(f"nothing to resume at {output}; starting a new run")
-    return RunState.empty(n_total, d, spec.keep_samples)
+    return _fresh_state(plan.spec)
+
+
+def _resume_finished(plan: RunPlan, files: OutputFiles) -> RunState | MonteCarloResult:
+    """Resuming a finished run in ``output``: it is the result (the same settings), or
+    the state to extend (the same run, more samples), or a refusal that says why."""
+    output, spec, say = files.output, plan.spec, plan.say
+    try:
+        old_fp, state = RunState.load_finished(output)
+    except CheckpointError:
+        if not plan.overwrite:
+            raise
+        say(f"{output} cannot be resumed; replacing it (overwrite)")
+        return _fresh_state(spec)
+    old, new = json.loads(old_fp), json.loads(files.fingerprint)
+    if old == new:
+        stored = MonteCarloResult.from_netcdf(output)
+        if (not np.array_equal(stored.percentile_levels, plan.levels)
+                or stored.confidence != plan.confidence):
+            raise CheckpointError(
+                f"{output} holds this finished run with other percentiles or "
+                "confidence; run without resume to recompute it with these")
+        say(f"{output} already holds this finished run ({state.n_done} samples); "
+            "nothing to compute")
+        return stored
+    differ = sorted(k for k in set(old) | set(new)
+                    if k != "n_total" and old.get(k) != new.get(k))
+    if differ:
+        raise CheckpointError(
+            f"{output} holds a finished run with other settings ({', '.join(differ)} "
+            "differ); resume continues or extends only the same run: choose another "
+            "output, or run without resume to replace it")
+    if new["n_total"] < old["n_total"]:
+        raise CheckpointError(
+            f"{output} holds a finished run of {old['n_total']} samples; resume can "
+            f"extend it, not shrink it to {spec.n_total}")
+    if spec.sampler != "mc":
+        raise CheckpointError(
+            f"{output} was sampled with a {spec.sampler!r} design of {old['n_total']} "
+            "points, which cannot be extended; only sampler='mc' runs can")
+    if old["n_total"] % BLOCK and state.n_done == old["n_total"]:
+        raise CheckpointError(
+            f"{output} holds {old['n_total']} samples, which ends inside a block of "
+            f"{BLOCK}; only runs of whole blocks (a multiple of {BLOCK} samples) can be "
+            "extended bit for bit: run again with the larger number of samples")
+    say(f"extending {output} from {state.n_done} to {spec.n_total} samples")
+    return state.grown(spec.n_total)
 
 
 def _progress_of(checkpoint: Path) -> int | None:
@@ -485,50 +551,17 @@ def _progress_of(checkpoint: Path) -> int | None:
         return None
 
 
-def _execute(spec: RunSpec, state: RunState, checkpoint: Path | None, fingerprint: str, *,
-             stop_rtol, checkpoint_s, progress, scheduler, address, n_workers, per_batch,
-             say) -> RunState:
-    """Evaluate and merge blocks from ``state`` on; checkpoint between blocks."""
-    n_total = spec.n_total
-    n_blocks = -(-n_total // BLOCK)
-    bar = _progress(progress, n_total, state.n_done)
+def _execute(plan: RunPlan, state: RunState, files: OutputFiles | None = None) -> RunState:
+    """Evaluate and merge blocks from ``state`` on; checkpoint between blocks (with
+    ``files``), and on the way out of an interruption or a failure."""
+    checkpoint, fingerprint = (None, "") if files is None else (files.checkpoint,
+                                                                 files.fingerprint)
+    n_total = plan.spec.n_total
+    bar = _progress(plan.progress, n_total, state.n_done)
     try:
-        if state.blocks_done == 0:
-            # The first block sets the histogram edges for everyone.
-            evaluated = evaluate(spec, 0, 1)
-            lo, hi = histogram_edges(evaluated[2])
-            spec = dataclasses.replace(spec, lo=lo, hi=hi)
-            first = split(spec, 0, 1, evaluated)[0]
-            state.lo, state.hi = lo, hi
-            stopped = state.add(first, stop_rtol)
-            bar.update(first.energies.size)
-        else:
-            spec = dataclasses.replace(spec, lo=state.lo, hi=state.hi)
-            stopped = state.stopped(stop_rtol)
-        last_checkpoint = time.perf_counter()
-        batches = [(b, min(b + per_batch, n_blocks))
-                   for b in range(state.blocks_done, n_blocks, per_batch)]
-        if not stopped and batches:
-            source = (_local_blocks(spec, batches) if scheduler == "local"
-                      else _dask_blocks(spec, batches, address, n_workers, say=say))
-            try:
-                for block in source:
-                    stopped = state.add(block, stop_rtol)
-                    bar.update(block.energies.size)
-                    if stopped:
-                        break
-                    if checkpoint is not None and (
-                        time.perf_counter() - last_checkpoint >= checkpoint_s
-                    ):
-                        _save_checkpoint(state, checkpoint, fingerprint)
-                        last_checkpoint = time.perf_counter()
-                    # A Ctrl-C that Python swallowed (it lands in a finaliser now and
-                    # then) still stops the run here, between blocks.
-                    signals.check()
-            finally:
-                close = getattr(source, "close", None)
-                if close is not None:
-                    close()
+        spec, stopped = _first_block(plan, state, bar)
+        if not stopped:
+            _merge_batches(plan, spec, state, bar, checkpoint, fingerprint)
     except KeyboardInterrupt:
         saved = _save_on_the_way_out(state, checkpoint, fingerprint)
         raise RunInterrupted(state.n_done, n_total, saved) from None
@@ -537,10 +570,60 @@ def _execute(spec: RunSpec, state: RunState, checkpoint: Path | None, fingerprin
         raise
     finally:
         bar.close()
-    if state.n_done < n_total and stop_rtol is not None:
-        say(f"stopped early at {state.n_done} of {n_total} samples: conv(N) settled within "
-            f"stop_rtol = {stop_rtol:g}")
+    if state.n_done < n_total and plan.stop_rtol is not None:
+        plan.say(f"stopped early at {state.n_done} of {n_total} samples: conv(N) settled "
+                 f"within stop_rtol = {plan.stop_rtol:g}")
     return state
+
+
+def _first_block(plan: RunPlan, state: RunState, bar) -> tuple[RunSpec, bool]:
+    """The spec with the run's histogram edges, and whether the run has stopped: a
+    fresh run's first block sets the edges for everyone (and is merged here); a
+    resumed run has them."""
+    if state.blocks_done:
+        return (dataclasses.replace(plan.spec, lo=state.lo, hi=state.hi),
+                state.stopped(plan.stop_rtol))
+    evaluated = evaluate(plan.spec, 0, 1)
+    lo, hi = histogram_edges(evaluated[2])
+    spec = dataclasses.replace(plan.spec, lo=lo, hi=hi)
+    first = split(spec, 0, 1, evaluated)[0]
+    state.lo, state.hi = lo, hi
+    stopped = state.add(first, plan.stop_rtol)
+    bar.update(first.energies.size)
+    return spec, stopped
+
+
+def _merge_batches(plan: RunPlan, spec: RunSpec, state: RunState, bar,
+                   checkpoint: Path | None, fingerprint: str) -> None:
+    """Evaluate the remaining blocks batch by batch (here or on Dask) and merge them
+    in block order, until the last or an early stop; checkpoint every
+    ``checkpoint_s`` seconds."""
+    last_checkpoint = time.perf_counter()
+    n_blocks = -(-spec.n_total // BLOCK)
+    batches = [(b, min(b + plan.per_batch, n_blocks))
+               for b in range(state.blocks_done, n_blocks, plan.per_batch)]
+    if not batches:
+        return
+    source = (_local_blocks(spec, batches) if plan.scheduler == "local"
+              else _dask_blocks(spec, batches, plan.address, plan.n_workers, say=plan.say))
+    try:
+        for block in source:
+            stopped = state.add(block, plan.stop_rtol)
+            bar.update(block.energies.size)
+            if stopped:
+                break
+            if checkpoint is not None and (
+                time.perf_counter() - last_checkpoint >= plan.checkpoint_s
+            ):
+                _save_checkpoint(state, checkpoint, fingerprint)
+                last_checkpoint = time.perf_counter()
+            # A Ctrl-C that Python swallowed (it lands in a finaliser now and
+            # then) still stops the run here, between blocks.
+            signals.check()
+    finally:
+        close = getattr(source, "close", None)
+        if close is not None:
+            close()
 
 
 def _save_checkpoint(state: RunState, checkpoint: Path | None, fingerprint: str) -> None:
@@ -567,16 +650,18 @@ def _save_on_the_way_out(state: RunState, checkpoint: Path | None, fingerprint: 
     return checkpoint
 
 
-def _finish(spec, state, levels, confidence, t_start, run, resumed_from) -> MonteCarloResult:
+def _finish(plan: RunPlan, state: RunState, t_start: float,
+            resumed_from: int) -> MonteCarloResult:
+    """The result of the merged blocks, with the run's provenance as attributes."""
+    spec = plan.spec
     model, analysis = spec.model, spec.analysis
-    stop_rtol = run["stop_rtol"]
     nominal, _ = response_of(analysis, model.mean, spec.backend)
-    return state.result(spec, levels, confidence, nominal[0], {
+    return state.result(spec, plan.levels, plan.confidence, nominal[0], {
         "seed": spec.seed, "sampler": spec.sampler, "n_requested": spec.n_total,
-        "block": BLOCK, "backend": spec.backend, "scheduler": run["scheduler"],
+        "block": BLOCK, "backend": spec.backend, "scheduler": plan.scheduler,
         "suspension_version": package_version(), "commit": commit_id(),
         "elapsed_s": round(time.perf_counter() - t_start, 3),
-        "stop_rtol": "none" if stop_rtol is None else stop_rtol,
+        "stop_rtol": "none" if plan.stop_rtol is None else plan.stop_rtol,
         "stopped_early": "yes" if state.n_done < spec.n_total else "no",
         "resumed_from": int(resumed_from), "model_variant": model.mean.variant,
         **({} if spec.keep_samples else {

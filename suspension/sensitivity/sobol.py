@@ -403,6 +403,47 @@ def sobol_indices(
         Indices NaN (undefined) where a quantity does not vary over the design,
         with a :class:`ConstantQuantityWarning`.
     """
+    study = _check_study(model, quantities, n_base, seed, bootstrap, confidence, batch_size,
+                         backend, scheduler, address, n_workers)
+    _check_memory(study, memory_limit_bytes)
+    rows, row_germs = _design(study)
+    parts = _evaluate_design(study, rows, row_germs, progress)
+    return _result(study, _indices(study, parts))
+
+
+@dataclass(frozen=True)
+class _Study:
+    """A study of :func:`sobol_indices` as its arguments decided it, validated."""
+
+    model: ProbabilisticModel
+    quantities: Any  #: a Quantities, or an AnalysisQuantities around an Analysis
+    n_base: int
+    seed: int
+    bootstrap: int
+    confidence: float
+    batch_size: int
+    backend: str
+    scheduler: str
+    address: str | None
+    n_workers: int | None
+    groups: tuple[str, ...]  #: the random matrices ("M", "R", "K") with a dispersion
+    names: tuple[str, ...]  #: the factors: the uncertain variables, then the groups
+
+    @property
+    def d(self) -> int:
+        """Uncertain variables."""
+        return len(self.model.variables)
+
+    @property
+    def D(self) -> int:
+        """Factors of the design: the variables and the random matrices."""
+        return len(self.names)
+
+
+def _check_study(model, quantities, n_base, seed, bootstrap, confidence, batch_size, backend,
+                 scheduler, address, n_workers) -> _Study:
+    """Validate the arguments of :func:`sobol_indices` (in its order); nothing is
+    computed here."""
     if not isinstance(model, ProbabilisticModel):
         raise TypeError(f"model is a {type(model).__name__}; it must be a ProbabilisticModel")
     if not isinstance(quantities, Quantities):  # (Quantities is an Analysis too)
@@ -423,67 +464,97 @@ def sobol_indices(
     batch_size = integer("batch_size", batch_size, 1)
     if scheduler not in ("local", "dask"):
         raise InputError(f"scheduler is {scheduler!r}; it must be 'local' or 'dask'")
-    groups = [name for name, delta in zip("MRK", getattr(model, "deltas", ())) if delta > 0]
-    d = len(model.variables)
+    groups = tuple(name for name, delta in zip("MRK", getattr(model, "deltas", ())) if delta > 0)
     names = model.variables + tuple(GROUP_NAMES[g] for g in groups)
-    D = len(names)  # the factors: the uncertain variables, then the random matrices
-    if D < 1:
+    if len(names) < 1:
         raise InputError("the model has no uncertain variable (every delta is 0)")
-    n_dof = len(model.mean.dof_names)
-    require_memory(_memory_estimate(quantities, int(n_base), D, int(bootstrap), int(batch_size))
-                   + 2 * int(n_base) * len(groups) * n_dof**2 * 8,
+    return _Study(model, quantities, n_base, seed, bootstrap, confidence, batch_size, backend,
+                  scheduler, address, n_workers, groups, names)
+
+
+def _check_memory(study: _Study, memory_limit_bytes: int | None) -> None:
+    """Refuse (``ResourceError``) a study that would not fit in memory, before the
+    design is drawn."""
+    n_base, D, bootstrap = study.n_base, study.D, study.bootstrap
+    n_dof = len(study.model.mean.dof_names)
+    require_memory(_memory_estimate(study.quantities, n_base, D, bootstrap, study.batch_size)
+                   + 2 * n_base * len(study.groups) * n_dof**2 * 8,
                    "these Sobol' indices need",
-                   f"n_base = {n_base}, {n_base * (D + 2)} runs, {len(quantities.freqs_hz)} "
-                   f"frequencies, bootstrap = {bootstrap}",
+                   f"n_base = {n_base}, {n_base * (D + 2)} runs, "
+                   f"{len(study.quantities.freqs_hz)} frequencies, bootstrap = {bootstrap}",
                    "lower n_base, the frequency grid or bootstrap", memory_limit_bytes)
-    values = model.quantile(saltelli_uniforms(d, int(n_base), seed)) if d else None
+
+
+def _design(study: _Study) -> tuple[list[np.ndarray], list[dict | None]]:
+    """The design's parameter values in batches of ``batch_size`` rows, and per batch
+    the germs of its rows for each random matrix (None without random matrices)."""
+    n_base, d, groups = study.n_base, study.d, study.groups
+    values = study.model.quantile(saltelli_uniforms(d, n_base, study.seed)) if d else None
     germs = None
     if groups:  # random matrices: one more input group each (see the module's docstring)
-        values, which = _design_rows(values, d, groups, int(n_base))
-        pairs = _germ_design(model, int(n_base), seed)
-        base_row = np.repeat(np.arange(int(n_base)), D + 2)
+        values, which = _design_rows(values, d, list(groups), n_base)
+        pairs = _germ_design(study.model, n_base, study.seed)
+        base_row = np.repeat(np.arange(n_base), study.D + 2)
         germs = {g: pairs[g][which[:, j], base_row] for j, g in enumerate(groups)}
-    starts = range(0, values.shape[0], batch_size)
-    rows = [values[s:s + batch_size] for s in starts]
-    row_germs = [None if germs is None else {g: G[s:s + batch_size] for g, G in germs.items()}
+    size = study.batch_size
+    starts = range(0, values.shape[0], size)
+    rows = [values[s:s + size] for s in starts]
+    row_germs = [None if germs is None else {g: G[s:s + size] for g, G in germs.items()}
                  for s in starts]
-    bar = _progress(progress, values.shape[0], 0, desc="Sobol'", unit="run")
+    return rows, row_germs
+
+
+def _evaluate_design(study: _Study, rows: list[np.ndarray], row_germs: list[dict | None],
+                     progress: bool | None) -> list[dict[str, np.ndarray]]:
+    """The quantities of every batch of design rows, in design order: here, or on a
+    Dask cluster (only rows and quantities travel)."""
+    model, q, backend, n = study.model, study.quantities, study.backend, len(rows)
+    bar = _progress(progress, sum(r.shape[0] for r in rows), 0, desc="Sobol'", unit="run")
+    parts = []
     try:
-        if scheduler == "local":
-            parts = []
+        if study.scheduler == "local":
             for r, G in zip(rows, row_germs):
-                parts.append(_evaluate_rows(model, quantities, r, backend, G))
+                parts.append(_evaluate_rows(model, q, r, backend, G))
                 bar.update(r.shape[0])
-        elif scheduler == "dask":
+        elif study.scheduler == "dask":
             from suspension.engine.distributed import RETRIES, session
 
-            with session(address, n_workers) as client:
-                futures = client.map(_evaluate_rows, [model] * len(rows),
-                                     [quantities] * len(rows), rows, [backend] * len(rows),
+            with session(study.address, study.n_workers) as client:
+                futures = client.map(_evaluate_rows, [model] * n, [q] * n, rows, [backend] * n,
                                      row_germs, pure=False, retries=RETRIES)
-                parts = []
                 for r, future in zip(rows, futures):  # in design order
                     parts.append(future.result())
                     bar.update(r.shape[0])
     finally:
         bar.close()
-    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(1,)))
+    return parts
+
+
+def _indices(study: _Study, parts: list[dict[str, np.ndarray]]) -> dict[str, Indices]:
+    """Each quantity's indices from the outputs of the design, with one bootstrap
+    stream for all (spawn key (1,) of the seed), taken in the quantities' order."""
+    q = study.quantities
+    rng = np.random.default_rng(np.random.SeedSequence(study.seed, spawn_key=(1,)))
     out = {}
-    for name in quantities.names:
+    for name in q.names:
         Y = np.concatenate([p[name] for p in parts])
-        A, B, AB = split_design(Y, D)
-        ix = estimate(A, B, AB, bootstrap=bootstrap, confidence=confidence, rng=rng)
-        _warn_undefined(name, ix.ST, quantities.coords(name), np.isfinite(Y).all(axis=0))
-        out[name] = Indices(ix.S1, ix.S1_conf, ix.ST, ix.ST_conf, quantities.coords(name))
+        A, B, AB = split_design(Y, study.D)
+        ix = estimate(A, B, AB, bootstrap=study.bootstrap, confidence=study.confidence, rng=rng)
+        _warn_undefined(name, ix.ST, q.coords(name), np.isfinite(Y).all(axis=0))
+        out[name] = Indices(ix.S1, ix.S1_conf, ix.ST, ix.ST_conf, q.coords(name))
+    return out
+
+
+def _result(study: _Study, indices: dict[str, Indices]) -> SobolResult:
     design = "Saltelli (SALib), scrambled Sobol' sequence"
-    if groups:
-        design += ("; " + ", ".join(GROUP_NAMES[g] for g in groups) + ": the germs of SE+ "
-                   "as input groups, two per base row (A, B), plain Monte Carlo")
-    return SobolResult(variables=names, indices=out, n_base=int(n_base),
-                       confidence=float(confidence), seed=seed,
-                       attrs={**model.attrs(), "model_variant": model.mean.variant,
-                              "n_runs": int(n_base) * (D + 2), "bootstrap": int(bootstrap),
-                              "design": design})
+    if study.groups:
+        design += ("; " + ", ".join(GROUP_NAMES[g] for g in study.groups) + ": the germs of "
+                   "SE+ as input groups, two per base row (A, B), plain Monte Carlo")
+    return SobolResult(variables=study.names, indices=indices, n_base=study.n_base,
+                       confidence=float(study.confidence), seed=study.seed,
+                       attrs={**study.model.attrs(), "model_variant": study.model.mean.variant,
+                              "n_runs": study.n_base * (study.D + 2),
+                              "bootstrap": study.bootstrap, "design": design})
 
 
 def _warn_undefined(name: str, ST: np.ndarray, coords: np.ndarray | None,
@@ -500,7 +571,7 @@ def _warn_undefined(name: str, ST: np.ndarray, coords: np.ndarray | None,
                  f"{coords[undefined][0]:.6g} the first)")
     warnings.warn(f"{name} does not vary over the design{where} (its spread is round-off at "
                   "most): no variable explains it, and its Sobol' indices are NaN there, "
-                  "undefined rather than 0", ConstantQuantityWarning, stacklevel=3)
+                  "undefined rather than 0", ConstantQuantityWarning, stacklevel=4)
 
 
 def _memory_estimate(q: Quantities, n: int, d: int, bootstrap: int, batch: int) -> int:
