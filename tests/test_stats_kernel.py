@@ -80,7 +80,7 @@ def test_the_engine_never_loads_numba_for_the_statistics():
     transient study loads no compiled kernel; an FRF study loads Numba for the FRF
     kernel, and then its statistics use it too)."""
     code = ("import sys, numpy as np, suspension as s\n"
-            "from suspension import stats_kernel\n"
+            "from suspension.engine import stats_kernel\n"
             "r = s.monte_carlo(s.ProbabilisticModel.paper(0.05), "
             "s.TransientAnalysis(np.linspace(0, 1, 51)), 300, seed=1)\n"
             "before = ('numba' in sys.modules, stats_kernel.use())\n"

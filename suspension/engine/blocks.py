@@ -4,8 +4,8 @@ Samples are organised in fixed blocks of :data:`suspension.uncertainty.parametri
 samples. Each block's random stream, its evaluation and its partial statistics
 depend only on the block index, so merging them in block order gives the same
 result, to the last bit, whatever the batching and whichever process evaluated
-each block. This module sits below both the engine (:mod:`suspension.montecarlo`)
-and the Dask backend (:mod:`suspension.distributed`) and imports neither, nor
+each block. This module sits below both the engine (:mod:`suspension.engine.montecarlo`)
+and the Dask backend (:mod:`suspension.engine.distributed`) and imports neither, nor
 the package root.
 """
 

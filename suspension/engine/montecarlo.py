@@ -334,6 +334,7 @@ def _check_run(model, analysis, n_samples, seed, sampler, batch_size, backend, k
 
 
 def _check_scheduler(scheduler, address, n_workers) -> None:
+    """Where blocks are evaluated: here, or on a Dask scheduler that answers."""
     if scheduler not in ("local", "dask"):
         raise InputError(f"scheduler is {scheduler!r}; it must be 'local' or 'dask'")
     if scheduler == "dask" and address is not None:
@@ -356,6 +357,7 @@ def _check_resources(plan: RunPlan) -> None:
 
 
 def _fresh_state(spec: RunSpec) -> RunState:
+    """The state of a run before its first block."""
     return RunState.empty(spec.n_total, len(spec.model.variables), spec.keep_samples)
 
 

@@ -20,7 +20,7 @@ The operations are NumPy's, in the same order as the plain expressions they
 replace (:func:`reference_block`), so the bits are the same; the histogram
 counts are integers, exact whichever way they are counted.
 
-A fused Numba kernel (:mod:`suspension.stats_kernel`) gives the same bits in
+A fused Numba kernel (:mod:`suspension.engine.stats_kernel`) gives the same bits in
 about half the time, but loading Numba costs about 90 MB of resident memory (its
 import and LLVM), which a 10^6-sample Monte Carlo cannot afford within 300 MB
 (measured: 352 MB against 253 MB, ``benchmarks/bench_engine.py``): the engine
