@@ -902,7 +902,10 @@ def test_ck_kill_nojit_resume_frf_environment(tmp_path):
     import subprocess
 
     pytest.importorskip("numba")
-    code = ("from suspension import frf_kernel, ride_kernel, nonlinear_kernel, stats_kernel\n"
+    code = ("from suspension.solvers import frf_kernel\n"
+            "from suspension.ride import kernel as ride_kernel\n"
+            "from suspension.nonlinear import kernel as nonlinear_kernel\n"
+            "from suspension.engine import stats_kernel\n"
             "import numba\n"
             "from suspension.engine.checkpoint import compiled_route\n"
             "print(compiled_route(), frf_kernel.available(), ride_kernel.available(), "
