@@ -902,8 +902,10 @@ def test_ck_kill_nojit_resume_frf_environment(tmp_path):
     import subprocess
 
     pytest.importorskip("numba")
-    code = ("from suspension.solvers import frf_kernel\nfrom suspension.ride import kernel as ride_kernel\n"
-            "from suspension.nonlinear import kernel as nonlinear_kernel\nfrom suspension.engine import stats_kernel\n"
+    code = ("from suspension.solvers import frf_kernel\n"
+            "from suspension.ride import kernel as ride_kernel\n"
+            "from suspension.nonlinear import kernel as nonlinear_kernel\n"
+            "from suspension.engine import stats_kernel\n"
             "import numba\n"
             "from suspension.engine.checkpoint import compiled_route\n"
             "print(compiled_route(), frf_kernel.available(), ride_kernel.available(), "
@@ -1871,7 +1873,7 @@ def test_np_sens_ignored_local_sensitivity_refuses_models_and_random_matrices():
     m = NonparametricModel(s.Parameters.paper(), delta_K=0.3)
     with pytest.raises(TypeError, match="give its mean parameters"):
         local_sensitivity(m, ["frequency:1"])
-    with pytest.raises(InputError, match="random matrices do not have"):
+    with pytest.raises(InputError, match="params is an assembled System; local sensitivities are derivatives"):
         local_sensitivity(m.matrix_samples(1, seed=1), ["frequency:1"])
 
 
