@@ -41,7 +41,9 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 import suspension as s
-from suspension.nonlinear.platform import NonlinearElements, _Inputs, _Model, static_state
+from suspension.nonlinear import NonlinearElements, static_state
+from suspension.nonlinear.inputs import _Inputs
+from suspension.nonlinear.model import _Model
 
 RTOL, ATOL = 1e-6, 1e-9
 

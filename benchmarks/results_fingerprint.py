@@ -11,13 +11,15 @@ import numpy as np
 
 import suspension as s
 
-try:  # the tree of subpackages (issue 25), or the flat one before it
+try:  # the nonlinear package's names (or the flat module's), or its one module before
+    from suspension.nonlinear import NonlinearElements
+except ImportError:  # pragma: no cover - suspension/nonlinear/platform.py
     from suspension.nonlinear.platform import NonlinearElements
+try:  # the tree of subpackages (issue 25), or the flat one before it
     from suspension.sensitivity.quantities import Quantities
     from suspension.sensitivity.sobol import sobol_indices
     from suspension.uncertainty.nonparametric import NonparametricModel
 except ImportError:  # pragma: no cover - the flat layout
-    from suspension.nonlinear import NonlinearElements
     from suspension.nonparametric import NonparametricModel
     from suspension.quantities import Quantities
     from suspension.sensitivity import sobol_indices

@@ -645,7 +645,8 @@ def _nonlinear_linearisation(p):
     M(q_s) ddx = -K_nl x - R_nl dx to first order."""
     import casadi
 
-    from suspension.nonlinear.platform import NonlinearElements, _Model, casadi_rhs, static_state
+    from suspension.nonlinear import NonlinearElements, casadi_rhs, static_state
+    from suspension.nonlinear.model import _Model
 
     el = NonlinearElements()
     qs = static_state(p, el)[0]
@@ -715,7 +716,7 @@ def test_nonlinear_random_matrices_keep_the_static_state_and_vanish_at_the_mean(
     model comes back bit for bit (on the NumPy loop, the route random matrices take)."""
     from suspension.model.equations import matrices
     from suspension.model.system import System
-    from suspension.nonlinear.platform import NonlinearElements, integrate, static_state
+    from suspension.nonlinear import NonlinearElements, integrate, static_state
     from suspension.uncertainty.nonparametric import NonparametricModel
 
     p = suspension.Parameters.paper()

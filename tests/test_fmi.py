@@ -23,7 +23,7 @@ import pytest
 import suspension
 from suspension.errors import CompilerError, InputError, OutputError
 from suspension.fmi.export import EVENT_INDICATORS, export_fmu, find_compiler
-from suspension.nonlinear.platform import NonlinearElements
+from suspension.nonlinear import NonlinearElements
 from suspension.ride.road import iso8608_profile, wheel_inputs
 
 fmpy = pytest.importorskip("fmpy")
@@ -248,7 +248,7 @@ def test_parameters_are_set_at_initialisation(fmus):
         if dynamics == "linear":
             want = suspension.equilibrium(p).U
         else:
-            from suspension.nonlinear.platform import static_state
+            from suspension.nonlinear import static_state
             want = static_state(p, NonlinearElements(I_zz_kg_m2=2.0e4))[0]
         got = np.array([res[f"static_{q}"][0] for q in suspension.DOF_NAMES])
         assert np.abs(got - want).max() <= 1e-9 * np.abs(want).max()

@@ -93,9 +93,8 @@ def test_waiting_for_warm_up_interrupted_stops_its_process():
 # -- the compiled nonlinear route ------------------------------------------------------
 
 def test_compiled_route_sees_a_ctrl_c_between_chunks_of_samples(monkeypatch):
-    from suspension.nonlinear import platform as nonlinear
     from suspension.nonlinear import kernel as nonlinear_kernel
-    from suspension.nonlinear.platform import NonlinearElements, integrate, static_state
+    from suspension.nonlinear import NonlinearElements, integrate, static_state
 
     if not nonlinear_kernel.available():
         pytest.skip("needs Numba")
@@ -182,7 +181,7 @@ def _running(pid: int) -> bool:
     ({"max_steps": 2.5}, r"max_steps is 2.5; it must be an integer"),
 ])
 def test_the_nonlinear_integrator_refuses_bad_tolerances_by_name(kwargs, message):
-    from suspension.nonlinear.platform import integrate
+    from suspension.nonlinear import integrate
 
     p = s.Parameters.paper()
     with pytest.raises(InputError, match=message):
@@ -261,7 +260,7 @@ def test_the_nonlinear_kernel_stays_inside_its_arrays(monkeypatch, seat):
     entry per element (10, 11 with a seat), not one per entry of the widest row of the
     equations' plan (6), which made the compiled loops write and read past their arrays."""
     from suspension.nonlinear import kernel as nk
-    from suspension.nonlinear.platform import NonlinearElements, integrate, static_state
+    from suspension.nonlinear import NonlinearElements, integrate, static_state
 
     if not nk.available():
         pytest.skip("needs Numba")
@@ -1159,7 +1158,7 @@ def test_d8_study_files_carry_their_own_name(tmp_path):
 
 from suspension.app import cli  # noqa: E402
 from suspension.errors import DispersionError  # noqa: E402
-from suspension.nonlinear.platform import NonlinearElements  # noqa: E402
+from suspension.nonlinear import NonlinearElements  # noqa: E402
 from suspension.uncertainty.parametric import DELTA_MIN  # noqa: E402
 
 EPS = np.finfo(float).eps
@@ -1335,7 +1334,7 @@ def test_de_freelength_scatter(tmp_path, monkeypatch, capsys):
 def test_nl_x0_shape(x0, message, kernel):
     """A wrong initial state is refused by name before either route runs (the
     compiled kernel indexed it as given: a SystemError, or a corrupted heap)."""
-    from suspension.nonlinear.platform import integrate
+    from suspension.nonlinear import integrate
 
     with pytest.raises(InputError, match=message):
         integrate(s.Parameters.paper(), np.linspace(0.0, 1.0, 101), x0, kernel=kernel)
@@ -1345,14 +1344,14 @@ def test_nl_x0_shape(x0, message, kernel):
     ([0.0], "at least 2 times"), ([1.0, 0.0], "not strictly increasing"),
     ([0.0, np.inf], "non-finite"), ([0.0, 0.1, 0.3], "not uniform")])
 def test_nl_x0_shape_and_the_time_grid_too(t, message):
-    from suspension.nonlinear.platform import integrate
+    from suspension.nonlinear import integrate
 
     with pytest.raises(InputError, match=message):
         integrate(s.Parameters.paper(), t, np.zeros(14))
 
 
 def test_nl_x0_shape_one_row_serves_every_sample():
-    from suspension.nonlinear.platform import integrate
+    from suspension.nonlinear import integrate
 
     P = s.ProbabilisticModel.paper(0.05).sample(3, seed=1)
     t = np.linspace(0.0, 0.2, 21)
@@ -1545,7 +1544,7 @@ def test_num_memory_linear_transient_estimate_bounds_the_peak(kind):
 @pytest.mark.parametrize("how", ["transient", "integrate", "monte_carlo"])
 def test_nl_grid_huge(little_memory, how):
     from suspension.errors import ResourceError
-    from suspension.nonlinear.platform import integrate
+    from suspension.nonlinear import integrate
 
     t = np.linspace(0.0, 1000.0, 1_000_001)  # 1 sample x 14 states: 112 MB of result
     p = s.Parameters.paper()
@@ -1563,7 +1562,7 @@ def test_nl_grid_huge(little_memory, how):
 def test_nl_grid_huge_allocation_failure_is_a_resource_error(monkeypatch, kernel):
     """The attack's case (under a 3.5 GB address-space cap that MemAvailable does not
     show): the failed allocation of the result is a ResourceError with the estimate."""
-    import suspension.nonlinear.platform
+    import suspension.nonlinear.integrator
     from suspension.errors import ResourceError
 
     real_empty = np.empty
@@ -1573,10 +1572,10 @@ def test_nl_grid_huge_allocation_failure_is_a_resource_error(monkeypatch, kernel
             raise MemoryError("Unable to allocate")
         return real_empty(shape, *args, **kwargs)
 
-    monkeypatch.setattr(suspension.nonlinear.platform.np, "empty", empty)
+    monkeypatch.setattr(suspension.nonlinear.integrator.np, "empty", empty)
     with pytest.raises(ResourceError, match="nonlinear transient needs about .* allocation "
                                             "failed"):
-        suspension.nonlinear.platform.integrate(s.Parameters.paper(), np.linspace(0.0, 1.0, 1001),
+        suspension.nonlinear.integrator.integrate(s.Parameters.paper(), np.linspace(0.0, 1.0, 1001),
                                        np.zeros(14), kernel=kernel)
 
 
@@ -1584,7 +1583,7 @@ def test_nl_grid_huge_allocation_failure_is_a_resource_error(monkeypatch, kernel
 def test_nl_grid_huge_estimate_bounds_the_peak(road):
     import tracemalloc
 
-    from suspension.nonlinear.platform import NonlinearElements, integrate, memory_estimate, static_state
+    from suspension.nonlinear import NonlinearElements, integrate, memory_estimate, static_state
 
     n, T = 40, 2001
     t = np.linspace(0.0, 0.2, T)
@@ -1719,7 +1718,7 @@ def test_d12_nonlinear_overflow_is_the_named_divergence_on_both_routes(kernel):
     import warnings
 
     from suspension.errors import ParameterError
-    from suspension.nonlinear.platform import integrate, static_state
+    from suspension.nonlinear import integrate, static_state
 
     p = s.Parameters.paper()
     q = static_state(p, NonlinearElements())
@@ -1791,7 +1790,7 @@ dt_s = 0.01
 def test_nl_nonparametric(tmp_path, capsys):
     """The nonlinear transient Monte Carlo takes the random matrices: a spread, and the
     engine's numbers (the random matrices replace the linear part, suspension.nonlinear)."""
-    from suspension.nonlinear.platform import NonlinearElements
+    from suspension.nonlinear import NonlinearElements
     from suspension.uncertainty.nonparametric import NonparametricModel
 
     rc, out, cap = _composed(tmp_path, capsys, "mc", _NL_NP, "--no-progress")

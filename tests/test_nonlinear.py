@@ -12,7 +12,9 @@ from scipy.integrate import solve_ivp
 import suspension as s
 from helpers import asymmetric
 from suspension import InputError, Parameters
-from suspension.nonlinear.platform import NonlinearElements, _Inputs, _Model, integrate, static_state
+from suspension.nonlinear import NonlinearElements, integrate, static_state
+from suspension.nonlinear.inputs import _Inputs
+from suspension.nonlinear.model import _Model
 
 CORNERS = ("dd", "di", "td", "ti")
 NO_TIRE_DAMPING = {f"Rn_{c}": 0.0 for c in CORNERS}
@@ -39,7 +41,7 @@ def _balanced() -> Parameters:
 def test_tableau_is_scipys_dormand_prince():
     from scipy.integrate._ivp.rk import RK45
 
-    from suspension.nonlinear import platform as nl
+    from suspension.nonlinear import dopri as nl
 
     np.testing.assert_allclose(nl._C, RK45.C, rtol=1e-15)
     for s_ in range(1, 6):
@@ -178,7 +180,7 @@ def test_bump_stops_conserve_energy_without_dampers():
     static = static_state(p, el)[0]
     U0 = static + np.array([0, 0, 0, 0, -0.12, 0.05, 0.0])
     t = np.linspace(0.0, 1.5, 1501)
-    from suspension.nonlinear.platform import StartInStopWarning
+    from suspension.nonlinear import StartInStopWarning
 
     with pytest.warns(StartInStopWarning, match=r"strut 0.1[0-9]* m past its bump stop"):
         r = s.transient(p, t, U0=U0, model="nonlinear", elements=el, rtol=1e-10,
@@ -256,7 +258,7 @@ def test_nonlinear_input_is_checked():
         Quantities(["transient_peak:u_ss"], transient_kwargs={"elemnts": None})
     stiff = Parameters.paper().replace(**{f"Kn_{c}": 1e12 for c in CORNERS})
     with pytest.raises(s.ParameterError, match="needed more than 50 steps .* stiff"):
-        from suspension.nonlinear.platform import integrate as _integrate
+        from suspension.nonlinear import integrate as _integrate
 
         x0 = np.concatenate([s.equilibrium(stiff).U, np.ones(7) * 0.1])[None]
         _integrate(stiff, np.linspace(0, 0.1, 11), x0, max_steps=50)
@@ -281,7 +283,7 @@ def test_casadi_rhs_equals_numpy_away_from_kinks():
     is near a kink, and its AD Jacobian matches central differences."""
     import casadi
 
-    from suspension.nonlinear.platform import casadi_rhs
+    from suspension.nonlinear import casadi_rhs
 
     p = Parameters.paper().replace(K_arb_d=3e5)
     el = NonlinearElements(tire_lift_off=True, compression_damping=0.7, rebound_damping=1.4)

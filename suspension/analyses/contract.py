@@ -307,7 +307,7 @@ class TransientAnalysis:
         if not isinstance(self.model, str) or self.model not in ("linear", "nonlinear"):
             raise InputError(f"model is {show(self.model)}; it must be 'linear' or 'nonlinear'")
         if self.model == "nonlinear":
-            from suspension.nonlinear.platform import NonlinearElements
+            from suspension.nonlinear import NonlinearElements
 
             if self.elements is None:
                 object.__setattr__(self, "elements", NonlinearElements())

@@ -495,7 +495,7 @@ class Scenario:
         ``model="nonlinear"`` with the ``[nonlinear]`` elements."""
         if self.dynamics == "linear":
             return {}
-        from suspension.nonlinear.platform import NonlinearElements
+        from suspension.nonlinear import NonlinearElements
 
         try:
             return {"model": "nonlinear", "elements": NonlinearElements(**self.nonlinear)}

@@ -77,7 +77,7 @@ import numpy as np
 from suspension._generated import ROAD_NAMES, ROAD_RATE_NAMES, VARIANTS
 from suspension.errors import CompilerError, InputError, OutputError
 from suspension.model.equations import generated_module
-from suspension.nonlinear.platform import CORNERS, NonlinearElements
+from suspension.nonlinear import CORNERS, NonlinearElements
 from suspension.io.outputs import atomic_write, check_output_file
 from suspension.io.provenance import package_version
 from suspension.model.parameters import _LOWER, UNIT_OF, UNITS, Parameters, real_array, show

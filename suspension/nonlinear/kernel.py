@@ -1,5 +1,5 @@
 """A compiled route for the nonlinear integrator: the Dormand-Prince loop of
-:func:`suspension.nonlinear.platform.integrate`, sample by sample, in Numba.
+:func:`suspension.nonlinear.integrator.integrate`, sample by sample, in Numba.
 
 The batched NumPy loop spends nearly all its time in the overhead of NumPy calls on
 arrays of a few samples; here each sample runs the same algorithm on its own (per-sample
@@ -67,7 +67,7 @@ def _inputs_py(time, t, loads, Z, dZ, u):
 def _rhs_py(variant, time, x, d, p, I_zz, t, loads, Z, dZ, law, K, R, Kn, Rn, K_arb,
             seat, static_strut, plan, u, f, dx, defl_out, stop):
     """``dx`` = the state's rate of one sample; ``defl_out`` the elements' deflections,
-    ``stop`` the stops' forces (those of suspension.nonlinear.platform._Model.forces)."""
+    ``stop`` the stops' forces (those of suspension.nonlinear.model._Model.forces)."""
     _inputs(time, t, loads, Z, dZ, u)
     if variant == 0:
         mass, bias, G, defl, rate = _terms_platform(x[:d], x[d:2 * d], p, I_zz, u)

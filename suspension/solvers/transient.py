@@ -378,7 +378,7 @@ def _solve(params: Parameters, need: int, solve) -> np.ndarray:
 
 
 def _nonlinear(params, t, U0, dU0, loads, z0, dz0, part, derivatives, elements, rtol):
-    from suspension.nonlinear.platform import NonlinearElements, integrate, static_state
+    from suspension.nonlinear import NonlinearElements, integrate, static_state
 
     if part != "full":
         raise InputError("the nonlinear model has no static/dynamic split: give part='full'")
