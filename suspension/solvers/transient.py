@@ -196,6 +196,31 @@ def transient(
     >>> r.U.shape
     (5001, 7)
     """
+    params, t, dt = _check_settings(params, t, part, derivatives, model, backend)
+    system = assembled(params, backend)
+    if model == "nonlinear":
+        return _nonlinear(system, t, U0, dU0, loads, z0, dz0, part, derivatives, elements,
+                          rtol)
+    if elements is not None:
+        raise InputError("elements are the nonlinear model's; give model='nonlinear'")
+    params = system.params
+    forcing = _forcing(system, t, loads, z0, dz0, part)
+    need = check_memory(params.n_samples or 1, t.size, len(params.dof_names), derivatives,
+                        stepped=bool(forcing.series))
+    U_static = system.static.U
+    x0 = _initial_state(U0, dU0, params.n_samples,
+                        U_static if part == "full" else np.zeros_like(U_static),
+                        params.dof_names)
+    if forcing.series:
+        Y = _stepped_route(system, forcing, x0, t, dt, need, derivatives)
+    else:
+        Y = _powers_route(system, forcing.const, x0, t.size, dt, need, derivatives)
+    return _result(params, t, Y, U_static, part, derivatives)
+
+
+def _check_settings(params, t, part, derivatives, model, backend):
+    """:func:`transient`'s settings checked: the platform (or its system), the part, the
+    time grid (and its step), the model and its backend."""
     params = solver_input(params)
     if not isinstance(part, str) or part not in ("full", "dynamic"):
         raise InputError(f"part is {show(part)}; it must be 'full' or 'dynamic'")
@@ -207,19 +232,48 @@ def transient(
     if model == "nonlinear" and backend != "numpy":
         raise InputError(f"backend is {show(backend)}; the nonlinear model is integrated by "
                          "its NumPy (or Numba) route: give backend='numpy'")
-    n = params.n_samples
-    system = assembled(params, backend)
-    if model == "nonlinear":
-        return _nonlinear(system, t, U0, dU0, loads, z0, dz0, part, derivatives, elements,
-                          rtol)
-    if elements is not None:
-        raise InputError("elements are the nonlinear model's; give model='nonlinear'")
-    params = system.params
-    M, R, K = system.M, system.R, system.K
-    # The static/dynamic split needs U_S whatever its physics (see statics.equilibrium).
-    static = system.static
-    F_static, U_static = static.F, static.U
+    return params, t, dt
 
+
+@dataclass(frozen=True)
+class _Forcing:
+    """The forcing ``f = F - (F_S for the dynamic part)`` of a batch: its constant part,
+    ``(batch, d)``, and the terms that vary in time, ``(value, matrix or None)`` each
+    (a load, or the road and its rate through their input maps; a value None is the
+    road's rate, differentiated from ``Z``), built per chunk of samples, never whole."""
+
+    const: np.ndarray
+    series: list
+    Z: Any
+    t: np.ndarray
+
+    def over(self, sl: slice) -> np.ndarray:
+        """The forcing of the samples ``sl`` over the whole grid, (m, T, d)."""
+        batch, d = self.const.shape
+        m = len(range(*sl.indices(batch)))
+        f = np.zeros((m, self.t.size, d))
+        Z = self.Z
+        for value, mat in self.series:  # the series, then the constants
+            if value is None:  # dz0 from z0, for these samples
+                value = np.gradient(Z[sl] if Z.ndim == 3 else Z, self.t, axis=-2)
+            elif value.ndim == 3:
+                value = value[sl]
+            if mat is None:
+                f += value
+            else:
+                mat = np.broadcast_to(mat, (batch,) + mat.shape[-2:])[sl]
+                f += np.matmul(value, np.swapaxes(mat, -1, -2))
+        f += self.const[sl, None, :]
+        return f
+
+
+def _forcing(system: System, t: np.ndarray, loads, z0, dz0, part: Part) -> _Forcing:
+    """The loads, the road and its rate on ``t``, split into constants (summed with the
+    static force of the full part) and series."""
+    params = system.params
+    n = params.n_samples
+    # The static/dynamic split needs F_S whatever its physics (see statics.equilibrium).
+    F_static = system.static.F
     L_series, L = _time_input("loads", loads, params.load_names, t, n)
     Z_series, Z = _time_input("z0", z0, ROAD_NAMES, t, n)
     if dz0 is None and Z_series:  # the rate of the road, differentiated per chunk
@@ -227,10 +281,7 @@ def transient(
     else:
         dZ_series, dZ = _time_input("dz0", dz0, ROAD_RATE_NAMES, t, n)
     Kz, Rz = system.road_input
-    need = check_memory(n or 1, t.size, len(params.dof_names), derivatives,
-                        stepped=L_series or Z_series or dZ_series)
 
-    # Forcing f = F - (F_S if dynamic part), as constants (.., d) or series (.., T, d).
     def road(mat: np.ndarray, value: np.ndarray) -> np.ndarray:
         return np.einsum("...ij,...j->...i", mat, value)
 
@@ -243,69 +294,76 @@ def transient(
         else:
             pieces_const.append(value if mat is None else road(mat, value))
     f_const = sum(np.broadcast_arrays(*pieces_const)) if len(pieces_const) > 1 else pieces_const[0]
+    return _Forcing(const=np.broadcast_to(f_const, (n or 1, system.M.shape[-1])),
+                    series=series_terms, Z=Z, t=t)
 
-    x0 = np.concatenate(
-        np.broadcast_arrays(
-            _initial("U0", U0, n, U_static if part == "full" else np.zeros_like(U_static),
-                     params.dof_names),
-            _initial("dU0", dU0, n, np.zeros_like(U_static), params.dof_names),
-        ),
-        axis=-1,
-    )
-    batch = n or 1
-    NDOF = M.shape[-1]
-    M3, R3, K3 = (np.broadcast_to(a, (batch, NDOF, NDOF)) for a in (M, R, K))
-    x0 = np.broadcast_to(x0, (batch, 2 * NDOF))
-    f_const = np.broadcast_to(f_const, (batch, NDOF))
-    A, B = state_matrices(M3, R3, K3)
-    rows = 3 * NDOF if derivatives else NDOF
 
-    if not series_terms:
-        Phi = np.empty_like(A)
+def _initial_state(U0, dU0, n: int | None, U_rest: np.ndarray,
+                   names: tuple[str, ...]) -> np.ndarray:
+    """``[U0, dU0]`` of every sample, ``(n or 1, 2d)``: as given, or for ``"static"`` (and
+    ``U0``'s default) ``U_rest`` at rest."""
+    x0 = np.concatenate(np.broadcast_arrays(
+        _initial("U0", U0, n, U_rest, names),
+        _initial("dU0", dU0, n, np.zeros(U_rest.shape[-1]), names)), axis=-1)
+    return np.broadcast_to(x0, (n or 1, x0.shape[-1]))
 
-        def exponentials(sl: slice) -> None:
-            Phi[sl] = expm(A[sl] * dt)
 
-        for_chunks(exponentials, batch, min_chunk=64)
-        x_eq = np.concatenate([np.linalg.solve(K3, f_const[..., None])[..., 0],
-                               np.zeros((batch, NDOF))], axis=-1)
-        C = np.zeros((batch, rows, 2 * NDOF))
-        C[:, :NDOF, :NDOF] = np.eye(NDOF)
-        if derivatives:
-            C[:, NDOF:2 * NDOF, NDOF:] = np.eye(NDOF)
-            C[:, 2 * NDOF:] = A[:, NDOF:]  # x* is a rest state: ddU = A_lower (x - x*)
-        offset = np.zeros((batch, rows))
-        offset[:, :NDOF] = x_eq[:, :NDOF]
-        Y = _solve(params, need, lambda: _powers_response(Phi, C, x0 - x_eq, offset, t.size))
-    else:
-        def forcing(sl: slice) -> np.ndarray:
-            """The forcing of the samples ``sl`` over the whole grid, (m, T, d)."""
-            m = len(range(*sl.indices(batch)))
-            f = np.zeros((m, t.size, NDOF))
-            for value, mat in series_terms:  # the series, then the constants
-                if value is None:  # dz0 from z0, for these samples
-                    value = np.gradient(Z[sl] if Z.ndim == 3 else Z, t, axis=-2)
-                elif value.ndim == 3:
-                    value = value[sl]
-                if mat is None:
-                    f += value
-                else:
-                    mat = np.broadcast_to(mat, (batch,) + mat.shape[-2:])[sl]
-                    f += np.matmul(value, np.swapaxes(mat, -1, -2))
-            f += f_const[sl, None, :]
-            return f
+def _state_space(system: System) -> tuple[np.ndarray, ...]:
+    """``M, R, K`` of every sample of the batch, ``(batch, d, d)``, and the state-space
+    matrices ``A, B`` of Eq. (1)."""
+    batch, d = system.params.n_samples or 1, system.M.shape[-1]
+    M3, R3, K3 = (np.broadcast_to(a, (batch, d, d)) for a in (system.M, system.R, system.K))
+    return (M3, R3, K3) + tuple(state_matrices(M3, R3, K3))
 
-        Y = _solve(params, need, lambda: _stepped_response(A, B, dt, x0, forcing, t.size, M3,
-                                                           R3, K3, derivatives))
+
+def _powers_route(system: System, f_const: np.ndarray, x0: np.ndarray, T: int, dt: float,
+                  need: int, derivatives: bool) -> np.ndarray:
+    """Every input constant: ``x_k = x* + Phi^k (x_0 - x*)`` about the rest state ``x*``
+    of the constant forcing, by :func:`_powers_response`."""
+    _, _, K3, A, _ = _state_space(system)
+    batch, d = K3.shape[:2]
+    Phi = np.empty_like(A)
+
+    def exponentials(sl: slice) -> None:
+        Phi[sl] = expm(A[sl] * dt)
+
+    for_chunks(exponentials, batch, min_chunk=64)
+    x_eq = np.concatenate([np.linalg.solve(K3, f_const[..., None])[..., 0],
+                           np.zeros((batch, d))], axis=-1)
+    rows = 3 * d if derivatives else d
+    C = np.zeros((batch, rows, 2 * d))
+    C[:, :d, :d] = np.eye(d)
+    if derivatives:
+        C[:, d:2 * d, d:] = np.eye(d)
+        C[:, 2 * d:] = A[:, d:]  # x* is a rest state: ddU = A_lower (x - x*)
+    offset = np.zeros((batch, rows))
+    offset[:, :d] = x_eq[:, :d]
+    return _solve(system.params, need, lambda: _powers_response(Phi, C, x0 - x_eq, offset, T))
+
+
+def _stepped_route(system: System, forcing: _Forcing, x0: np.ndarray, t: np.ndarray,
+                   dt: float, need: int, derivatives: bool) -> np.ndarray:
+    """Inputs that vary in time: one batched state update per step, by
+    :func:`_stepped_response`."""
+    M3, R3, K3, A, B = _state_space(system)
+    return _solve(system.params, need, lambda: _stepped_response(
+        A, B, dt, x0, forcing.over, t.size, M3, R3, K3, derivatives))
+
+
+def _result(params: Parameters, t: np.ndarray, Y: np.ndarray, U_static: np.ndarray,
+            part: str, derivatives: bool, history: Any = None) -> TransientResult:
+    """The response ``Y`` (U, with dU and ddU side by side) as a :class:`TransientResult`,
+    without the sample axis for one platform."""
+    d = len(params.dof_names)
 
     def shaped(a: np.ndarray) -> np.ndarray:
-        return a if n is not None else a[0]
+        return a if params.n_samples is not None else a[0]
 
-    U = shaped(Y[..., :NDOF])
-    dU = shaped(Y[..., NDOF:2 * NDOF]) if derivatives else None
-    ddU = shaped(Y[..., 2 * NDOF:]) if derivatives else None
-    return TransientResult(t=t, U=U, dU=dU, ddU=ddU, U_static=U_static, part=part,
-                           dof_names=params.dof_names)
+    return TransientResult(t=t, U=shaped(Y[..., :d]),
+                           dU=shaped(Y[..., d:2 * d]) if derivatives else None,
+                           ddU=shaped(Y[..., 2 * d:]) if derivatives else None,
+                           U_static=U_static, part=part, dof_names=params.dof_names,
+                           history=history)
 
 
 def memory_estimate(batch: int, T: int, d: int, derivatives: bool, stepped: bool) -> int:
@@ -377,7 +435,10 @@ def _solve(params: Parameters, need: int, solve) -> np.ndarray:
     return Y
 
 
-def _nonlinear(params, t, U0, dU0, loads, z0, dz0, part, derivatives, elements, rtol):
+def _nonlinear(system: System, t, U0, dU0, loads, z0, dz0, part, derivatives, elements,
+               rtol) -> TransientResult:
+    """The nonlinear route: the settings only it takes checked, its static state, its
+    integration (:func:`suspension.nonlinear.integrate`), the result with its history."""
     from suspension.nonlinear import NonlinearElements, integrate, static_state
 
     if part != "full":
@@ -388,26 +449,15 @@ def _nonlinear(params, t, U0, dU0, loads, z0, dz0, part, derivatives, elements, 
     rtol = float(real_array("rtol", rtol, InputError, "a tolerance"))
     if not 1e-14 <= rtol <= 1e-2:
         raise InputError(f"rtol is {rtol:g}; it must lie in [1e-14, 1e-2]")
-    n = params.n_samples
+    n = system.n_samples
     # The static state without the applied loads (as for Eq. 1: constant loads
     # switched on at t[0] are step loads); the stops' clearances count from it.
-    static = static_state(params, elements)
-    x0 = np.concatenate(np.broadcast_arrays(
-        _initial("U0", U0, n, static if n is not None else static[0], params.dof_names),
-        _initial("dU0", dU0, n, np.zeros(static.shape[-1]), params.dof_names)), axis=-1)
-    x0 = np.broadcast_to(np.atleast_2d(x0), (n or 1, x0.shape[-1]))
-    Y, history = integrate(params, t, x0, elements, loads=loads, z0=z0, dz0=dz0, rtol=rtol,
+    static = static_state(system, elements)
+    x0 = _initial_state(U0, dU0, n, static if n is not None else static[0], system.dof_names)
+    Y, history = integrate(system, t, x0, elements, loads=loads, z0=z0, dz0=dz0, rtol=rtol,
                            static=static, derivatives=derivatives)
-    d = static.shape[-1]
-
-    def shaped(a):
-        return a if n is not None else a[0]
-
-    return TransientResult(t=t, U=shaped(Y[..., :d]),
-                           dU=shaped(Y[..., d:2 * d]) if derivatives else None,
-                           ddU=shaped(Y[..., 2 * d:]) if derivatives else None,
-                           U_static=shaped(static), part="full", dof_names=params.dof_names,
-                           history=history)
+    return _result(system, t, Y, static if n is not None else static[0], "full", derivatives,
+                   history)
 
 
 def _powers_response(
