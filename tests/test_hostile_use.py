@@ -1479,7 +1479,7 @@ def little_memory(monkeypatch):
     """The memory the system reports available, set to 50 MB."""
     import suspension.io.outputs
 
-    monkeypatch.setattr(suspension.outputs, "available_memory_bytes", lambda: 50_000_000)
+    monkeypatch.setattr(suspension.io.outputs, "available_memory_bytes", lambda: 50_000_000)
 
 
 @pytest.mark.parametrize("case", ["api", "road", "monte_carlo"])

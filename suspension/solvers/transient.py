@@ -205,7 +205,7 @@ def transient(
         raise InputError("elements are the nonlinear model's; give model='nonlinear'")
     params = system.params
     forcing = _forcing(system, t, loads, z0, dz0, part)
-    need = check_memory(params.n_samples or 1, t.size, len(params.dof_names), derivatives,
+    need = check_memory(system.batch, t.size, len(params.dof_names), derivatives,
                         stepped=bool(forcing.series))
     U_static = system.static.U
     x0 = _initial_state(U0, dU0, params.n_samples,
@@ -294,7 +294,7 @@ def _forcing(system: System, t: np.ndarray, loads, z0, dz0, part: Part) -> _Forc
         else:
             pieces_const.append(value if mat is None else road(mat, value))
     f_const = sum(np.broadcast_arrays(*pieces_const)) if len(pieces_const) > 1 else pieces_const[0]
-    return _Forcing(const=np.broadcast_to(f_const, (n or 1, system.M.shape[-1])),
+    return _Forcing(const=np.broadcast_to(f_const, (system.batch, system.M.shape[-1])),
                     series=series_terms, Z=Z, t=t)
 
 
@@ -311,7 +311,7 @@ def _initial_state(U0, dU0, n: int | None, U_rest: np.ndarray,
 def _state_space(system: System) -> tuple[np.ndarray, ...]:
     """``M, R, K`` of every sample of the batch, ``(batch, d, d)``, and the state-space
     matrices ``A, B`` of Eq. (1)."""
-    batch, d = system.params.n_samples or 1, system.M.shape[-1]
+    batch, d = system.batch, system.M.shape[-1]
     M3, R3, K3 = (np.broadcast_to(a, (batch, d, d)) for a in (system.M, system.R, system.K))
     return (M3, R3, K3) + tuple(state_matrices(M3, R3, K3))
 
